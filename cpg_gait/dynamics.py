@@ -1,0 +1,169 @@
+"""
+The network's equations of motion and one fixed step of classical Runge-Kutta (RK4).
+
+Solved for the accelerations, the network equation of :mod:`cpg_gait.network` reads::
+
+    θ̈h = δh (1 − qh θ̇h²) θ̇h − Ωh² (θh − θho)
+         + Σi c×[h,i] θ̇i (θi − θio) + Σk c=[h,k] (θ̇h − θ̇k)
+
+:class:`Dynamics` evaluates it on two paths with the same arithmetic:
+
+* small networks (n ≤ ``SCALAR_LIMIT``): a step function generated for the network's coupling
+  structure, unrolled in plain Python floats (the way sympy's ``lambdify`` builds code), since
+  numpy's per-call overhead dominates at n = 3 (~6 µs a step against ~25 µs);
+* large networks: numpy arrays with sparse coupling matrices, cost linear in n.
+
+States are flat sequences ``(θ1 … θn, θ̇1 … θ̇n)``: a tuple of floats on the scalar path, a
+numpy array on the vector path. :meth:`Dynamics.state_array` converts either to an array.
+"""
+
+import numpy as np
+from scipy import sparse
+
+SCALAR_LIMIT = 12
+
+
+def rk4_step(fun, y, h):
+    """Advance ``y' = fun(y)`` by one classical RK4 step of size ``h`` (pure function)."""
+    k1 = fun(y)
+    k2 = fun(y + 0.5 * h * k1)
+    k3 = fun(y + 0.5 * h * k2)
+    k4 = fun(y + h * k3)
+    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _generate_scalar_step(n, same_pairs, cross_pairs):
+    """Return Python source of an unrolled RK4 step for this coupling structure."""
+    def accelerations(xs, vs):
+        out = []
+        for h in range(n):
+            terms = [f'd{h}*(1.0-q{h}*{vs[h]}*{vs[h]})*{vs[h]}-W{h}*({xs[h]}-o{h})']
+            terms += [f'+c{j}*{vs[i]}*({xs[i]}-o{i})'
+                      for j, (a, i) in enumerate(cross_pairs) if a == h]
+            terms += [f'+s{j}*({vs[h]}-{vs[k]})'
+                      for j, (a, k) in enumerate(same_pairs) if a == h]
+            out.append(''.join(terms))
+        return out
+
+    x = [f'x{i}' for i in range(n)]
+    v = [f'v{i}' for i in range(n)]
+    names = [f'{p}{i}' for p in 'dqWo' for i in range(n)]
+    names += [f's{j}' for j in range(len(same_pairs))]
+    names += [f'c{j}' for j in range(len(cross_pairs))]
+    body = ['def step(y, h, P):',
+            f'    ({", ".join(x + v)},) = y',
+            f'    ({", ".join(names)},) = P',
+            '    hh = 0.5 * h']
+    stages = [(x, v)]
+    for stage, (prefix, factor) in enumerate((('2', 'hh'), ('3', 'hh'), ('4', 'h'))):
+        xs, vs = stages[-1]
+        acc = accelerations(xs, vs)
+        body += [f'    a{stage + 1}_{i} = {acc[i]}' for i in range(n)]
+        body += [f'    X{prefix}_{i} = x{i} + {factor}*{vs[i]}' for i in range(n)]
+        body += [f'    V{prefix}_{i} = v{i} + {factor}*a{stage + 1}_{i}' for i in range(n)]
+        stages.append(([f'X{prefix}_{i}' for i in range(n)],
+                       [f'V{prefix}_{i}' for i in range(n)]))
+    acc = accelerations(*stages[-1])
+    body += [f'    a4_{i} = {acc[i]}' for i in range(n)]
+    body.append('    h6 = h / 6.0')
+    new_x = [f'x{i}+h6*(v{i}+2.0*V2_{i}+2.0*V3_{i}+V4_{i})' for i in range(n)]
+    new_v = [f'v{i}+h6*(a1_{i}+2.0*a2_{i}+2.0*a3_{i}+a4_{i})' for i in range(n)]
+    body.append(f'    return ({", ".join(new_x + new_v)},)')
+    return '\n'.join(body) + '\n'
+
+
+class Dynamics:
+    """
+    Equations of motion of one network structure; coefficients are passed per call.
+
+    Parameters
+    ----------
+    network: the :class:`~cpg_gait.network.Network` whose coupling structure is used.
+    vectorised: force the numpy path (True) or the scalar path (False); by default the
+        scalar path for n ≤ ``SCALAR_LIMIT``.
+
+    """
+
+    def __init__(self, network, vectorised=None):
+        self.size = n = network.size
+        self.vectorised = n > SCALAR_LIMIT if vectorised is None else bool(vectorised)
+        self._same_pairs = list(zip(*np.nonzero(network.same)))
+        self._cross_pairs = list(zip(*np.nonzero(network.cross)))
+        if not self.vectorised:
+            source = _generate_scalar_step(n, self._same_pairs, self._cross_pairs)
+            namespace = {}
+            exec(compile(source, f'<cpg_gait step n={n}>', 'exec'), namespace)  # noqa: S102
+            self.step = namespace['step']
+            self.source = source
+
+    def coefficients(self, network, params):
+        """
+        Pack δ, q, Ω², θo and the couplings of ``network`` for :meth:`step`.
+
+        ``network`` must have the structure this object was built for (its coupling values
+        may differ, e.g. scaled to zero).
+        """
+        if self.vectorised:
+            return _VectorCoefficients(network, params)
+        values = [float(v) for v in network.delta]
+        values += [float(v) for v in params.q]
+        values += [float(v) ** 2 for v in params.Omega]
+        values += [float(v) for v in params.offset]
+        values += [float(network.same[h, k]) for h, k in self._same_pairs]
+        values += [float(network.cross[h, i]) for h, i in self._cross_pairs]
+        return tuple(values)
+
+    def step(self, y, h, coefficients):
+        """Advance the state ``y`` by one RK4 step of ``h`` seconds (vector path)."""
+        return rk4_step(lambda s: _vector_derivative(s, coefficients), y, h)
+
+    def derivative(self, y, coefficients):
+        """Return dy/dt = (θ̇, θ̈) as a numpy array, on either path (for reference solvers)."""
+        y = np.asarray(y, dtype=float)
+        if not self.vectorised:
+            c = coefficients
+            n = self.size
+            x, v = y[:n], y[n:]
+            d, q, w2, o = (np.array(c[k * n:(k + 1) * n]) for k in range(4))
+            rest = c[4 * n:]
+            acc = d * (1.0 - q * v * v) * v - w2 * (x - o)
+            for j, (h, k) in enumerate(self._same_pairs):
+                acc[h] += rest[j] * (v[h] - v[k])
+            rest = rest[len(self._same_pairs):]
+            for j, (h, i) in enumerate(self._cross_pairs):
+                acc[h] += rest[j] * v[i] * (x[i] - o[i])
+            return np.concatenate([v, acc])
+        return _vector_derivative(y, coefficients)
+
+    def state(self, positions, velocities):
+        """Return the state in this path's representation from position/velocity arrays."""
+        y = np.concatenate([np.asarray(positions, float), np.asarray(velocities, float)])
+        return y if self.vectorised else tuple(float(v) for v in y)
+
+    @staticmethod
+    def state_array(y):
+        """Return any state as a float numpy array."""
+        return np.asarray(y, dtype=float)
+
+
+class _VectorCoefficients:
+    """Arrays for the numpy path: δ, q, Ω², θo and sparse coupling matrices."""
+
+    def __init__(self, network, params):
+        self.n = network.size
+        self.delta = np.asarray(network.delta, float)
+        self.q = np.asarray(params.q, float)
+        self.omega_sq = np.asarray(params.Omega, float) ** 2
+        self.offset = np.asarray(params.offset, float)
+        self.cross = sparse.csr_matrix(network.cross)
+        self.same = sparse.csr_matrix(network.same)
+        self.same_rowsum = np.asarray(network.same.sum(axis=1), float)
+
+
+def _vector_derivative(y, c):
+    n = c.n
+    x, v = y[:n], y[n:]
+    disp = x - c.offset
+    acc = (c.delta * (1.0 - c.q * v * v) * v - c.omega_sq * disp
+           + c.cross @ (v * disp) + c.same_rowsum * v - c.same @ v)
+    return np.concatenate([v, acc])
