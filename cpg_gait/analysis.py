@@ -14,9 +14,9 @@ def zero_crossings(t, x, direction):
     t = np.asarray(t, float)
     x = np.asarray(x, float)
     if direction > 0:
-        idx = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+        idx = np.nonzero((x[:-1] <= 0) & (x[1:] > 0))[0]
     else:
-        idx = np.nonzero((x[:-1] > 0) & (x[1:] <= 0))[0]
+        idx = np.nonzero((x[:-1] >= 0) & (x[1:] < 0))[0]
     frac = x[idx] / (x[idx] - x[idx + 1])
     return t[idx] + frac * (t[idx + 1] - t[idx])
 

@@ -23,6 +23,10 @@ from scipy import sparse
 SCALAR_LIMIT = 12
 
 
+class UnitMismatch(ValueError):
+    """Parameters computed for one angle unit met a network or state in another."""
+
+
 def rk4_step(fun, y, h):
     """Advance ``y' = fun(y)`` by one classical RK4 step of size ``h`` (pure function)."""
     k1 = fun(y)
@@ -103,6 +107,9 @@ class Dynamics:
         ``network`` must have the structure this object was built for (its coupling values
         may differ, e.g. scaled to zero).
         """
+        if params.unit != network.unit:
+            raise UnitMismatch(f'q was computed for angles in {params.unit!r} but the network '
+                               f'is in {network.unit!r}: q scales with the angle unit squared')
         if self.vectorised:
             return _VectorCoefficients(network, params)
         values = [float(v) for v in network.delta]

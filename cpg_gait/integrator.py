@@ -25,15 +25,11 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .dynamics import Dynamics
+from .dynamics import Dynamics, UnitMismatch  # noqa: F401 - re-exported
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
 
 STARTS = ('limit-cycle', 'rest', 'table2')
-
-
-class UnitMismatch(ValueError):
-    """A state or value in one angle unit met parameters computed for another."""
 
 
 def half_of(displacement, velocity):
@@ -239,6 +235,8 @@ class PatternGenerator:
             raise ValueError(f'a state needs {self._n} angles and {self._n} velocities')
         self.y = self.dynamics.state(theta, dtheta)
         self._update_half()
+        if self._state_ok():
+            self._good = (self.y, self.half)
 
     def _update_half(self):
         if self._switching:
@@ -314,7 +312,6 @@ class PatternGenerator:
             self.t = t_target - self.max_substeps * self.dt
             steps = self.max_substeps
         h = (t_target - self.t) / steps
-        good = (self.y, self.half, self.t)
         step = self.dynamics.step
         t0 = self.t
         y = self.y
@@ -335,8 +332,10 @@ class PatternGenerator:
             y = y_new
         self.y = y
         self.t = t_target
-        if not self._state_ok():
-            self._recover(*good)
+        if self._state_ok():
+            self._good = (y, self.half)
+        else:
+            self._recover()
         return steps
 
     def _step_through_switch(self, y, h):
@@ -394,14 +393,11 @@ class PatternGenerator:
                 return False
         return True
 
-    def _recover(self, y_good, half_good, t_good):
+    def _recover(self):
+        """Replace a bad state by the limit cycle at the hip phase of the last good one."""
         self.recoveries += 1
-        self.y, self.half = y_good, half_good
-        try:
-            phase = self.phase if self._state_ok() else 0.0
-        except (ValueError, OverflowError):
-            phase = 0.0
-        theta, dtheta = self.limit_cycle_state(phase if math.isfinite(phase) else 0.0)
+        self.y, self.half = self._good
+        theta, dtheta = self.limit_cycle_state(self.phase)
         self.set_state(theta, dtheta)
 
 

@@ -246,7 +246,11 @@ def load_network(path=None):
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        raise ConfigError(f'network file {str(path)!r} is not valid YAML: {err}') from None
+        where = getattr(err, 'problem_mark', None)
+        at = f' at line {where.line + 1}, column {where.column + 1}' if where else ''
+        reason = getattr(err, 'problem', None) or type(err).__name__
+        raise ConfigError(f'network file {str(path)!r} is not valid YAML{at}: {reason}') \
+            from None
     try:
         return network_from_dict(data)
     except ConfigError as err:

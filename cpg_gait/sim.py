@@ -1,0 +1,213 @@
+"""
+``cpg_sim``: the offline simulator of the pattern generator.
+
+Sub-commands: ``simulate`` (a run to CSV, optionally a plot), ``step-length`` (Table 3
+kinematics) and ``figures`` (the paper's Figs 10-16 and a perturbation-recovery figure).
+Wrong input exits with status 2 and one line naming the bad value.
+"""
+
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+
+import numpy as np
+
+from .integrator import PatternGenerator, STARTS
+from .network import ConfigError, load_network
+from .simulation import perturbation, retarget, simulate
+
+MAX_HIP_AMPLITUDE_DEG = 80.0
+MAX_OMEGA = 20.0
+
+
+class UsageError(Exception):
+    """A bad command-line value; the message names it."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def _number(text, name, low=None, high=None, low_open=False):
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise UsageError(f'{name} must be a number, got {text!r}') from None
+    if not math.isfinite(value):
+        raise UsageError(f'{name} must be finite, got {text!r}')
+    if low is not None and (value < low or (low_open and value == low)):
+        raise UsageError(f'{name} must be {">" if low_open else ">="} {low:g}, got {text!r}')
+    if high is not None and value > high:
+        raise UsageError(f'{name} must be <= {high:g}, got {text!r}')
+    return value
+
+
+def _omega(text):
+    return _number(text, 'omega', 0.0, MAX_OMEGA, low_open=True)
+
+
+def _hip_amplitude(text):
+    return _number(text, 'hip amplitude [deg]', 0.0, MAX_HIP_AMPLITUDE_DEG, low_open=True)
+
+
+def parse_perturb(text, network):
+    """Parse ``T:J:DTHETA:DTHETADOT`` (s, paper joint index, rad, rad/s) into an event."""
+    parts = text.split(':')
+    if len(parts) != 4:
+        raise UsageError(f'--perturb {text!r}: expected T:J:DTHETA:DTHETADOT')
+    t = _number(parts[0], f'--perturb {text!r}: time', 0.0)
+    try:
+        joint = int(parts[1])
+        network.index(joint)
+    except (ValueError, KeyError):
+        raise UsageError(f'--perturb {text!r}: unknown joint {parts[1]!r} '
+                         f'(joints are {", ".join(map(str, network.joints))})') from None
+    dtheta = _number(parts[2], f'--perturb {text!r}: DTHETA')
+    ddtheta = _number(parts[3], f'--perturb {text!r}: DTHETADOT')
+    return t, perturbation(joint, dtheta, ddtheta, unit='rad')
+
+
+def parse_at(text):
+    """Parse ``T:omega=W`` or ``T:hip_amplitude_deg=A`` into an event."""
+    time_text, sep, assignment = text.partition(':')
+    key, eq, value = assignment.partition('=')
+    if not sep or not eq:
+        raise UsageError(f'--at {text!r}: expected T:omega=W or T:hip_amplitude_deg=A')
+    t = _number(time_text, f'--at {text!r}: time', 0.0)
+    if key == 'omega':
+        return t, retarget(omega=_omega(value))
+    if key == 'hip_amplitude_deg':
+        return t, retarget(hip_amplitude=_hip_amplitude(value), unit='deg')
+    raise UsageError(f'--at {text!r}: unknown setting {key!r} (omega or hip_amplitude_deg)')
+
+
+def _build_parser():
+    parser = _Parser(prog='cpg_sim', description=__doc__.strip().splitlines()[0])
+    sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    run = sub.add_parser('simulate', help='integrate the network and write a CSV')
+    run.add_argument('--omega', default=None, help='hip frequency [rad/s] (default: config)')
+    run.add_argument('--hip-amplitude-deg', default=None, help='A_h [deg] (default: config)')
+    run.add_argument('--duration', default='62.83', help='simulated time [s]')
+    run.add_argument('--dt', default='0.001', help='integration step [s]')
+    run.add_argument('--sample', default='0.01', help='CSV sampling interval [s], <= 0.01')
+    run.add_argument('--start', default='limit-cycle', help='|'.join(STARTS))
+    run.add_argument('--coupling-scale', default='1', help='factor on every coupling c')
+    run.add_argument('--perturb', action='append', default=[], metavar='T:J:DTHETA:DTHETADOT',
+                     help='add DTHETA [rad] and DTHETADOT [rad/s] to joint J (3, 9, 12) at T')
+    run.add_argument('--at', action='append', default=[], metavar='T:omega=W',
+                     help='change omega [rad/s] or hip_amplitude_deg at time T [s]')
+    run.add_argument('--config', default=None, help='network YAML (default: hip_knee.yaml)')
+    run.add_argument('--csv', required=True, help='output CSV (rad, rad/s)')
+    run.add_argument('--plot', default=None, help='also write a PNG plot of the angles')
+    steps = sub.add_parser('step-length', help='step length at double support (Table 3)')
+    steps.add_argument('--hip-amplitude-deg', nargs='+', required=True)
+    steps.add_argument('--json', action='store_true', help='print JSON instead of a table')
+    figs = sub.add_parser('figures', help="write PNGs of the paper's Figs 10-16")
+    figs.add_argument('outdir')
+    return parser
+
+
+def _simulate(args):
+    network = load_network(args.config)
+    if args.coupling_scale is not None:
+        network = network.with_coupling_scale(_number(args.coupling_scale, 'coupling scale', 0))
+    omega = _omega(args.omega) if args.omega is not None else network.omega
+    amplitude = None
+    if args.hip_amplitude_deg is not None:
+        amplitude = _hip_amplitude(args.hip_amplitude_deg)
+        amplitude *= 1.0 if network.unit == 'deg' else math.pi / 180.0
+    duration = _number(args.duration, 'duration [s]', 0.0, 1e6, low_open=True)
+    dt = _number(args.dt, 'dt [s]', 0.0, 0.01, low_open=True)
+    sample = _number(args.sample, 'sample [s]', 0.0, 0.01, low_open=True)
+    if args.start not in STARTS:
+        raise UsageError(f'--start must be one of {", ".join(STARTS)}, got {args.start!r}')
+    events = [parse_perturb(p, network) for p in args.perturb]
+    events += [parse_at(a) for a in args.at]
+    gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, dt=dt,
+                           start=args.start, max_substeps=10 ** 9)
+    for _, action in events:  # refuse an unreachable target before running, not midway
+        if hasattr(action, 'target'):
+            gen.check_target(*action.target)
+    traj = simulate(gen, duration, sample=sample, events=events).in_unit('rad')
+    header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
+    data = np.column_stack([traj.t, traj.theta, traj.dtheta])
+    try:
+        np.savetxt(args.csv, data, delimiter=',', header=header, comments='', fmt='%.9g')
+    except OSError as err:
+        raise UsageError(f'cannot write --csv {args.csv!r}: {err.strerror}') from None
+    if args.plot:
+        _plot(traj.in_unit('deg'), args.plot)
+    print(f'wrote {len(traj.t)} samples of {duration:g} s to {args.csv}')
+    return 0
+
+
+def _plot(traj, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=110)
+    for k, name in enumerate(traj.names):
+        ax.plot(traj.t, traj.theta[:, k], label=name)
+    ax.set(xlabel='time [s]', ylabel='angle [deg]', title='cpg_sim simulate')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='upper right')
+    fig.tight_layout()
+    try:
+        fig.savefig(path)
+    except OSError as err:
+        raise UsageError(f'cannot write --plot {path!r}: {err.strerror}') from None
+    finally:
+        plt.close(fig)
+
+
+def _step_length(args):
+    from .kinematics import step_length
+    rows = []
+    for text in args.hip_amplitude_deg:
+        amplitude = _hip_amplitude(text)
+        rows.append({'hip_amplitude_deg': amplitude,
+                     'step_length_m': float(step_length(math.radians(amplitude)))})
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print('hip_amplitude_deg  step_length_m')
+        for row in rows:
+            print(f'{row["hip_amplitude_deg"]:17g}  {row["step_length_m"]:13.3f}')
+    return 0
+
+
+def _figures(args):
+    from .figures import make_figures
+    outdir = Path(args.outdir)
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f'cannot create {args.outdir!r}: {err.strerror}') from None
+    for path in make_figures(outdir):
+        print(path)
+    return 0
+
+
+def main(argv=None):
+    """Run ``cpg_sim``; return the exit status (2 for wrong input)."""
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        from rclpy.utilities import remove_ros_args
+        argv = remove_ros_args(['cpg_sim'] + list(argv))[1:]
+    except ImportError:  # no ROS: nothing to strip
+        pass
+    try:
+        args = _build_parser().parse_args(argv)
+        command = {'simulate': _simulate, 'step-length': _step_length,
+                   'figures': _figures}[args.command]
+        return command(args)
+    except (UsageError, ConfigError) as err:
+        print(f'cpg_sim: error: {err}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
