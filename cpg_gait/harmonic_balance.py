@@ -58,18 +58,10 @@ def oscillator_parameters(network, omega, half=0, amplitude=None):
     """
     Return q_i and Ω_i (eqs 6-7, 12-13) for one half of the cycle of ``network``.
 
-    Parameters
-    ----------
-    network: the :class:`~cpg_gait.network.Network`.
-    omega: hip frequency ω [rad/s], > 0.
-    half: which row of the amplitude/offset table (0 or 1).
-    amplitude: wanted amplitudes A_i (in ``network.unit``) instead of the network's row.
-
-    Raises
-    ------
-    ConfigError: when no Rayleigh oscillator can have this motion (q ≤ 0 or Ω² ≤ 0),
-        naming the oscillator.
-
+    ``omega`` is the hip frequency ω [rad/s], ``half`` the row of the amplitude/offset
+    table (0 or 1), ``amplitude`` optional wanted amplitudes A_i (in ``network.unit``)
+    instead of the network's row. Raises ConfigError, naming the oscillator, when no
+    Rayleigh oscillator can have this motion (q ≤ 0 or Ω² ≤ 0).
     """
     if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
         raise ConfigError(f'omega must be a finite number > 0, got {omega!r}')
