@@ -100,3 +100,62 @@ def recovery_time(t, perturbed, reference, amplitude, t_kick, tolerance=0.05):
     if last == len(t) - 1:
         return float('inf')
     return float(t[last + 1] - t_kick)
+
+
+def _matching_cycles(table, reference):
+    """Return, for each cycle of ``table``, the index of ``reference``'s nearest-start cycle."""
+    starts = reference['start']
+    index = np.searchsorted(starts, table['start'])
+    index = np.clip(index, 1, starts.size - 1)
+    left = table['start'] - starts[index - 1] < starts[index] - table['start']
+    return np.where(left, index - 1, index)
+
+
+def amplitude_recovery(t, perturbed, reference, t_kick, tolerance=0.05, hip=1):
+    """
+    Return the recovery after a kick [s], judged cycle by cycle on the half-cycle amplitudes.
+
+    Both runs are measured with :func:`~cpg_gait.analysis.cycle_table`; each hip cycle of the
+    perturbed run that ends after ``t_kick`` is compared with the unperturbed cycle starting
+    nearest to it. A cycle is recovered when, for every joint and both halves, its amplitude
+    is within ``tolerance`` times the unperturbed one. The result is the time from the kick to
+    the end of the last cycle that is not recovered (0 if none; ``inf`` if the last measured
+    cycle is still not recovered).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s], shape ``(m,)``, shared by both runs.
+    perturbed : tuple of array_like
+        ``(theta, dtheta)`` of the kicked run, each of shape ``(m, n)``.
+    reference : tuple of array_like
+        ``(theta, dtheta)`` of the unperturbed run of the same network.
+    t_kick : float
+        Time of the kick [s].
+    tolerance : float
+        Relative tolerance on the amplitudes.
+    hip : int
+        Index of the hip oscillator (cycle boundaries).
+
+    Returns
+    -------
+    float
+        Recovery time [s].
+
+    """
+    kicked = cycle_table(t, *perturbed, hip=hip)
+    calm = cycle_table(t, *reference, hip=hip)
+    ends = kicked['start'] + kicked['period']
+    after = ends > t_kick
+    if not after.any():
+        return float('inf')
+    match = _matching_cycles(kicked, calm)
+    ref_amp = np.abs(calm['amplitude'][match])
+    bad = np.any(np.abs(kicked['amplitude'] - calm['amplitude'][match])
+                 > tolerance * ref_amp, axis=(1, 2)) & after
+    if not bad.any():
+        return 0.0
+    last = np.flatnonzero(bad)[-1]
+    if last == bad.size - 1:
+        return float('inf')
+    return float(ends[last] - t_kick)

@@ -3,7 +3,7 @@
 import functools
 import math
 
-from cpg_gait.analysis import cycle_table, hip_extrema, recovery_time
+from cpg_gait.analysis import amplitude_recovery, cycle_table, hip_extrema, recovery_time
 from cpg_gait.dynamics import Dynamics, UnitMismatch
 from cpg_gait.harmonic_balance import oscillator_parameters
 from cpg_gait.integrator import PatternGenerator, reference_trajectory
@@ -244,27 +244,23 @@ def test_an_invalid_target_is_refused_and_changes_nothing():
 
 
 @functools.lru_cache(maxsize=None)
-def unperturbed_amplitude(scale):
-    """Return the half-cycle amplitudes (2, 3) of the unkicked network."""
-    ref = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 4 * TWO_PI, sample=0.01)
-    return cycle_table(ref.t, ref.theta, ref.dtheta)['amplitude'][-1]
+def unperturbed_run(scale):
+    """Return (t, θ, θ̇) of the unkicked network, coupling scaled by ``scale``."""
+    ref = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 16 * TWO_PI, sample=0.01)
+    return ref.t, ref.theta, ref.dtheta
 
 
-def recovery_cycles(scale, joint, phase, tolerance=0.05):
+def recovery_cycles(scale, joint, phase):
     """Return hip cycles after the kick until every half-cycle amplitude is within 5 %."""
-    net = NET.with_coupling_scale(scale)
     t_kick = (3 + phase) * TWO_PI
-    kicked = simulate(PatternGenerator(net), 16 * TWO_PI, sample=0.01,
+    kicked = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 16 * TWO_PI,
+                      sample=0.01,
                       events=[(t_kick, perturbation(joint, 0.0, 0.35, unit='rad'))])
-    reference = unperturbed_amplitude(scale)
-    table = cycle_table(kicked.t, kicked.theta, kicked.dtheta)
-    error = np.abs(table['amplitude'] - reference).max(axis=1) / reference.max(axis=0)
-    ends = table['start'] + table['period']
-    bad = np.nonzero((error > tolerance).any(axis=1) & (ends > t_kick))[0]
-    assert bad.size, 'the kick must be visible'
-    if bad[-1] == len(ends) - 1:
-        return math.inf
-    return (ends[bad[-1]] - t_kick) / TWO_PI
+    t, theta, dtheta = unperturbed_run(scale)
+    np.testing.assert_array_equal(kicked.t, t)
+    seconds = amplitude_recovery(t, (kicked.theta, kicked.dtheta), (theta, dtheta), t_kick)
+    assert seconds > 0, 'the kick must be visible'
+    return seconds / TWO_PI
 
 
 KICKS = [(3, 0.3), (3, 0.65), (3, 0.9), (12, 0.05), (12, 0.45), (12, 0.8)]

@@ -1,0 +1,361 @@
+"""
+Figures of the paper's results (Figs 10-16) and of a perturbation, drawn from the core.
+
+:func:`make_figures` runs :class:`~cpg_gait.integrator.PatternGenerator` on the paper's preset
+(``config/hip_knee.yaml``, degrees) and writes PNG files:
+
+* ``fig10_angles.png``: θ3, θ9, θ12 against time from rest, the growth to the limit cycle;
+* ``fig11_phase.png``: the limit cycles in the phase plane (θ, θ̇), one panel per joint;
+* ``fig12_gait_50.png``, ``fig13_gait_40.png``, ``fig14_gait_30.png``: stick-figure gaits
+  over one hip cycle for A_h = 50, 40 and 30 degrees;
+* ``fig15_hip_frequency.png``, ``fig16_knee_frequency.png``: the hip and the knees while ω
+  changes from 1 to 2 rad/s;
+* ``perturbation_recovery.png``: a kick on knee θ3 with the coupling of Table 1 and with every
+  coupling set to 0.
+
+Matplotlib is imported with the Agg backend inside :func:`make_figures`, so importing this
+module costs nothing and needs no display.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import amplitude_recovery
+from .analysis import cycle_table
+from .analysis import recovery_time
+from .integrator import PatternGenerator
+from .kinematics import DEFAULT_MODEL
+from .kinematics import measured_step_lengths
+from .kinematics import step_length
+from .kinematics import walk
+from .network import load_network
+from .simulation import simulate
+
+#: Resolution of every figure [dots per inch].
+DPI = 110
+#: Sampling interval of the figures' trajectories [s].
+SAMPLE_DT = 0.01
+#: One colour per joint, in the network's order (θ3, θ9, θ12).
+COLORS = ('tab:blue', 'tab:green', 'tab:red')
+#: Axis labels of the joints, in the network's order.
+LABELS = (r'knee $\theta_3$', r'hip $\theta_9$', r'knee $\theta_{12}$')
+#: Paper step lengths of Figs 12-14 [m] by hip amplitude [deg].
+PAPER_STEP = {50: 0.63, 40: 0.50, 30: 0.38}
+#: File names written by :func:`make_figures`, in order.
+FIGURE_NAMES = (
+    'fig10_angles.png', 'fig11_phase.png', 'fig12_gait_50.png', 'fig13_gait_40.png',
+    'fig14_gait_30.png', 'fig15_hip_frequency.png', 'fig16_knee_frequency.png',
+    'perturbation_recovery.png')
+KICK_CYCLES = 10.3  # the perturbation's time in hip periods 2π/ω
+KICK_SIZE = 0.35  # rad/s added to θ̇3
+TOLERANCE = 0.05  # recovery: half-cycle amplitudes within 5 % of the unperturbed run's
+
+
+def _sample(gen, duration, dt=SAMPLE_DT, events=()):
+    """Run ``gen`` from t = 0 and return (t, theta, dtheta) sampled every ``dt`` seconds."""
+    traj = simulate(gen, duration, sample=dt, events=events)
+    return traj.t, traj.theta, traj.dtheta
+
+
+def _rest_run(net, duration=150.0):
+    """Return (t, θ, θ̇) of the network started at rest, ω = 1 rad/s."""
+    return _sample(PatternGenerator(net, omega=1.0, start='rest'), duration)
+
+
+def _angles_figure(plt, t, theta, path):
+    """Fig 10: the angles against time from rest, and the last two cycles."""
+    size = theta.shape[1]
+    fig, (ax_all, ax_end) = plt.subplots(
+        1, 2, figsize=(13, 5), gridspec_kw={'width_ratios': (2.2, 1)})
+    for j in range(size):
+        ax_all.plot(t, theta[:, j], color=COLORS[j], lw=1.0, label=LABELS[j])
+    ax_all.set_title('Transient from rest (all angles and velocities 0) to the limit cycle')
+    ax_all.set_xlim(t[0], t[-1])
+    last = t >= t[-1] - 2 * 2 * math.pi
+    for j in range(size):
+        ax_end.plot(t[last], theta[last, j], color=COLORS[j], lw=1.6, label=LABELS[j])
+    ax_end.set_title('Last 2 hip cycles (period 2π/ω ≈ 6.28 s)')
+    ax_end.set_xlim(t[last][0], t[-1])
+    for ax in (ax_all, ax_end):
+        ax.set_xlabel('time t [s]')
+        ax.set_ylabel('angle [deg]')
+        ax.grid(True, alpha=0.4)
+        ax.axhline(0.0, color='k', lw=0.6)
+        ax.set_ylim(-70, 85)
+    ax_all.legend(loc='upper center', ncol=3, framealpha=0.9)
+    fig.suptitle(r'Fig. 10: $\theta_3$, $\theta_9$, $\theta_{12}$ against time '
+                 r'($\omega$ = 1 rad/s, $A_h$ = 50°, Tables 1 and 2)', fontsize=13)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def _phase_figure(plt, t, theta, dtheta, path):
+    """Fig 11: the limit cycles in the phase plane, the transient from rest in grey."""
+    period = 2 * math.pi
+    settled = t >= t[-1] - 2 * period
+    fig, axes = plt.subplots(1, theta.shape[1], figsize=(14, 4.8))
+    for j, ax in enumerate(axes):
+        ax.plot(theta[:, j], dtheta[:, j], color='0.75', lw=0.5)
+        ax.plot(theta[settled, j], dtheta[settled, j], color=COLORS[j], lw=2.0)
+        ax.plot(theta[0, j], dtheta[0, j], 'ko', ms=5)
+        ax.set_title(LABELS[j])
+        ax.set_xlabel(r'$\theta$ [deg]')
+        ax.set_ylabel(r'$\dot\theta$ [deg/s]')
+        ax.grid(True, alpha=0.4)
+    handles = [plt.Line2D([], [], color='0.75', lw=1.0),
+               plt.Line2D([], [], color='k', lw=2.0),
+               plt.Line2D([], [], color='k', ls='none', marker='o', ms=5)]
+    fig.legend(handles, [f'transient from rest, 0 ≤ t ≤ {t[-1]:.0f} s',
+                         f'limit cycle (last 2 hip cycles, t ≥ {t[settled][0]:.0f} s)',
+                         'start (θ = 0, θ̇ = 0)'],
+               loc='lower center', ncol=3, framealpha=0.9)
+    fig.suptitle(r'Fig. 11: trajectories in the phase space, stable limit cycles '
+                 r'($\omega$ = 1 rad/s, $A_h$ = 50°)', fontsize=13)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def _one_hip_cycle(net, hip_amplitude, omega=1.0):
+    """Return (t, θ, θ̇) [s, deg, deg/s] of one hip cycle, hip maximum to hip maximum."""
+    gen = PatternGenerator(net, omega=omega, hip_amplitude=hip_amplitude, start='limit-cycle')
+    period = 2 * math.pi / omega
+    t, theta, dtheta = _sample(gen, 6 * period, dt=SAMPLE_DT / 4)
+    table = cycle_table(t, theta, dtheta, hip=net.hip)
+    start, length = table['start'][-2], table['period'][-2]
+    keep = (t >= start) & (t <= start + length)
+    return t[keep], theta[keep], dtheta[keep]
+
+
+def _gait_figure(plt, net, hip_amplitude, path, figures=13):
+    """Figs 12-14: stick figures of one hip cycle (two steps) at the hip amplitude A_h."""
+    t, theta, _ = _one_hip_cycle(net, hip_amplitude)
+    rad = np.radians(theta)
+    points = walk(t, rad[:, 0], rad[:, 1], rad[:, 2], stance='hip')
+    expected = step_length(math.radians(hip_amplitude))
+    simulated = measured_step_lengths(rad[:, 0], rad[:, 1], rad[:, 2])
+    left = min(points.toe_a[:, 0].min(), points.ankle_a[:, 0].min(),
+               points.ankle_b[:, 0].min()) - 0.1
+    right = max(points.toe_a[:, 0].max(), points.toe_b[:, 0].max()) + 0.1
+    bottom, top = -0.17, DEFAULT_MODEL.femur + DEFAULT_MODEL.tibia + 0.12
+    scale = 5.0  # inches per metre, the same in Figs 12-14
+    fig, ax = plt.subplots(figsize=(scale * (right - left) + 1.3, scale * (top - bottom) + 1.5))
+    ax.axhline(0.0, color='saddlebrown', lw=2.0, zorder=1)
+    ax.fill_between([-1.0, 3.0], -0.2, 0.0, color='tan', alpha=0.35, zorder=0)
+    ax.plot(points.hip[:, 0], points.hip[:, 1], color='0.5', lw=0.8, ls=':',
+            label='hip path')
+    ax.plot(points.ankle_a[:, 0], points.ankle_a[:, 1], color=COLORS[0], lw=0.7, alpha=0.6,
+            ls='--', label=r'ankle paths')
+    ax.plot(points.ankle_b[:, 0], points.ankle_b[:, 1], color=COLORS[2], lw=0.7, alpha=0.6,
+            ls='--')
+    index = np.linspace(0, t.size - 1, figures).round().astype(int)
+    for count, k in enumerate(index):
+        double = count in (0, (figures - 1) // 2, figures - 1)
+        width = 2.4 if double else 1.4
+        for leg, color, name in (('a', COLORS[0], r'leg A (knee $\theta_3$)'),
+                                 ('b', COLORS[2], r'leg B (knee $\theta_{12}$)')):
+            chain = [points.hip[k], getattr(points, 'knee_' + leg)[k],
+                     getattr(points, 'ankle_' + leg)[k], getattr(points, 'toe_' + leg)[k]]
+            xy = np.array(chain)
+            ax.plot(xy[:, 0], xy[:, 1], color=color, lw=width, alpha=1.0 if double else 0.6,
+                    solid_capstyle='round', label=name if count == 0 else None)
+        ax.plot(*points.hip[k], 'o', color='k', ms=4 if not double else 6, zorder=5)
+    x_a, x_b = points.ankle_a[0, 0], points.ankle_b[0, 0]
+    y_mark = -0.08
+    ax.annotate('', xy=(x_b, y_mark), xytext=(x_a, y_mark),
+                arrowprops={'arrowstyle': '<->', 'color': 'k', 'lw': 1.2})
+    ax.text(0.5 * (x_a + x_b), y_mark - 0.015, f'step {abs(x_b - x_a):.2f} m',
+            ha='center', va='top', fontsize=9)
+    ax.set_xlim(left, right)
+    ax.set_ylim(bottom, top)
+    ax.set_aspect('equal')
+    ax.set_xlabel('x (forward) [m]')
+    ax.set_ylabel('y (up) [m]')
+    ax.grid(True, alpha=0.35)
+    ax.legend(loc='upper center', fontsize=8, ncol=4, framealpha=0.9)
+    paper = PAPER_STEP.get(int(round(hip_amplitude)))
+    paper_text = f', paper {paper:.2f} m' if paper is not None else ''
+    number = {50: 12, 40: 13, 30: 14}.get(int(round(hip_amplitude)))
+    prefix = f'Fig. {number}: g' if number is not None else 'G'
+    ax.set_title(
+        f'{prefix}ait for $A_h$ = {hip_amplitude:.0f}°: step length {expected:.2f} m'
+        f'{paper_text}\n(simulated double supports: {np.mean(simulated):.2f} m); '
+        f'one hip cycle of {t[-1] - t[0]:.2f} s = two steps,\n{figures} instants, '
+        f'bold at double support; ground at the stance ankle')
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return expected, simulated
+
+
+def _frequency_run(net, t_change=30.0, duration=60.0):
+    gen = PatternGenerator(net, omega=1.0, start='limit-cycle')
+    events = [(t_change, lambda g: g.set_target(omega=2.0))]
+    t, theta, dtheta = _sample(gen, duration, events=events)
+    return t, theta, dtheta, gen.transition_time
+
+
+def _mark_change(ax, t_change, ramp):
+    ax.axvline(t_change, color='k', ls='--', lw=1.2, label=r'$\omega$: 1 → 2 rad/s')
+    ax.axvspan(t_change, t_change + ramp, color='0.6', alpha=0.3,
+               label=f'ramp ({ramp:.0f} s)')
+
+
+def _frequency_figures(plt, net, hip_path, knee_path, t_change=30.0):
+    """Figs 15 and 16: the hip and the knees while ω changes from 1 to 2 rad/s."""
+    t, theta, dtheta, ramp = _frequency_run(net, t_change)
+    table = cycle_table(t, theta, dtheta, hip=net.hip)
+    before = table['period'][table['start'] + table['period'] < t_change]
+    after = table['period'][table['start'] > t_change + ramp]
+    periods = (f'measured hip period {before.mean():.3f} s before, '
+               f'{after.mean():.3f} s after')
+    fig, ax = plt.subplots(figsize=(12, 4.6))
+    ax.plot(t, theta[:, net.hip], color=COLORS[1], lw=1.4, label=LABELS[1])
+    _mark_change(ax, t_change, ramp)
+    ax.set_xlabel('time t [s]')
+    ax.set_ylabel('angle [deg]')
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(-65, 75)
+    ax.grid(True, alpha=0.4)
+    ax.legend(loc='upper left', ncol=3, framealpha=0.9)
+    ax.set_title(f'Fig. 15: hip behaviour with a change of the gait frequency at '
+                 f't = {t_change:.0f} s\n({periods})')
+    fig.tight_layout()
+    fig.savefig(hip_path, dpi=DPI)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(12, 4.6))
+    for j in range(net.size):
+        if j != net.hip:
+            ax.plot(t, theta[:, j], color=COLORS[j], lw=1.2, label=LABELS[j])
+    _mark_change(ax, t_change, ramp)
+    ax.set_xlabel('time t [s]')
+    ax.set_ylabel('angle [deg]')
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(-75, 90)
+    ax.grid(True, alpha=0.4)
+    ax.legend(loc='upper left', ncol=4, framealpha=0.9)
+    ax.set_title(f'Fig. 16: knee behaviour with a change of the gait frequency at '
+                 f't = {t_change:.0f} s\n(knees at 2ω: {periods})')
+    fig.tight_layout()
+    fig.savefig(knee_path, dpi=DPI)
+    plt.close(fig)
+    return before.mean(), after.mean()
+
+
+def _kick_runs(net, cycles=40.0, omega=1.0):
+    """Return t, the unperturbed and the kicked (θ, θ̇) of ``net`` and the kick time."""
+    period = 2 * math.pi / omega
+    t_kick = KICK_CYCLES * period
+    runs = []
+    for events in ((), [(t_kick, lambda g: g.perturb(3, 0.0, KICK_SIZE, unit='rad'))]):
+        gen = PatternGenerator(net, omega=omega, start='limit-cycle')
+        t, theta, dtheta = _sample(gen, cycles * period, events=events)
+        runs.append((theta, dtheta))
+    return t, runs[0], runs[1], t_kick
+
+
+def _recovery_text(seconds, period, span):
+    """Return 'after 1.7 cycles' or 'not within 29.7 cycles' for a recovery time [s]."""
+    if math.isinf(seconds):
+        return f'not within the {span / period:.1f} cycles shown'
+    return f'after {seconds / period:.1f} cycles'
+
+
+def _perturbation_figure(plt, net, path, cycles=40.0):
+    """Kick θ̇3 by 0.35 rad/s with Table 1's coupling and without coupling."""
+    period = 2 * math.pi
+    fig, axes = plt.subplots(2, 1, figsize=(12, 8.5), sharex=True)
+    results = {}
+    for ax, scale, name in ((axes[0], 1.0, 'Table 1 coupling'),
+                            (axes[1], 0.0, 'every coupling × 0 (uncoupled)')):
+        network = net.with_coupling_scale(scale)
+        t, calm, kicked, t_kick = _kick_runs(network, cycles)
+        rec = amplitude_recovery(t, kicked, calm, t_kick, hip=net.hip)
+        amp = (calm[0].max(axis=0) - calm[0].min(axis=0)) / 2.0
+        pointwise = recovery_time(t, kicked[0], calm[0], amp, t_kick, TOLERANCE)
+        results[scale] = (rec / period, pointwise / period)
+        deviation = kicked[0] - calm[0]
+        for j in range(net.size):
+            ax.plot(t / period, deviation[:, j], color=COLORS[j], lw=1.0, label=LABELS[j])
+        ax.axvline(t_kick / period, color='k', ls='--', lw=1.2,
+                   label=r'kick: $\dot\theta_3$ += 0.35 rad/s')
+        ax.axvspan(t_kick / period, (t_kick + min(rec, t[-1] - t_kick)) / period,
+                   color='orange', alpha=0.25,
+                   label=f'half-cycle amplitudes off by > {TOLERANCE:.0%}')
+        span = t[-1] - t_kick
+        ax.set_title(f'{name}: amplitudes recovered {_recovery_text(rec, period, span)}\n'
+                     f'(trajectory back within {TOLERANCE:.0%} of the amplitude '
+                     f'{_recovery_text(pointwise, period, span)})', fontsize=11)
+        ax.set_ylabel('perturbed − unperturbed [deg]')
+        ax.set_ylim(-12.5, 12.5)
+        ax.grid(True, alpha=0.4)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc='lower center', ncol=5, framealpha=0.9)
+    axes[1].set_xlabel(r'time [hip cycles $2\pi/\omega$], $\omega$ = 1 rad/s')
+    axes[1].set_xlim(KICK_CYCLES - 2.3, cycles)
+    fig.suptitle(f'Knee kick at t = {KICK_CYCLES} · 2π s: deviation from the unperturbed run '
+                 f'of the same network\n(amplitudes recovered: every half-cycle amplitude of '
+                 f'every joint within {TOLERANCE:.0%} of the unperturbed run, cycle by cycle)',
+                 fontsize=12)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return results
+
+
+def make_figures(outdir, network=None):
+    """
+    Write the figures of the paper's results into ``outdir`` and return their paths.
+
+    The files are listed in :data:`FIGURE_NAMES`; ``outdir`` is created if needed. The run
+    takes about 10-20 s.
+
+    Parameters
+    ----------
+    outdir : str or os.PathLike
+        Directory for the PNG files.
+    network : Network, optional
+        The network to draw; the paper's preset (:func:`~cpg_gait.network.load_network`) when
+        None. It must be in degrees, with the hip as ``network.hip`` and the knees θ3, θ12.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The written files, in the order of :data:`FIGURE_NAMES`.
+
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    net = load_network() if network is None else network
+    if net.unit != 'deg':
+        raise ValueError(f'make_figures draws a network in degrees, got {net.unit!r}')
+    paths = [outdir / name for name in FIGURE_NAMES]
+    with plt.rc_context({'font.size': 10, 'axes.titlesize': 11}):
+        t, theta, dtheta = _rest_run(net)
+        _angles_figure(plt, t, theta, paths[0])
+        _phase_figure(plt, t, theta, dtheta, paths[1])
+        for amplitude, path in zip((50.0, 40.0, 30.0), paths[2:5]):
+            _gait_figure(plt, net, amplitude, path)
+        _frequency_figures(plt, net, paths[5], paths[6])
+        _perturbation_figure(plt, net, paths[7])
+    return paths
+
+
+def main(argv=None):
+    """Write the figures into the directory given as the only argument (default ``.``)."""
+    import sys
+    args = sys.argv[1:] if argv is None else argv
+    for path in make_figures(args[0] if args else '.'):
+        print(path)
+
+
+if __name__ == '__main__':
+    main()
