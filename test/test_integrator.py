@@ -308,3 +308,18 @@ def test_guard_replaces_a_non_finite_state_by_the_limit_cycle():
     center, angle_limit, velocity_limit = gen.bounds()
     assert np.all(np.abs(gen.positions - center) <= angle_limit)
     assert np.all(np.abs(gen.velocities) <= velocity_limit)
+
+
+def test_soak_a_million_steps_keeps_the_limit_cycle():
+    """After settling, 10⁶ steps at 1 ms (1000 s, 159 cycles) move the amplitudes < 0.1 %."""
+    gen = PatternGenerator(NET, dt=1e-3, max_substeps=10 ** 7)
+    gen.advance_to(30 * TWO_PI)      # from the harmonic-balance target onto the true cycle
+    first = simulate(gen, 2.2 * TWO_PI, sample=0.005)
+    gen.advance_to(gen.t + 1000.0)   # 10⁶ steps in one call
+    assert gen.skipped_time == 0 and gen.recoveries == 0
+    last = simulate(gen, 2.2 * TWO_PI, sample=0.005)
+    a = cycle_table(first.t, first.theta, first.dtheta)
+    b = cycle_table(last.t, last.theta, last.dtheta)
+    drift = np.abs(b['amplitude'][-1] / a['amplitude'][-1] - 1)
+    assert drift.max() < 1e-3, drift
+    assert abs(b['hip_amplitude'][-1] / a['hip_amplitude'][-1] - 1) < 1e-3
