@@ -134,7 +134,8 @@ class PatternGenerator:
         ``hip_amplitude`` is in ``unit`` (default the network's); None keeps the target.
         """
         omega = self.target[0] if omega is None else omega
-        if hip_amplitude is not None and unit is not None and isinstance(hip_amplitude, float):
+        if unit is not None and isinstance(hip_amplitude, (int, float)) \
+                and not isinstance(hip_amplitude, bool):
             hip_amplitude = hip_amplitude * unit_factor(unit, self.unit)
         hip_amplitude = self.target[1] if hip_amplitude is None else hip_amplitude
         for name, value in (('omega', omega), ('hip_amplitude', hip_amplitude)):

@@ -1,0 +1,35 @@
+# Parameters of cpg_node, every one at its default.
+#
+#   ros2 run cpg_gait cpg_node --ros-args --params-file config/cpg_node.yaml
+#   (-p name:=value after the file wins over it)
+#
+# Units are those of REP 103: angles in rad, angular velocities and frequencies in rad/s,
+# rates in Hz, times in s. The oscillator network of network_file is written and integrated
+# in its own unit (degrees for the paper's preset config/hip_knee.yaml: its q depends on
+# it); the node converts to rad only at the ROS boundary (these parameters, the
+# joint_references and perturbation messages).
+/**:
+  ros__parameters:
+    # Hip angular frequency omega [rad/s], 0.1 ... 20. The hip period is about 2 pi / omega
+    # (6.28 s at 1.0); the knees run at 2 omega. A change ramps over transition_time.
+    omega: 1.0
+    # Hip amplitude A_h [rad], 0.0175 ... 1.396 (1 ... 80 deg): the peak of theta9, the
+    # angle between the thighs. 0.8727 rad = 50 deg, a step length of 0.625 m.
+    hip_amplitude: 0.8727
+    # Rate of the joint_references messages [Hz], 1 ... 2000; a change takes effect at once.
+    publish_rate: 100.0
+    # JointState names in the order theta3 (knee of leg A), theta9 (angle between the
+    # thighs), theta12 (knee of leg B): exactly 3 unique non-empty names.
+    joint_names: [knee_a, hip, knee_b]
+    # Network YAML file; '' = the package's config/hip_knee.yaml. Read-only (start-up only).
+    network_file: ''
+    # Largest integration step [s], 1e-4 ... 1e-2. Read-only (start-up only).
+    integration_step: 0.001
+    # Duration [s] of the smooth ramp of a change of omega or hip_amplitude, 0 ... 10.
+    transition_time: 1.0
+    # Apply the messages of the perturbation topic (false: refuse them).
+    perturbation_enabled: true
+    # Largest |position| [rad] (0 ... 1) and |velocity| [rad/s] (0 ... 10) of a
+    # perturbation message; a message beyond either is refused whole, not clamped.
+    max_perturbation_position: 0.35
+    max_perturbation_velocity: 2.0

@@ -1,0 +1,295 @@
+"""
+Validation of what reaches the node from outside: parameters and perturbation messages.
+
+Pure functions without any ROS import, so they can be unit tested and fuzzed. The node
+(:mod:`cpg_gait.node`) builds its parameter descriptors from :data:`PARAMETERS` and calls
+:func:`check_parameter` and :func:`parse_perturbation`; each raises :class:`InputError`
+whose message is the reason in words, ready for a ``SetParametersResult`` or a log line.
+
+Units at this boundary are those of REP 103: angles in rad, angular velocities in rad/s,
+frequencies in rad/s, rates in Hz, times in s. The network itself is integrated in its own
+unit (degrees for the paper's preset); converting is the node's job, not this module's.
+"""
+
+from dataclasses import dataclass
+import math
+import numbers
+
+#: Number of oscillators (and joint names) of the hip-knee network: θ3, θ9, θ12.
+JOINT_COUNT = 3
+
+
+class InputError(ValueError):
+    """A parameter value or a message that is refused, with the reason in words."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """
+    What one node parameter is: type, default, unit, allowed range and description.
+
+    Attributes
+    ----------
+    name : str
+        Parameter name.
+    kind : str
+        ``'double'``, ``'bool'``, ``'string'`` or ``'string_array'``.
+    default : object
+        Default value (a float for ``'double'``, a list for ``'string_array'``).
+    unit : str
+        Unit of the value ('' when it has none).
+    description : str
+        One sentence for the ``ParameterDescriptor``.
+    low, high : float or None
+        Inclusive bounds of a ``'double'``.
+    positive : bool
+        The value must be > 0 (reported as 'zero' or 'negative' before the range).
+    read_only : bool
+        Can only be given at start-up (``-p`` or ``--params-file``).
+
+    """
+
+    name: str
+    kind: str
+    default: object
+    unit: str
+    description: str
+    low: float = None
+    high: float = None
+    positive: bool = False
+    read_only: bool = False
+
+
+#: Every parameter of ``cpg_node``, in declaration order.
+PARAMETERS = (
+    ParameterSpec(
+        'omega', 'double', 1.0, 'rad/s',
+        'Hip angular frequency omega [rad/s]; the knees run at 2 omega. The hip period is '
+        'about 2 pi / omega s. A change ramps over transition_time.',
+        low=0.1, high=20.0, positive=True),
+    ParameterSpec(
+        'hip_amplitude', 'double', 0.8727, 'rad',
+        'Hip amplitude A_h [rad]: the peak of theta9, the angle between the thighs '
+        '(0.8727 rad = 50 deg). A change ramps over transition_time.',
+        low=0.0175, high=1.396, positive=True),
+    ParameterSpec(
+        'publish_rate', 'double', 100.0, 'Hz',
+        'Rate [Hz] of joint_references messages; a change takes effect at once.',
+        low=1.0, high=2000.0, positive=True),
+    ParameterSpec(
+        'joint_names', 'string_array', ['knee_a', 'hip', 'knee_b'], '',
+        'JointState names, exactly 3 unique non-empty strings, in the order theta3 (knee of '
+        'leg A), theta9 (angle between the thighs), theta12 (knee of leg B).'),
+    ParameterSpec(
+        'network_file', 'string', '', '',
+        "Oscillator network YAML file; '' = the package's config/hip_knee.yaml. Its numbers "
+        'are integrated in their own unit (degrees), converted to rad at the ROS boundary.',
+        read_only=True),
+    ParameterSpec(
+        'integration_step', 'double', 1e-3, 's',
+        'Largest fixed integration step [s] of the pattern generator.',
+        low=1e-4, high=1e-2, positive=True, read_only=True),
+    ParameterSpec(
+        'transition_time', 'double', 1.0, 's',
+        'Duration [s] of the smooth ramp of a change of omega or hip_amplitude (0 = at once).',
+        low=0.0, high=10.0),
+    ParameterSpec(
+        'perturbation_enabled', 'bool', True, '',
+        'Apply messages received on the perturbation topic (false: refuse them).'),
+    ParameterSpec(
+        'max_perturbation_position', 'double', 0.35, 'rad',
+        'Largest |position| [rad] of a perturbation message; a message with a larger value '
+        'is refused whole, not clamped.',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'max_perturbation_velocity', 'double', 2.0, 'rad/s',
+        'Largest |velocity| [rad/s] of a perturbation message; a message with a larger value '
+        'is refused whole, not clamped.',
+        low=0.0, high=10.0),
+)
+
+#: The specs by name.
+SPECS = {spec.name: spec for spec in PARAMETERS}
+
+_KIND_WORDS = {
+    'double': 'a floating-point number',
+    'bool': 'a boolean',
+    'string': 'a string',
+    'string_array': 'an array of strings',
+}
+
+
+def _type_name(value):
+    return 'bool' if isinstance(value, bool) else type(value).__name__
+
+
+def _is_real(value):
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _describe_non_finite(value):
+    if math.isnan(value):
+        return 'NaN'
+    return '+inf' if value > 0 else '-inf'
+
+
+def check_double(name, value, low, high, positive=False, unit=''):
+    """
+    Raise InputError unless ``value`` is a finite float in ``[low, high]``.
+
+    An int is refused (as ROS does for a double parameter: write ``2.0``, not ``2``).
+    ``positive`` reports zero and negative values as such before the range.
+    """
+    suffix = f' {unit}' if unit else ''
+    if not isinstance(value, float):
+        if _is_real(value):
+            raise InputError(f'{name} must be a floating-point number (write {value}.0), '
+                             f'got the {_type_name(value)} {value!r}')
+        raise InputError(f'{name} must be a floating-point number, got the '
+                         f'{_type_name(value)} {value!r}')
+    if not math.isfinite(value):
+        raise InputError(f'{name} must be a finite number, got {_describe_non_finite(value)}')
+    if positive and value == 0.0:
+        raise InputError(f'{name} must be > 0{suffix}, got zero')
+    if positive and value < 0.0:
+        raise InputError(f'{name} must be > 0{suffix}, got the negative value {value!r}')
+    if not low <= value <= high:
+        raise InputError(f'{name} = {value!r}{suffix} is out of range '
+                         f'[{low!r}, {high!r}]{suffix}')
+
+
+def check_joint_names(value, name='joint_names'):
+    """Raise InputError unless ``value`` is exactly 3 unique, non-empty strings."""
+    if value is None:
+        raise InputError(f'{name} must be an array of {JOINT_COUNT} strings, got no value '
+                         '(an empty array has no type in ROS)')
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+        raise InputError(f'{name} must be an array of {JOINT_COUNT} strings, got the '
+                         f'{_type_name(value)} {value!r}')
+    if len(value) != JOINT_COUNT:
+        raise InputError(f'{name} must hold exactly {JOINT_COUNT} names (theta3, theta9, '
+                         f'theta12), got {len(value)}: {list(value)!r}')
+    for item in value:
+        if not isinstance(item, str):
+            raise InputError(f'{name} must hold strings, got the {_type_name(item)} {item!r}')
+        if not item.strip():
+            raise InputError(f'{name} must not hold an empty name, got {list(value)!r}')
+    if len(set(value)) != len(value):
+        raise InputError(f'{name} must be unique, got the duplicates {list(value)!r}')
+
+
+def check_parameter(name, value):
+    """
+    Raise InputError (with the reason) unless ``value`` is acceptable for parameter ``name``.
+
+    These are the checks that are not the core's: type, NaN and infinities, zero, sign,
+    range and the shape of ``joint_names``. Whether a (omega, hip_amplitude) target gives a
+    limit cycle is the core's question (``PatternGenerator.check_target``).
+    """
+    spec = SPECS.get(name)
+    if spec is None:
+        raise InputError(f'unknown parameter {name!r}')
+    if spec.kind == 'double':
+        check_double(name, value, spec.low, spec.high, spec.positive, spec.unit)
+    elif spec.kind == 'string_array':
+        check_joint_names(value, name)
+    elif spec.kind == 'bool':
+        if not isinstance(value, bool):
+            raise InputError(f'{name} must be a boolean, got the {_type_name(value)} '
+                             f'{value!r}')
+    elif spec.kind == 'string':
+        if not isinstance(value, str):
+            raise InputError(f'{name} must be a string, got the {_type_name(value)} '
+                             f'{value!r}')
+    else:  # pragma: no cover - a spec table error
+        raise InputError(f'{name}: unknown kind {spec.kind!r}')
+
+
+def _values(label, values, count):
+    """Return ``values`` as a list of floats, ``count`` zeros when empty."""
+    try:
+        values = list(values)
+    except TypeError:
+        raise InputError(f'{label} must be an array of numbers, got {values!r}') from None
+    if not values:
+        return [0.0] * count
+    if len(values) != count:
+        raise InputError(f'{label} has {len(values)} values for {count} names '
+                         '(give one per name, or none)')
+    floats = []
+    for value in values:
+        if not _is_real(value):
+            raise InputError(f'{label} must hold numbers, got the {_type_name(value)} '
+                             f'{value!r}')
+        try:
+            floats.append(float(value))
+        except OverflowError:
+            raise InputError(f'{label} holds a number too large for a float') from None
+    return floats
+
+
+def parse_perturbation(names, positions, velocities, joint_names, max_position,
+                       max_velocity):
+    """
+    Turn the fields of a perturbation ``JointState`` into kicks, or refuse the message whole.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The message's ``name``: joints to kick, each at most once, each in ``joint_names``.
+    positions : sequence of float
+        The message's ``position`` [rad]: one per name, or empty for zeros.
+    velocities : sequence of float
+        The message's ``velocity`` [rad/s]: one per name, or empty for zeros.
+    joint_names : sequence of str
+        The node's joint names in network order (θ3, θ9, θ12).
+    max_position : float
+        Largest accepted |position| [rad].
+    max_velocity : float
+        Largest accepted |velocity| [rad/s].
+
+    Returns
+    -------
+    list of (int, float, float)
+        ``(index, dtheta, ddtheta)`` per name, ``index`` into ``joint_names`` (the network
+        order), ``dtheta`` in rad and ``ddtheta`` in rad/s, all finite and within the limits.
+        Empty for a message without names.
+
+    Raises
+    ------
+    InputError
+        For a non-finite number, a length that does not match ``name``, a duplicate or unknown
+        joint name, more than 3 names, or a value beyond the limits; nothing is clamped.
+
+    """
+    try:
+        names = list(names)
+    except TypeError:
+        raise InputError(f'name must be an array of strings, got {names!r}') from None
+    joint_names = list(joint_names)
+    if len(names) > len(joint_names):
+        raise InputError(f'{len(names)} names for {len(joint_names)} joints '
+                         f'{joint_names!r}')
+    for name in names:
+        if not isinstance(name, str):
+            raise InputError(f'name must hold strings, got the {_type_name(name)} {name!r}')
+    seen = set()
+    for name in names:
+        if name in seen:
+            raise InputError(f'joint {name!r} is named twice')
+        seen.add(name)
+        if name not in joint_names:
+            raise InputError(f'unknown joint {name!r} (joints are {joint_names!r})')
+    positions = _values('position', positions, len(names))
+    velocities = _values('velocity', velocities, len(names))
+    kicks = []
+    for name, dtheta, ddtheta in zip(names, positions, velocities):
+        for label, value, limit, unit in (('position', dtheta, max_position, 'rad'),
+                                          ('velocity', ddtheta, max_velocity, 'rad/s')):
+            if not math.isfinite(value):
+                raise InputError(f'{label} of {name!r} is {_describe_non_finite(value)}')
+            if not abs(value) <= limit:
+                raise InputError(f'{label} of {name!r} is {value!r} {unit}, beyond the limit '
+                                 f'of {limit!r} {unit} (refused, not clamped)')
+        kicks.append((joint_names.index(name), dtheta, ddtheta))
+    return kicks

@@ -1,0 +1,343 @@
+"""
+Shared set-up of the tests: an isolated DDS domain, a probe node, node processes.
+
+At import (before any rclpy context exists) the session gets
+
+* its own ``ROS_DOMAIN_ID`` in 1 … 200, derived from the process id, so that concurrent
+  test runs on this machine do not see each other's topics;
+* ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (traffic stays on loopback);
+* ``FASTRTPS_DEFAULT_PROFILES_FILE`` = ``test/fastdds_profile.xml`` (fast initial
+  participant announcements) unless already set;
+* ``ROS_LOG_DIR`` = a temporary directory unless already set.
+
+Fixtures: ``ros`` (session) is a :class:`RosHarness`: an rclpy context with a probe node
+spinning in a background thread, with helpers to record topics, wait for events and call
+parameter services. ``launch_node`` / ``launch_node_class`` start the ``cpg_node`` console
+script as real processes and stop them with SIGINT at teardown, asserting a clean exit.
+"""
+
+import atexit
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import pytest
+
+TEST_DIR = Path(__file__).resolve().parent
+PACKAGE_ROOT = TEST_DIR.parent
+CPG_NODE = Path(sys.executable).parent / 'cpg_node'
+
+#: Default timeout [s] of every wait on a ROS event; a miss fails the test loudly.
+TIMEOUT = 15.0
+
+os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(TEST_DIR / 'fastdds_profile.xml'))
+if not os.environ.get('ROS_LOG_DIR'):
+    _LOG_DIR = tempfile.mkdtemp(prefix='cpg_gait_ros_log_')
+    os.environ['ROS_LOG_DIR'] = _LOG_DIR
+    atexit.register(shutil.rmtree, _LOG_DIR, ignore_errors=True)
+
+
+def wait_until(predicate, timeout=TIMEOUT, what='the condition', poll=0.005):
+    """Poll ``predicate`` until it is true; fail the test after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f'timed out after {timeout:g} s waiting for {what}')
+        time.sleep(poll)
+
+
+class Recorder:
+    """Everything received on one topic, with the monotonic receipt time of each message."""
+
+    def __init__(self, node, msg_type, topic, depth=5000):
+        self.topic = topic
+        self._lock = threading.Lock()
+        self._items = []
+        self.subscription = node.create_subscription(msg_type, topic, self._callback, depth)
+
+    def _callback(self, msg):
+        with self._lock:
+            self._items.append((time.monotonic(), msg))
+
+    def items(self, since=None, until=None):
+        """Return ``[(receipt_time, msg)]`` received in ``[since, until]``."""
+        with self._lock:
+            items = list(self._items)
+        return [(t, m) for t, m in items
+                if (since is None or t >= since) and (until is None or t <= until)]
+
+    def messages(self, since=None, until=None):
+        """Return the messages received in ``[since, until]``."""
+        return [m for _, m in self.items(since, until)]
+
+    def count(self):
+        """Return how many messages were received so far."""
+        with self._lock:
+            return len(self._items)
+
+    def clear(self):
+        """Forget what was received."""
+        with self._lock:
+            self._items.clear()
+
+    def wait_for(self, count=1, timeout=TIMEOUT):
+        """Wait until at least ``count`` messages were received in all; return the first."""
+        wait_until(lambda: self.count() >= count, timeout,
+                   f'{count} message(s) on {self.topic}')
+        with self._lock:
+            return self._items[0]
+
+    def record(self, duration):
+        """Return the messages received during the next ``duration`` seconds."""
+        start = time.monotonic()
+        time.sleep(duration)
+        return self.messages(since=start)
+
+    def wait_for_publisher(self, timeout=TIMEOUT):
+        """Wait until this subscription is matched with a publisher."""
+        sub = self.subscription
+        wait_until(lambda: sub.get_publisher_count() > 0, timeout,
+                   f'a publisher on {self.topic}')
+
+
+class RosHarness:
+    """An rclpy context and a probe node spinning in a background thread."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        self.context = Context()
+        # No rclpy signal handlers in the test process: Ctrl-C must stop pytest.
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('cpg_gait_test_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name='rclpy-spin', daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while not self._stop.is_set() and self.context.ok():
+                self.executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
+            pass
+
+    def close(self):
+        """Stop spinning, destroy the probe node and shut the context down."""
+        import rclpy
+        self._stop.set()
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    # -- topics ----------------------------------------------------------------------------
+
+    def recorder(self, topic, msg_type=None, depth=5000):
+        """Return a :class:`Recorder` of ``topic`` (``JointState`` unless told)."""
+        if msg_type is None:
+            from sensor_msgs.msg import JointState
+            msg_type = JointState
+        return Recorder(self.node, msg_type, topic, depth)
+
+    def publisher(self, topic, msg_type=None, depth=10, wait=True):
+        """Return a publisher; by default wait until a subscriber is matched."""
+        if msg_type is None:
+            from sensor_msgs.msg import JointState
+            msg_type = JointState
+        pub = self.node.create_publisher(msg_type, topic, depth)
+        if wait:
+            wait_until(lambda: pub.get_subscription_count() > 0, TIMEOUT,
+                       f'a subscriber on {topic}')
+        return pub
+
+    # -- parameters ------------------------------------------------------------------------
+
+    def parameter_client(self, remote_node, timeout=TIMEOUT):
+        """Return an ``AsyncParameterClient`` of ``remote_node`` whose services are up."""
+        from rclpy.parameter_client import AsyncParameterClient
+        client = AsyncParameterClient(self.node, remote_node)
+        if not client.wait_for_services(timeout_sec=timeout):
+            pytest.fail(f'the parameter services of {remote_node} did not appear '
+                        f'within {timeout:g} s')
+        return client
+
+    def result(self, future, timeout=TIMEOUT, what='a service response'):
+        """Wait for a future completed by the spinning thread; return its result."""
+        wait_until(future.done, timeout, what, poll=0.001)
+        return future.result()
+
+    def set_parameters(self, client, values, atomic=False):
+        """
+        Set ``{name: value}`` on the remote node as ``ros2 param set`` does.
+
+        Returns the list of ``SetParametersResult`` (one per value; one in all when
+        ``atomic``).
+        """
+        from rclpy.parameter import Parameter
+        params = [Parameter(name, value=value) for name, value in values.items()]
+        if atomic:
+            return [self.result(client.set_parameters_atomically(params)).result]
+        return list(self.result(client.set_parameters(params)).results)
+
+    def get_parameters(self, client, names):
+        """Return ``{name: value}`` of the remote node's parameters."""
+        from rclpy.parameter import parameter_value_to_python
+        response = self.result(client.get_parameters(list(names)))
+        return {name: parameter_value_to_python(value)
+                for name, value in zip(names, response.values)}
+
+
+class NodeProcess:
+    """One ``cpg_node`` process, its output in files."""
+
+    def __init__(self, args, workdir, label='cpg_node', env=None):
+        self.args = [str(CPG_NODE)] + [str(a) for a in args]
+        self.label = label
+        workdir = Path(workdir)
+        workdir.mkdir(parents=True, exist_ok=True)
+        self.stdout_path = workdir / f'{label}.stdout'
+        self.stderr_path = workdir / f'{label}.stderr'
+        environment = dict(os.environ)  # whole: the wheel bootstrap needs LD_LIBRARY_PATH
+        environment['PYTHONUNBUFFERED'] = '1'
+        environment.update(env or {})
+        with open(self.stdout_path, 'wb') as out, open(self.stderr_path, 'wb') as err:
+            self.started_at = time.monotonic()
+            self.popen = subprocess.Popen(self.args, stdout=out, stderr=err, env=environment,
+                                          cwd=str(PACKAGE_ROOT))
+        self.stopped_in = None
+
+    @property
+    def stdout(self):
+        """Return what the process wrote on stdout so far."""
+        return self.stdout_path.read_text(errors='replace')
+
+    @property
+    def stderr(self):
+        """Return what the process wrote on stderr so far."""
+        return self.stderr_path.read_text(errors='replace')
+
+    @property
+    def output(self):
+        """Return stdout and stderr together."""
+        return self.stdout + self.stderr
+
+    def wait(self, timeout=TIMEOUT):
+        """Wait for the process to end by itself; return its exit code."""
+        try:
+            return self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            pytest.fail(f'{self.label} did not exit within {timeout:g} s:\n{self.output}')
+
+    def stop(self, sig=signal.SIGINT, timeout=10.0):
+        """Send ``sig`` and wait; return the exit code (SIGKILL only as a last resort)."""
+        if self.popen.poll() is not None:
+            return self.popen.returncode
+        start = time.monotonic()
+        self.popen.send_signal(sig)
+        try:
+            code = self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            pytest.fail(f'{self.label} ignored {signal.Signals(sig).name} for {timeout:g} s:'
+                        f'\n{self.output}')
+        self.stopped_in = time.monotonic() - start
+        return code
+
+    def kill(self):
+        """SIGKILL the process (leaves Fast DDS shared memory behind: last resort only)."""
+        if self.popen.poll() is None:
+            self.popen.kill()
+            self.popen.wait(10.0)
+
+    def check_clean_exit(self, code):
+        """Assert exit code 0 and no traceback on stderr."""
+        assert code == 0, f'{self.label} exited with {code}:\n{self.output}'
+        assert 'Traceback' not in self.stderr, f'{self.label} printed a traceback:\n{self.stderr}'
+
+
+class NodeLauncher:
+    """Start ``cpg_node`` processes; :meth:`close` stops them with SIGINT, checks exit 0."""
+
+    def __init__(self, workdir):
+        self.workdir = Path(workdir)
+        self.processes = []
+
+    def __call__(self, *args, label=None, env=None):
+        """Start ``cpg_node`` with ``args`` (e.g. ``'--ros-args', '-p', 'omega:=4.0'``)."""
+        label = label or f'cpg_node_{len(self.processes)}'
+        process = NodeProcess(args, self.workdir, label, env)
+        self.processes.append(process)
+        return process
+
+    def close(self):
+        """Stop every process still running; fail on an unclean exit."""
+        failures = []
+        for process in self.processes:
+            if process.popen.poll() is not None:
+                continue
+            code = process.stop(signal.SIGINT)
+            if code != 0 or 'Traceback' in process.stderr:
+                failures.append(f'{process.label}: exit {code}\n{process.output}')
+        self.processes.clear()
+        if failures:
+            pytest.fail('unclean node exit at teardown:\n' + '\n'.join(failures))
+
+
+@pytest.fixture(scope='session')
+def ros():
+    """Return the session's :class:`RosHarness`."""
+    harness = RosHarness()
+    yield harness
+    harness.close()
+
+
+@pytest.fixture
+def launch_node(tmp_path):
+    """Return a :class:`NodeLauncher` whose processes end with the test."""
+    launcher = NodeLauncher(tmp_path)
+    yield launcher
+    launcher.close()
+
+
+@pytest.fixture(scope='class')
+def launch_node_class(tmp_path_factory):
+    """Return a :class:`NodeLauncher` whose processes end with the test class."""
+    launcher = NodeLauncher(tmp_path_factory.mktemp('nodes'))
+    yield launcher
+    launcher.close()
+
+
+#: Measured numbers ``(what, value)`` that the node tests report after the run.
+MEASUREMENTS = []
+
+
+def report(what, value):
+    """Keep a measured number for the terminal summary (and print it for ``-s``)."""
+    MEASUREMENTS.append((what, value))
+    print(f'MEASURED {what}: {value}')
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print the numbers the node tests measured."""
+    if MEASUREMENTS:
+        terminalreporter.section('cpg_node measurements')
+        for what, value in MEASUREMENTS:
+            terminalreporter.write_line(f'{what}: {value}')

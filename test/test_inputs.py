@@ -1,0 +1,216 @@
+"""Unit and property tests of the node's pure input checks (cpg_gait.inputs)."""
+
+import math
+
+from cpg_gait.inputs import check_parameter
+from cpg_gait.inputs import InputError
+from cpg_gait.inputs import JOINT_COUNT
+from cpg_gait.inputs import PARAMETERS
+from cpg_gait.inputs import parse_perturbation
+from cpg_gait.inputs import SPECS
+from hypothesis import example
+from hypothesis import given
+from hypothesis import settings
+from hypothesis import strategies as st
+import pytest
+
+JOINTS = ['knee_a', 'hip', 'knee_b']
+MAX_POSITION = 0.35
+MAX_VELOCITY = 2.0
+
+
+def parse(names, positions=(), velocities=()):
+    return parse_perturbation(names, positions, velocities, JOINTS, MAX_POSITION,
+                              MAX_VELOCITY)
+
+
+# -- parameters ------------------------------------------------------------------------------
+
+def test_every_default_passes_its_own_check():
+    assert [spec.name for spec in PARAMETERS] == [
+        'omega', 'hip_amplitude', 'publish_rate', 'joint_names', 'network_file',
+        'integration_step', 'transition_time', 'perturbation_enabled',
+        'max_perturbation_position', 'max_perturbation_velocity']
+    for spec in PARAMETERS:
+        check_parameter(spec.name, spec.default)
+
+
+def test_defaults_and_ranges_are_the_documented_ones():
+    omega, amplitude, rate = SPECS['omega'], SPECS['hip_amplitude'], SPECS['publish_rate']
+    assert (omega.default, omega.low, omega.high, omega.unit) == (1.0, 0.1, 20.0, 'rad/s')
+    assert (amplitude.default, amplitude.low, amplitude.high) == (0.8727, 0.0175, 1.396)
+    assert math.isclose(amplitude.default, math.radians(50.0), abs_tol=1e-4)
+    assert (rate.default, rate.low, rate.high, rate.unit) == (100.0, 1.0, 2000.0, 'Hz')
+    assert SPECS['joint_names'].default == JOINTS
+    assert SPECS['network_file'].read_only and SPECS['integration_step'].read_only
+    assert (SPECS['integration_step'].low, SPECS['integration_step'].high) == (1e-4, 1e-2)
+    assert (SPECS['transition_time'].low, SPECS['transition_time'].high) == (0.0, 10.0)
+    assert SPECS['max_perturbation_position'].default == 0.35
+    assert SPECS['max_perturbation_velocity'].default == 2.0
+    for spec in PARAMETERS:
+        assert spec.description, spec.name
+        if spec.kind == 'double':
+            assert spec.unit and spec.low <= spec.default <= spec.high, spec.name
+
+
+@pytest.mark.parametrize('value, words', [
+    (math.nan, 'NaN'),
+    (math.inf, r'\+inf'),
+    (-math.inf, '-inf'),
+    (0.0, 'zero'),
+    (-2.0, 'negative'),
+    (25.0, 'out of range'),
+    (0.05, 'out of range'),
+    (2, 'floating-point'),
+    (True, 'floating-point'),
+    ('2.0', 'floating-point'),
+    (None, 'floating-point'),
+    ([2.0], 'floating-point'),
+])
+def test_omega_refusals_say_why(value, words):
+    with pytest.raises(InputError, match=words):
+        check_parameter('omega', value)
+
+
+@pytest.mark.parametrize('name', [s.name for s in PARAMETERS if s.kind == 'double'])
+def test_every_double_refuses_non_finite_and_out_of_range(name):
+    spec = SPECS[name]
+    check_parameter(name, spec.low)
+    check_parameter(name, spec.high)
+    for value in (math.nan, math.inf, -math.inf, spec.high * 1.01 + 1e-9, -1.0, 1e308):
+        with pytest.raises(InputError) as err:
+            check_parameter(name, value)
+        assert name in str(err.value)
+
+
+def test_zero_is_allowed_where_the_range_starts_at_zero():
+    check_parameter('transition_time', 0.0)
+    check_parameter('max_perturbation_position', 0.0)
+    with pytest.raises(InputError, match='zero'):
+        check_parameter('publish_rate', 0.0)
+
+
+@pytest.mark.parametrize('value, words', [
+    (['a', 'b'], 'exactly 3'),
+    (['a', 'b', 'c', 'd'], 'exactly 3'),
+    ([], 'exactly 3'),
+    (['a', 'a', 'b'], 'unique'),
+    (['a', '', 'b'], 'empty'),
+    (['a', '  ', 'b'], 'empty'),
+    (['a', 1, 'b'], 'strings'),
+    ('abc', 'array'),
+    (None, 'no value'),
+])
+def test_joint_names_refusals(value, words):
+    with pytest.raises(InputError, match=words):
+        check_parameter('joint_names', value)
+
+
+def test_other_kinds_and_unknown_names():
+    check_parameter('joint_names', ('x', 'y', 'z'))
+    check_parameter('perturbation_enabled', False)
+    check_parameter('network_file', '/tmp/net.yaml')
+    with pytest.raises(InputError, match='boolean'):
+        check_parameter('perturbation_enabled', 1)
+    with pytest.raises(InputError, match='string'):
+        check_parameter('network_file', 3.0)
+    with pytest.raises(InputError, match='unknown parameter'):
+        check_parameter('use_sim_time', True)
+
+
+# -- perturbations ---------------------------------------------------------------------------
+
+def test_valid_perturbations():
+    assert parse([]) == []
+    assert parse(['knee_b'], [], [0.35]) == [(2, 0.0, 0.35)]
+    assert parse(['hip', 'knee_a'], [0.1, -0.2], []) == [(1, 0.1, 0.0), (0, -0.2, 0.0)]
+    assert parse(JOINTS, [0.35, -0.35, 0.0], [2.0, -2.0, 5e-324]) == [
+        (0, 0.35, 2.0), (1, -0.35, -2.0), (2, 0.0, 5e-324)]
+    kicks = parse_perturbation(['b'], [0.5], [], ['a', 'b', 'c'], 1.0, 0.0)
+    assert kicks == [(1, 0.5, 0.0)]
+
+
+@pytest.mark.parametrize('names, positions, velocities, words', [
+    (['knee_b'], [math.nan], [], 'NaN'),
+    (['knee_b'], [], [math.inf], r'\+inf'),
+    (['knee_b'], [], [-math.inf], '-inf'),
+    (['knee_b'], [0.1, 0.2], [], '2 values for 1 names'),
+    (['knee_a', 'knee_b'], [], [0.1], '1 values for 2 names'),
+    ([], [0.1], [], '1 values for 0 names'),
+    (['ankle'], [], [0.1], 'unknown joint'),
+    (['knee_a', 'knee_a'], [], [0.1, 0.1], 'twice'),
+    (['knee_a', 'hip', 'knee_b', 'x'], [], [], '4 names for 3 joints'),
+    (['knee_b'], [0.36], [], 'beyond the limit'),
+    (['knee_b'], [], [-2.5], 'beyond the limit'),
+    (['knee_b'], [], [1e308], 'beyond the limit'),
+    (['knee_b'], ['0.1'], [], 'numbers'),
+    ([3], [], [], 'strings'),
+])
+def test_refused_perturbations(names, positions, velocities, words):
+    with pytest.raises(InputError, match=words):
+        parse(names, positions, velocities)
+
+
+def test_refused_whole_not_clamped():
+    # One bad value refuses the whole message, including the good kicks.
+    with pytest.raises(InputError, match='not clamped'):
+        parse(['knee_a', 'knee_b'], [], [0.1, 2.01])
+
+
+def test_non_array_fields():
+    with pytest.raises(InputError, match='array'):
+        parse(None)
+    with pytest.raises(InputError, match='array'):
+        parse(['knee_b'], 0.1)
+    with pytest.raises(InputError, match='too large'):
+        parse(['knee_b'], [10 ** 400])
+
+
+FLOATS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),
+    st.sampled_from([math.nan, math.inf, -math.inf, 5e-324, -5e-324, 1e308, -1e308, 0.0,
+                     -0.0, MAX_POSITION, -MAX_POSITION, MAX_VELOCITY, -MAX_VELOCITY,
+                     math.nextafter(MAX_POSITION, 1.0), math.nextafter(MAX_VELOCITY, 9.0)]))
+NAMES = st.lists(st.one_of(st.sampled_from(JOINTS), st.text(max_size=6)), max_size=5)
+
+
+@settings(max_examples=600, deadline=None)
+@given(names=NAMES, positions=st.lists(FLOATS, max_size=5),
+       velocities=st.lists(FLOATS, max_size=5),
+       max_position=st.floats(0.0, 1.0), max_velocity=st.floats(0.0, 10.0))
+@example(names=['knee_b'], positions=[], velocities=[0.35], max_position=0.35,
+         max_velocity=2.0)
+@example(names=['hip'], positions=[math.nan], velocities=[], max_position=0.35,
+         max_velocity=2.0)
+def test_any_message_gives_valid_kicks_or_an_input_error(names, positions, velocities,
+                                                         max_position, max_velocity):
+    try:
+        kicks = parse_perturbation(names, positions, velocities, JOINTS, max_position,
+                                   max_velocity)
+    except InputError as err:
+        assert str(err)
+        return
+    assert len(kicks) == len(names) <= JOINT_COUNT
+    assert len(set(names)) == len(names)
+    assert [JOINTS[i] for i, _, _ in kicks] == names
+    for (i, dtheta, ddtheta), p, v in zip(kicks, positions or [0.0] * len(names),
+                                          velocities or [0.0] * len(names)):
+        assert isinstance(dtheta, float) and isinstance(ddtheta, float)
+        assert math.isfinite(dtheta) and math.isfinite(ddtheta)
+        assert abs(dtheta) <= max_position and abs(ddtheta) <= max_velocity
+        assert (dtheta, ddtheta) == (p, v)  # passed on unchanged, never clamped
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=st.one_of(FLOATS, st.integers(), st.booleans(), st.text(max_size=4),
+                       st.none()),
+       name=st.sampled_from([s.name for s in PARAMETERS if s.kind == 'double']))
+def test_any_double_parameter_is_finite_in_range_or_refused(name, value):
+    spec = SPECS[name]
+    try:
+        check_parameter(name, value)
+    except InputError as err:
+        assert name in str(err)
+        return
+    assert isinstance(value, float) and math.isfinite(value)
+    assert spec.low <= value <= spec.high

@@ -1,0 +1,579 @@
+"""
+The ``cpg_node`` process through real rclpy and real DDS: topics, parameters, signals.
+
+Each test class shares its node processes (class-scoped fixtures) and gives them their own
+namespace. Waits are on events (first message, matched publishers and subscribers, service
+availability) with generous timeouts that fail loudly.
+
+Besides simple checks of the messages, the published trajectory is compared with the core:
+:func:`residuals` re-integrates each published state over the stamp gap to the next message
+with a :class:`~cpg_gait.integrator.PatternGenerator` of the same gait. Unperturbed, the
+node's next message is reproduced to ~1e-9; a refused parameter change or perturbation must
+leave it so, an accepted kick must show as a jump of exactly its size.
+"""
+
+import math
+import signal
+import time
+
+from conftest import report
+from conftest import TIMEOUT
+from conftest import wait_until
+from cpg_gait.inputs import PARAMETERS
+from cpg_gait.integrator import PatternGenerator
+from cpg_gait.kinematics import hip_extrema
+from cpg_gait.network import load_network
+from cpg_gait.network import unit_factor
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+DEFAULT_NAMES = ['knee_a', 'hip', 'knee_b']
+HIP_AMPLITUDE = 0.8727
+HIP = 1
+KNEE_B = 2
+#: Largest residual [rad, rad/s] between the node's message and the core's re-integration.
+EXACT = 1e-6
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+def stamps_ns(messages):
+    return np.array([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                     for m in messages], dtype=np.int64)
+
+
+def arrays(messages):
+    """Return (t [s] from the first stamp, positions (n, 3), velocities (n, 3), stamps ns)."""
+    ns = stamps_ns(messages)
+    t = (ns - ns[0]) * 1e-9
+    position = np.array([list(m.position) for m in messages], dtype=float)
+    velocity = np.array([list(m.velocity) for m in messages], dtype=float)
+    return t, position, velocity, ns
+
+
+def extrema(t, x):
+    """Return times and values of the interior extrema of x, refined by a parabola."""
+    times, values = [], []
+    for i in hip_extrema(x):
+        t0, t1, t2 = t[i - 1:i + 2]
+        y0, y1, y2 = x[i - 1:i + 2]
+        # Vertex of the parabola through the three samples (unequal spacing).
+        a = np.polyfit([t0 - t1, 0.0, t2 - t1], [y0, y1, y2], 2)
+        if a[0] == 0.0:
+            times.append(t1)
+            values.append(y1)
+            continue
+        s = -a[1] / (2.0 * a[0])
+        times.append(t1 + s)
+        values.append(np.polyval(a, s))
+    return np.array(times), np.array(values)
+
+
+def hip_gait(messages):
+    """Return (amplitude [rad], period [s], number of extrema) of the hip θ9 on the wire."""
+    t, position, _, _ = arrays(messages)
+    times, values = extrema(t, position[:, HIP])
+    assert len(times) >= 2, f'only {len(times)} hip extrema in {t[-1]:.2f} s'
+    assert np.all(np.sign(values[1:]) != np.sign(values[:-1])), values
+    amplitude = float(np.mean(np.abs(np.diff(values))) / 2.0)
+    period = float(2.0 * np.mean(np.diff(times)))
+    return amplitude, period, len(times)
+
+
+def residuals(messages, omega, hip_amplitude, dt=1e-3, kicks=None):
+    """
+    Return, per consecutive pair of messages, message[k + 1] minus the core's prediction.
+
+    The prediction integrates message k's state (rad, rad/s) over the stamp gap with a
+    generator of gait (omega [rad/s], hip_amplitude [rad]); shape (n - 1, 6): three angle
+    then three velocity residuals. ``kicks`` maps k to a (6,) kick added to message k's state
+    first.
+    """
+    net = load_network(None)
+    gen = PatternGenerator(net, omega=omega,
+                           hip_amplitude=hip_amplitude * unit_factor('rad', net.unit), dt=dt)
+    _, position, velocity, ns = arrays(messages)
+    out = np.zeros((len(messages) - 1, 6))
+    for k in range(len(messages) - 1):
+        gen.t = 0.0
+        kick = (kicks or {}).get(k, np.zeros(6))
+        gen.set_state(position[k] + kick[:3], velocity[k] + kick[3:], unit='rad')
+        gen.advance_to((ns[k + 1] - ns[k]) * 1e-9)
+        theta, dtheta = gen.state_in('rad')
+        out[k, :3] = position[k + 1] - theta
+        out[k, 3:] = velocity[k + 1] - dtheta
+    return out
+
+
+def start(ros, launch, namespace, *ros_args, executor=None, label=None):
+    """Start cpg_node in ``namespace``; return (process, recorder) after the first message."""
+    recorder = ros.recorder(f'{namespace}/joint_references')
+    args = ['--executor', executor] if executor else []
+    args += ['--ros-args', '-r', f'__ns:={namespace}', *ros_args]
+    process = launch(*args, label=label or namespace.strip('/').replace('/', '_'))
+    received, _ = recorder.wait_for(1)
+    process.first_message_after = received - process.started_at
+    return process, recorder
+
+
+def check_messages(messages, names=DEFAULT_NAMES):
+    assert messages, 'no messages'
+    for m in messages:
+        assert list(m.name) == names
+        assert len(m.position) == 3 and len(m.velocity) == 3 and len(m.effort) == 0
+        assert all(math.isfinite(v) for v in list(m.position) + list(m.velocity))
+    ns = stamps_ns(messages)
+    assert np.all(np.diff(ns) > 0), 'stamps must increase'
+
+
+def measured_rate(recorder, duration):
+    start_time = time.monotonic()
+    time.sleep(duration)
+    end_time = time.monotonic()
+    messages = recorder.messages(since=start_time, until=end_time)
+    return len(messages) / (end_time - start_time), messages
+
+
+def set_ok(ros, client, values, atomic=False):
+    results = ros.set_parameters(client, values, atomic=atomic)
+    for result in results:
+        assert result.successful, f'{values}: refused: {result.reason}'
+
+
+# -- the gait on the wire ---------------------------------------------------------------------
+
+@pytest.fixture(scope='class')
+def gait(ros, launch_node_class):
+    process, recorder = start(
+        ros, launch_node_class, '/gait', '--params-file', 'config/cpg_node.yaml',
+        '-p', 'omega:=4.0')
+    report('start to first message (100 Hz node, --params-file)',
+           f'{process.first_message_after:.3f} s')
+    rate, window = measured_rate(recorder, 3.0)
+    return {'process': process, 'recorder': recorder, 'rate': rate, 'window': window}
+
+
+class TestGait:
+    """Default node (params file, omega 4 rad/s): content, rate, amplitude, period."""
+
+    def test_first_message_time(self, gait):
+        assert gait['process'].first_message_after < 10.0
+
+    def test_rate_100hz(self, gait):
+        report('achieved rate at 100 Hz (single executor)', f'{gait["rate"]:.1f} Hz')
+        assert 90.0 <= gait['rate'] <= 110.0
+        t = arrays(gait['window'])[0]
+        assert 0.9 * 100 <= (len(t) - 1) / t[-1] <= 1.1 * 100
+
+    def test_message_content(self, gait):
+        check_messages(gait['window'])
+        t, position, velocity, _ = arrays(gait['window'])
+        # Radians, not degrees: the knees' ranges of the preset (3 ... 61 deg, -61 ... -3 deg).
+        assert 0.9 < position[:, 0].max() < 1.1 and 0.0 < position[:, 0].min() < 0.1
+        assert -1.1 < position[:, 2].min() < -0.9 and -0.1 < position[:, 2].max() < 0.0
+        assert np.abs(position[:, HIP]).max() < 0.8727 * 1.03
+        # Velocities are rad/s: they match the central difference of the positions.
+        derivative = (position[2:] - position[:-2]) / (t[2:] - t[:-2])[:, None]
+        scale = np.abs(velocity).max(axis=0)
+        assert np.all(np.abs(derivative - velocity[1:-1]).max(axis=0) < 0.05 * scale)
+
+    def test_hip_amplitude_and_period(self, gait):
+        amplitude, period, count = hip_gait(gait['window'])
+        report('hip amplitude / period at omega 4, A 0.8727 (start-up)',
+               f'{amplitude:.4f} rad / {period:.4f} s ({count} extrema)')
+        assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
+        assert period == pytest.approx(2.0 * math.pi / 4.0, rel=0.02)
+
+    def test_references_are_the_core_trajectory(self, gait):
+        # Integrated to the clock: each message is the core's state at its stamp.
+        res = residuals(gait['window'], 4.0, HIP_AMPLITUDE)
+        assert np.abs(res).max() < EXACT
+        items = gait['recorder'].items()
+        span_wire = (stamps_ns([items[-1][1]])[0] - stamps_ns([items[0][1]])[0]) * 1e-9
+        span_received = items[-1][0] - items[0][0]
+        assert span_wire == pytest.approx(span_received, abs=0.1)
+
+    def test_parameters_from_the_params_file(self, ros, gait):
+        client = ros.parameter_client('/gait/cpg_node')
+        names = [spec.name for spec in PARAMETERS]
+        values = ros.get_parameters(client, names)
+        expected = {spec.name: spec.default for spec in PARAMETERS}
+        expected['omega'] = 4.0  # -p wins over the file
+        assert values == expected
+        output = gait['process'].output
+        assert 'gait: omega 4 rad/s' in output and 'step length 0.625 m' in output
+
+
+def test_params_file_holds_every_default():
+    data = yaml.safe_load(open('config/cpg_node.yaml'))
+    params = data['/**']['ros__parameters']
+    assert params == {spec.name: spec.default for spec in PARAMETERS}
+
+
+# -- rate --------------------------------------------------------------------------------------
+
+@pytest.fixture(scope='class', params=['single', 'events'])
+def fast_node(request, ros, launch_node_class):
+    executor = request.param
+    process, recorder = start(
+        ros, launch_node_class, f'/rate_{executor}', '-p', 'omega:=4.0',
+        '-p', 'publish_rate:=500.0', executor=executor)
+    return {'executor': executor, 'process': process, 'recorder': recorder,
+            'client': ros.parameter_client(f'/rate_{executor}/cpg_node')}
+
+
+class TestRate:
+    """500 Hz from the start, then 1000 Hz set at runtime, for both executors."""
+
+    def test_500hz(self, fast_node):
+        rate, window = measured_rate(fast_node['recorder'], 2.0)
+        report(f'achieved rate at 500 Hz ({fast_node["executor"]} executor)', f'{rate:.1f} Hz')
+        check_messages(window)
+        assert rate >= 0.9 * 500
+
+    def test_1000hz_set_at_runtime(self, ros, fast_node):
+        set_ok(ros, fast_node['client'], {'publish_rate': 1000.0})
+        time.sleep(0.2)
+        rate, window = measured_rate(fast_node['recorder'], 2.0)
+        report(f'achieved rate at 1000 Hz ({fast_node["executor"]} executor)',
+               f'{rate:.1f} Hz')
+        check_messages(window)
+        assert rate >= 0.9 * 1000
+        # A late or dropped tick does not slow the gait: still exactly the core's trajectory.
+        assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
+
+    def test_back_to_100hz(self, ros, fast_node):
+        set_ok(ros, fast_node['client'], {'publish_rate': 100.0})
+        time.sleep(0.2)
+        rate, _ = measured_rate(fast_node['recorder'], 1.0)
+        assert 90.0 <= rate <= 110.0
+
+
+# -- parameters --------------------------------------------------------------------------------
+
+@pytest.fixture(scope='class')
+def param_node(ros, launch_node_class):
+    process, recorder = start(
+        ros, launch_node_class, '/params', '-p', 'omega:=4.0', '-p', 'publish_rate:=200.0',
+        '-p', 'transition_time:=0.5')
+    return {'process': process, 'recorder': recorder,
+            'client': ros.parameter_client('/params/cpg_node')}
+
+
+BAD_VALUES = [
+    ('omega', math.nan, 'nan'),
+    ('omega', math.inf, 'inf'),
+    ('omega', -math.inf, 'inf'),
+    ('omega', 0.0, 'range'),
+    ('omega', -1.0, 'range'),
+    ('omega', 25.0, 'range'),
+    ('omega', 4, 'type'),
+    ('omega', '4.0', 'type'),
+    ('omega', True, 'type'),
+    ('hip_amplitude', math.nan, 'nan'),
+    ('hip_amplitude', 0.0, 'range'),
+    ('hip_amplitude', -0.5, 'range'),
+    ('hip_amplitude', 2.0, 'range'),
+    ('publish_rate', 0.0, 'range'),
+    ('publish_rate', math.inf, 'inf'),
+    ('publish_rate', 5000.0, 'range'),
+    ('joint_names', ['a', 'b'], 'exactly 3'),
+    ('joint_names', ['a', 'b', 'c', 'd'], 'exactly 3'),
+    ('joint_names', ['a', 'a', 'b'], 'unique'),
+    ('joint_names', ['a', '', 'b'], 'empty'),
+    ('joint_names', 'abc', 'type'),
+    ('network_file', '/tmp/other.yaml', 'read-only'),
+    ('integration_step', 0.002, 'read-only'),
+    ('transition_time', -1.0, 'range'),
+    ('max_perturbation_velocity', math.inf, 'inf'),
+    ('perturbation_enabled', 'yes', 'type'),
+]
+
+
+class TestParameters:
+    """Runtime changes of the gait as ros2 param set makes them, and every refusal."""
+
+    def test_omega_and_hip_amplitude_changes(self, ros, param_node):
+        client, recorder = param_node['client'], param_node['recorder']
+        amplitude, period, _ = hip_gait(recorder.record(2.8))
+        report('hip amplitude / period before (omega 4.0, A 0.8727)',
+               f'{amplitude:.4f} rad / {period:.4f} s')
+        assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
+        assert period == pytest.approx(math.pi / 2.0, rel=0.02)
+
+        set_ok(ros, client, {'omega': 2.0})
+        time.sleep(0.8)  # transition_time 0.5 s
+        amplitude, period, _ = hip_gait(recorder.record(3.4))
+        report('hip amplitude / period after omega -> 2.0',
+               f'{amplitude:.4f} rad / {period:.4f} s (expected pi)')
+        assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
+        assert period == pytest.approx(math.pi, rel=0.02)
+
+        # Two parameters in one atomic call (omega back to 4, amplitude 30 deg).
+        set_ok(ros, client, {'omega': 4.0, 'hip_amplitude': 0.5236}, atomic=True)
+        time.sleep(0.8)
+        window = recorder.record(2.8)
+        amplitude, period, _ = hip_gait(window)
+        report('hip amplitude / period after omega -> 4.0 and hip_amplitude -> 0.5236',
+               f'{amplitude:.4f} rad / {period:.4f} s')
+        assert amplitude == pytest.approx(0.5236, rel=0.03)
+        assert period == pytest.approx(math.pi / 2.0, rel=0.02)
+        assert np.abs(residuals(window, 4.0, 0.5236)).max() < EXACT
+        assert ros.get_parameters(client, ['omega', 'hip_amplitude']) == {
+            'omega': 4.0, 'hip_amplitude': 0.5236}
+        assert param_node['process'].output.count('gait change to omega') == 2
+
+    def test_refusals_leave_the_gait_unchanged(self, ros, param_node):
+        client, recorder = param_node['client'], param_node['recorder']
+        names = [spec.name for spec in PARAMETERS]
+        before = ros.get_parameters(client, names)
+        wait_until(lambda: recorder.count() > 0)
+        start_time = time.monotonic()
+        for name, value, words in BAD_VALUES:
+            (result,) = ros.set_parameters(client, {name: value})
+            assert not result.successful, f'{name} = {value!r} was accepted'
+            assert result.reason, f'{name} = {value!r}: no reason'
+            assert words in result.reason.lower(), f'{name} = {value!r}: {result.reason}'
+        # Atomic: one bad value refuses the whole call.
+        (result,) = ros.set_parameters(client, {'omega': 3.0, 'hip_amplitude': math.nan},
+                                       atomic=True)
+        assert not result.successful and result.reason
+        report('refusals answered', f'{len(BAD_VALUES) + 1} in '
+               f'{time.monotonic() - start_time:.3f} s')
+        assert ros.get_parameters(client, names) == before
+        # Still publishing, the very same gait: the core reproduces every message.
+        rate, window = measured_rate(recorder, 1.0)
+        assert rate >= 0.9 * 200
+        check_messages(window)
+        assert np.abs(residuals(window, before['omega'], before['hip_amplitude'])).max() < EXACT
+        assert 'parameter change refused' in param_node['process'].stderr
+
+    def test_joint_names_change(self, ros, param_node):
+        client, recorder = param_node['client'], param_node['recorder']
+        set_ok(ros, client, {'joint_names': ['left_knee', 'hips', 'right_knee']})
+        time.sleep(0.1)
+        check_messages(recorder.record(0.3), ['left_knee', 'hips', 'right_knee'])
+        set_ok(ros, client, {'joint_names': DEFAULT_NAMES})
+
+
+# -- perturbations -----------------------------------------------------------------------------
+
+@pytest.fixture(scope='class')
+def perturbed(ros, launch_node_class):
+    process, recorder = start(
+        ros, launch_node_class, '/perturb', '-p', 'omega:=4.0', '-p', 'publish_rate:=250.0')
+    return {'process': process, 'recorder': recorder,
+            'client': ros.parameter_client('/perturb/cpg_node'),
+            'publisher': ros.publisher('/perturb/perturbation')}
+
+
+def joint_state(names, position=(), velocity=()):
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    return msg
+
+
+def kick_window(perturbed, messages, settle=0.3):
+    """Record, publish ``messages`` 20 ms apart, record on; return the window."""
+    recorder = perturbed['recorder']
+    start_time = time.monotonic()
+    time.sleep(0.2)
+    for msg in messages:
+        perturbed['publisher'].publish(msg)
+        time.sleep(0.02)
+    time.sleep(settle)
+    window = recorder.messages(since=start_time)
+    check_messages(window)
+    return window
+
+
+class TestPerturbation:
+    """Kicks that are applied (exactly) and kicks that are refused whole."""
+
+    def test_velocity_kick_on_knee_b(self, perturbed):
+        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])])
+        res = residuals(window, 4.0, HIP_AMPLITUDE)
+        jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
+        assert len(jumps) == 1, f'expected one kicked tick, got {jumps}'
+        jump = res[jumps[0]]
+        report('knee_b velocity jump after a 0.35 rad/s kick', f'{jump[3 + KNEE_B]:.4f} rad/s')
+        assert jump[3 + KNEE_B] == pytest.approx(0.35, abs=0.02)
+        assert np.abs(jump[[0, 1, 3, 4]]).max() < 0.01
+        # Exactly +0.35 rad/s on knee_b at the node's last tick before the message arrived.
+        kick = np.zeros(6)
+        kick[3 + KNEE_B] = 0.35
+        exact = residuals(window, 4.0, HIP_AMPLITUDE, kicks={jumps[0]: kick})
+        assert np.abs(exact).max() < EXACT
+        assert 'perturbation applied' in perturbed['process'].stderr
+
+    def test_position_kick_on_hip(self, perturbed):
+        window = kick_window(perturbed, [joint_state(['hip'], position=[0.1])])
+        res = residuals(window, 4.0, HIP_AMPLITUDE)
+        jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
+        assert len(jumps) == 1, f'expected one kicked tick, got {jumps}'
+        assert res[jumps[0], HIP] == pytest.approx(0.1, abs=0.01)
+        kick = np.zeros(6)
+        kick[HIP] = 0.1
+        exact = residuals(window, 4.0, HIP_AMPLITUDE, kicks={jumps[0]: kick})
+        assert np.abs(exact).max() < EXACT
+
+    def test_refused_perturbations(self, perturbed):
+        bad = [
+            joint_state(['knee_b'], velocity=[math.nan]),
+            joint_state(['knee_b'], position=[math.inf]),
+            joint_state(['knee_a'], velocity=[-math.inf]),
+            joint_state(['knee_b'], position=[0.1, 0.1]),
+            joint_state(['knee_a', 'knee_b'], velocity=[0.1]),
+            joint_state(['ankle'], velocity=[0.1]),
+            joint_state(['knee_b', 'knee_b'], velocity=[0.1, 0.1]),
+            joint_state(['knee_a', 'hip', 'knee_b', 'knee_c'], velocity=[0.1] * 4),
+            joint_state(['knee_b'], velocity=[2.5]),
+            joint_state(['hip'], position=[0.4]),
+            joint_state(['knee_a', 'knee_b'], velocity=[0.1, 2.01]),  # refused whole
+        ]
+        window = kick_window(perturbed, bad)
+        assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
+        assert 'perturbation refused' in perturbed['process'].stderr
+
+    def test_perturbation_disabled(self, ros, perturbed):
+        set_ok(ros, perturbed['client'], {'perturbation_enabled': False})
+        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])])
+        set_ok(ros, perturbed['client'], {'perturbation_enabled': True})
+        assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
+        assert 'perturbation_enabled is false' in perturbed['process'].stderr
+
+
+# -- start-up ----------------------------------------------------------------------------------
+
+def test_params_file_and_overrides(ros, launch_node, tmp_path):
+    params = tmp_path / 'params.yaml'
+    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'omega': 3.0, 'hip_amplitude': 0.7, 'publish_rate': 50.0, 'transition_time': 2.0,
+        'joint_names': ['l_knee', 'hips', 'r_knee']}}}))
+    process, recorder = start(ros, launch_node, '/startup', '--params-file', str(params),
+                              '-p', 'omega:=4.0', '-p', 'joint_names:=[xa, yb, zc]')
+    client = ros.parameter_client('/startup/cpg_node')
+    values = ros.get_parameters(
+        client, ['omega', 'hip_amplitude', 'publish_rate', 'transition_time', 'joint_names'])
+    assert values == {'omega': 4.0, 'hip_amplitude': 0.7, 'publish_rate': 50.0,
+                      'transition_time': 2.0, 'joint_names': ['xa', 'yb', 'zc']}
+    rate, window = measured_rate(recorder, 1.0)
+    check_messages(window, ['xa', 'yb', 'zc'])
+    assert 40.0 <= rate <= 60.0
+
+
+BAD_STARTUPS = [
+    (['-p', 'omega:=-1.0'], 'omega'),
+    (['-p', 'omega:=.nan'], 'omega'),
+    (['-p', 'omega:=0.0'], 'omega'),
+    (['-p', 'omega:=2'], 'omega'),
+    (['-p', 'hip_amplitude:=.inf'], 'hip_amplitude'),
+    (['-p', 'publish_rate:=5000.0'], 'publish_rate'),
+    (['-p', 'joint_names:=[a, b]'], 'joint_names'),
+    (['-p', 'joint_names:=[a, a, b]'], 'joint_names'),
+    (['-p', 'integration_step:=1.0'], 'integration_step'),
+    (['-p', 'network_file:=/nonexistent/net.yaml'], 'network'),
+    (['-p', 'joint_names:=[x, y, z]'], 'arguments'),  # YAML reads y as a boolean
+]
+
+
+def test_bad_startup_values_exit_with_one_clear_line(launch_node):
+    processes = [(launch_node('--ros-args', *args, label=f'bad_{i}'), words)
+                 for i, (args, words) in enumerate(BAD_STARTUPS)]
+    longest = 0.0
+    for process, words in processes:
+        code = process.wait()
+        longest = max(longest, time.monotonic() - process.started_at)
+        assert code != 0, process.output
+        stderr = process.stderr
+        assert 'Traceback' not in stderr, stderr
+        errors = [line for line in stderr.splitlines() if 'ERROR' in line]
+        assert len(errors) == 1 and words in errors[0], stderr
+    report('bad start-up value: slowest exit', f'{longest:.2f} s after start')
+
+
+# -- names -------------------------------------------------------------------------------------
+
+def test_remapping_and_namespace(ros, launch_node):
+    remapped = ros.recorder('/robot/refs')
+    walker = ros.recorder('/walker/joint_references')
+    first = launch_node('--ros-args', '-r', 'joint_references:=/robot/refs',
+                        '-r', '__node:=other', label='remapped')
+    second = launch_node('--ros-args', '-r', '__ns:=/walker', label='walker')
+    remapped.wait_for(1)
+    walker.wait_for(1)
+    check_messages(remapped.record(0.2))
+    ros.parameter_client('/other')
+    ros.parameter_client('/walker/cpg_node')
+    # The walker's perturbation input is in its namespace.
+    ros.publisher('/walker/perturbation')
+    names = ros.node.get_node_names_and_namespaces()
+    assert ('other', '/') in names and ('cpg_node', '/walker') in names
+    assert first.popen.poll() is None and second.popen.poll() is None
+
+
+# -- shutdown ----------------------------------------------------------------------------------
+
+def test_sigint_and_sigterm_end_the_node_cleanly_within_a_second(ros, launch_node):
+    runs = []
+    for executor in ('single', 'events'):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            label = f'stop_{executor}_{sig.name.lower()}'
+            recorder = ros.recorder(f'/{label}/joint_references')
+            process = launch_node('--executor', executor, '--ros-args', '-r', f'__ns:=/{label}',
+                                  label=label)
+            runs.append((executor, sig, process, recorder))
+    for executor, sig, process, recorder in runs:
+        recorder.wait_for(1)
+    for executor, sig, process, recorder in runs:
+        code = process.stop(sig)
+        process.check_clean_exit(code)
+        report(f'{sig.name} to exit ({executor} executor)', f'{process.stopped_in:.3f} s')
+        assert process.stopped_in < 1.0
+
+
+# -- simulated time ------------------------------------------------------------------------------
+
+def test_use_sim_time_follows_clock_and_survives_a_jump_back(ros, launch_node):
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    clock = ros.publisher('/clock', Clock, wait=False)
+    recorder = ros.recorder('/sim/joint_references')
+    process = launch_node('--ros-args', '-r', '__ns:=/sim', '-p', 'use_sim_time:=true',
+                          '-p', 'omega:=4.0', label='sim')
+    wait_until(lambda: clock.get_subscription_count() > 0, TIMEOUT, 'cpg_node on /clock')
+    recorder.wait_for_publisher()
+    assert recorder.count() == 0  # no /clock yet: no time, no references
+
+    def run_clock(start_ns, steps):
+        for k in range(steps):
+            ns = start_ns + k * 5_000_000
+            clock.publish(Clock(clock=Time(sec=ns // 1_000_000_000,
+                                           nanosec=ns % 1_000_000_000)))
+            time.sleep(0.005)
+
+    run_clock(100 * 10**9, 150)
+    recorder.wait_for(1)
+    forward = recorder.messages()
+    recorder.clear()
+    run_clock(50 * 10**9, 100)  # time jumps back by about 50.75 s
+    wait_until(lambda: recorder.count() > 10)
+    back = recorder.messages()
+    check_messages(forward)
+    check_messages(back)
+    assert 100.0 <= forward[0].header.stamp.sec + 1e-9 * forward[0].header.stamp.nanosec
+    assert back[0].header.stamp.sec == 50
+    # Sim time drives the gait: the messages are the core's trajectory on sim-time stamps.
+    assert np.abs(residuals(forward, 4.0, HIP_AMPLITUDE)).max() < EXACT
+    assert np.abs(residuals(back, 4.0, HIP_AMPLITUDE)).max() < EXACT
+    # No jump in the references across the jump back: at most one tick of motion.
+    step = np.abs(np.array(back[0].position) - np.array(forward[-1].position)).max()
+    assert step < 0.05
+    assert 'clock jumped back' in process.stderr
