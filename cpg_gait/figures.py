@@ -204,6 +204,24 @@ def _mark_change(ax, t_change, ramp):
                label=f'ramp ({ramp:.0f} s)')
 
 
+def _frequency_plot(plt, t, theta, joints, change, ylim, ncol, path, title):
+    """Plot the ``joints`` of a run against time with the change of ω marked."""
+    fig, ax = plt.subplots(figsize=(12, 4.6))
+    for j in joints:
+        ax.plot(t, theta[:, j], color=COLORS[j], lw=1.3, label=LABELS[j])
+    _mark_change(ax, *change)
+    ax.set_xlabel('time t [s]')
+    ax.set_ylabel('angle [deg]')
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(*ylim)
+    ax.grid(True, alpha=0.4)
+    ax.legend(loc='upper left', ncol=ncol, framealpha=0.9)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
 def _frequency_figures(plt, net, hip_path, knee_path, t_change=30.0):
     """Figs 15 and 16: the hip and the knees while ω changes from 1 to 2 rad/s."""
     t, theta, dtheta, ramp = _frequency_run(net, t_change)
@@ -212,37 +230,13 @@ def _frequency_figures(plt, net, hip_path, knee_path, t_change=30.0):
     after = table['period'][table['start'] > t_change + ramp]
     periods = (f'measured hip period {before.mean():.3f} s before, '
                f'{after.mean():.3f} s after')
-    fig, ax = plt.subplots(figsize=(12, 4.6))
-    ax.plot(t, theta[:, net.hip], color=COLORS[1], lw=1.4, label=LABELS[1])
-    _mark_change(ax, t_change, ramp)
-    ax.set_xlabel('time t [s]')
-    ax.set_ylabel('angle [deg]')
-    ax.set_xlim(t[0], t[-1])
-    ax.set_ylim(-65, 75)
-    ax.grid(True, alpha=0.4)
-    ax.legend(loc='upper left', ncol=3, framealpha=0.9)
-    ax.set_title(f'Fig. 15: hip behaviour with a change of the gait frequency at '
-                 f't = {t_change:.0f} s\n({periods})')
-    fig.tight_layout()
-    fig.savefig(hip_path, dpi=DPI)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(12, 4.6))
-    for j in range(net.size):
-        if j != net.hip:
-            ax.plot(t, theta[:, j], color=COLORS[j], lw=1.2, label=LABELS[j])
-    _mark_change(ax, t_change, ramp)
-    ax.set_xlabel('time t [s]')
-    ax.set_ylabel('angle [deg]')
-    ax.set_xlim(t[0], t[-1])
-    ax.set_ylim(-75, 90)
-    ax.grid(True, alpha=0.4)
-    ax.legend(loc='upper left', ncol=4, framealpha=0.9)
-    ax.set_title(f'Fig. 16: knee behaviour with a change of the gait frequency at '
-                 f't = {t_change:.0f} s\n(knees at 2ω: {periods})')
-    fig.tight_layout()
-    fig.savefig(knee_path, dpi=DPI)
-    plt.close(fig)
+    knees = [j for j in range(net.size) if j != net.hip]
+    _frequency_plot(plt, t, theta, [net.hip], (t_change, ramp), (-65, 75), 3, hip_path,
+                    f'Fig. 15: hip behaviour with a change of the gait frequency at '
+                    f't = {t_change:.0f} s\n({periods})')
+    _frequency_plot(plt, t, theta, knees, (t_change, ramp), (-75, 90), 4, knee_path,
+                    f'Fig. 16: knee behaviour with a change of the gait frequency at '
+                    f't = {t_change:.0f} s\n(knees at 2ω: {periods})')
     return before.mean(), after.mean()
 
 
