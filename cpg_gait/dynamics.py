@@ -18,9 +18,10 @@ numpy array on the vector path. :meth:`Dynamics.state_array` converts either to 
 """
 
 import numpy as np
-from scipy import sparse
 
-SCALAR_LIMIT = 12
+# the unrolled scalar step is cheaper than numpy's per-call overhead up to about n = 60
+# (bench/bench_scale.py); above, the numpy path with sparse couplings
+SCALAR_LIMIT = 48
 
 
 class UnitMismatch(ValueError):
@@ -93,6 +94,7 @@ class Dynamics:
         self.vectorised = n > SCALAR_LIMIT if vectorised is None else bool(vectorised)
         self._same_pairs = list(zip(*np.nonzero(network.same)))
         self._cross_pairs = list(zip(*np.nonzero(network.cross)))
+        self._sparse = None
         if not self.vectorised:
             source = _generate_scalar_step(n, self._same_pairs, self._cross_pairs)
             namespace = {}
@@ -111,7 +113,10 @@ class Dynamics:
             raise UnitMismatch(f'q was computed for angles in {params.unit!r} but the network '
                                f'is in {network.unit!r}: q scales with the angle unit squared')
         if self.vectorised:
-            return _VectorCoefficients(network, params)
+            if self._sparse is None or self._sparse[0] is not network.same \
+                    or self._sparse[1] is not network.cross:
+                self._sparse = (network.same, network.cross) + _sparse_couplings(network)
+            return _VectorCoefficients(network, params, *self._sparse[2:])
         values = [float(v) for v in network.delta]
         values += [float(v) for v in params.q]
         values += [float(v) ** 2 for v in params.Omega]
@@ -153,18 +158,23 @@ class Dynamics:
         return np.asarray(y, dtype=float)
 
 
+def _sparse_couplings(network):
+    """Return the coupling matrices as scipy CSR matrices and the row sums of c=."""
+    from scipy import sparse  # only large networks need it: keeps the node's start light
+    return (sparse.csr_matrix(network.cross), sparse.csr_matrix(network.same),
+            np.asarray(network.same.sum(axis=1), float))
+
+
 class _VectorCoefficients:
     """Arrays for the numpy path: δ, q, Ω², θo and sparse coupling matrices."""
 
-    def __init__(self, network, params):
+    def __init__(self, network, params, cross, same, same_rowsum):
         self.n = network.size
         self.delta = np.asarray(network.delta, float)
         self.q = np.asarray(params.q, float)
         self.omega_sq = np.asarray(params.Omega, float) ** 2
         self.offset = np.asarray(params.offset, float)
-        self.cross = sparse.csr_matrix(network.cross)
-        self.same = sparse.csr_matrix(network.same)
-        self.same_rowsum = np.asarray(network.same.sum(axis=1), float)
+        self.cross, self.same, self.same_rowsum = cross, same, same_rowsum
 
 
 def _vector_derivative(y, c):

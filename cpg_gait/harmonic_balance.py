@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .network import ConfigError
+from .network import ConfigError, coupling_pairs
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,21 +67,24 @@ def oscillator_parameters(network, omega, half=0, amplitude=None):
         raise ConfigError(f'omega must be a finite number > 0, got {omega!r}')
     amp = network.amplitude[half] if amplitude is None else np.asarray(amplitude, dtype=float)
     offset = network.offset[half]
+    n = network.size
     m = network.multiple
     w = m * omega
     alpha = network.phase
-    dphase = alpha[:, None] - alpha[None, :]          # αh − αk
-    dphase2 = alpha[:, None] - 2.0 * alpha[None, :]   # αh − 2αi
-    same_freq = m[:, None] == m[None, :]
-    driven = 2 * m[None, :] == m[:, None]             # [2 mi = mh]
-
-    s_sum = (network.same * (amp[:, None] - same_freq * amp[None, :] * np.cos(dphase))).sum(1)
-    cross_amp = network.cross * driven * (w[None, :] * amp[None, :] ** 2 / 2.0)
-    x_sum = (cross_amp * np.cos(dphase2)).sum(1) / w
+    # sums over the non-zero couplings only (O(couplings), not O(n²), for large networks)
+    h, k, c = coupling_pairs(network.same)
+    same_freq = m[h] == m[k]                          # [mk = mh]
+    s_sum = np.bincount(h, c * (amp[h] - same_freq * amp[k] * np.cos(alpha[h] - alpha[k])), n)
+    same_sin = np.bincount(h, c * same_freq * amp[k] * np.sin(alpha[h] - alpha[k]), n)
+    h, i, c = coupling_pairs(network.cross)
+    driven = 2 * m[i] == m[h]                         # [2 mi = mh]
+    cross_amp = c * driven * (w[i] * amp[i] ** 2 / 2.0)
+    x_sum = np.bincount(h, cross_amp * np.cos(alpha[h] - 2.0 * alpha[i]), n) / w
+    cross_sin = np.bincount(h, cross_amp * np.sin(alpha[h] - 2.0 * alpha[i]), n)
     q = 4.0 / (3.0 * w ** 2 * amp ** 2) * (1.0 + (s_sum + x_sum) / (network.delta * amp))
-    omega_sq = (w ** 2 + (cross_amp * np.sin(dphase2)).sum(1) / amp
-                - w / amp * (network.same * same_freq * amp[None, :] * np.sin(dphase)).sum(1))
-    for h in range(network.size):
+    omega_sq = w ** 2 + cross_sin / amp - w / amp * same_sin
+    bad = ~((q > 0) & np.isfinite(q) & (omega_sq > 0) & np.isfinite(omega_sq))
+    for h in np.flatnonzero(bad)[:1]:  # name the first oscillator that cannot have it
         if not (np.isfinite(q[h]) and q[h] > 0):
             raise ConfigError(
                 f'{network.names[h]}: the wanted motion needs q = {q[h]:.4g} <= 0 at '

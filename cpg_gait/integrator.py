@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .dynamics import Dynamics, UnitMismatch  # noqa: F401 - re-exported
 from .harmonic_balance import oscillator_parameters
@@ -176,11 +175,9 @@ class PatternGenerator:
             omega, amp = tr.omega[1], tr.hip_amplitude[1]
             self._transition = None
         if self.preserve_phase:
-            y = list(self.y)
+            y = np.array(self.y, float)
             n, hip = self._n, self._hip
-            ratio = omega / self.omega
-            for i in range(n):
-                y[n + i] *= ratio
+            y[n:] *= omega / self.omega
             if hip is not None and amp != self.hip_amplitude:
                 a_ratio = amp / self.hip_amplitude
                 o = self.parameters[self.half].offset[hip]
@@ -413,6 +410,7 @@ def reference_trajectory(network, y0, t_span, omega=None, hip_amplitude=None, t_
     and ``rtol``, ``atol``, ``method`` go to ``solve_ivp``. Returns (t, y) with y of shape
     (len(t), 2n).
     """
+    from scipy.integrate import solve_ivp  # the reference only: keeps the node's start light
     gen = PatternGenerator(network, omega=omega, hip_amplitude=hip_amplitude,
                            vectorised=True, start='rest')
     n, hip = network.size, network.hip

@@ -167,6 +167,29 @@ class Network:
         return (self.size, tuple(map(tuple, self.same != 0)), tuple(map(tuple, self.cross != 0)))
 
 
+_PAIRS = {}
+
+
+def coupling_pairs(matrix):
+    """
+    Return (rows, cols, values) of the non-zero entries of a network's coupling matrix.
+
+    Cached by identity: a :class:`Network`'s matrices are read-only and shared by the copies
+    ``with_hip_amplitude`` makes, so a ramp that recomputes q every few milliseconds does not
+    scan an n×n matrix each time.
+    """
+    hit = _PAIRS.get(id(matrix))
+    if hit is not None and hit[0] is matrix:
+        return hit[1]
+    rows, cols = np.nonzero(matrix)
+    pairs = (rows, cols, np.asarray(matrix)[rows, cols])
+    if not matrix.flags.writeable:
+        if len(_PAIRS) >= 32:
+            _PAIRS.clear()
+        _PAIRS[id(matrix)] = (matrix, pairs)
+    return pairs
+
+
 def _matrix(data, n, name):
     if data is None:
         return np.zeros((n, n))
