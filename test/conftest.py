@@ -6,7 +6,7 @@ At import (before any rclpy context exists) the session gets
 * its own ``ROS_DOMAIN_ID`` in 1 … 200, derived from the process id, so that concurrent
   test runs on this machine do not see each other's topics;
 * ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (traffic stays on loopback);
-* ``FASTRTPS_DEFAULT_PROFILES_FILE`` = ``test/fastdds_profile.xml`` (fast initial
+* ``FASTRTPS_DEFAULT_PROFILES_FILE`` = ``config/fastdds_fast_discovery.xml`` (fast initial
   participant announcements) unless already set;
 * ``ROS_LOG_DIR`` = a temporary directory unless already set.
 
@@ -38,7 +38,8 @@ TIMEOUT = 15.0
 
 os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(TEST_DIR / 'fastdds_profile.xml'))
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                      str(TEST_DIR.parent / 'config' / 'fastdds_fast_discovery.xml'))
 if not os.environ.get('ROS_LOG_DIR'):
     _LOG_DIR = tempfile.mkdtemp(prefix='cpg_gait_ros_log_')
     os.environ['ROS_LOG_DIR'] = _LOG_DIR

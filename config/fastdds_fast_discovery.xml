@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Fast DDS participant profile for the cpg_gait node tests (test/conftest.py points
-  FASTRTPS_DEFAULT_PROFILES_FILE here unless it is already set).
+  Fast DDS participant profile for fast discovery on one machine: the node tests
+  (test/conftest.py) and bench/bench_node.py point FASTRTPS_DEFAULT_PROFILES_FILE here unless
+  it is already set. Usable by anyone: FASTRTPS_DEFAULT_PROFILES_FILE=config/fastdds_fast_discovery.xml
 
   With the defaults about a third of the cross-process matches on loopback wait for the
   3 s periodic participant announcement. Announcing 20 times every 50 ms at start, then
@@ -9,7 +10,7 @@
   participants of stopped test processes disappear quickly.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="cpg_gait_test_participant" is_default_profile="true">
+  <participant profile_name="cpg_gait_fast_discovery" is_default_profile="true">
     <rtps>
       <builtin>
         <discovery_config>
