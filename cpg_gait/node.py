@@ -16,7 +16,10 @@ Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args 
 
 import argparse
 import math
+import signal
 import sys
+import threading
+import time
 
 from cpg_gait.inputs import check_parameter
 from cpg_gait.inputs import InputError
@@ -118,6 +121,7 @@ class CpgNode(Node):
         self._t0_ns = None
         self._recoveries = 0
         self._refusal = None
+        self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
         self.add_pre_set_parameters_callback(self._warn_refusals)
@@ -291,7 +295,7 @@ class CpgNode(Node):
         gen.advance_to(elapsed)
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
-            self.get_logger().warning(
+            self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
         theta, dtheta = gen.state_in('rad')
@@ -312,27 +316,48 @@ class CpgNode(Node):
 
     # -- perturbations ---------------------------------------------------------------------
 
+    def _throttled(self, kind):
+        """
+        Return None within THROTTLE_S of the last log line of ``kind``, else a suffix for it.
+
+        The suffix (usually '') says how many lines were held back since the last one.
+        rclpy's own ``throttle_duration_sec`` looks the caller up on the stack on every call
+        (~0.4 ms): each perturbation message cost that much, and a flood of them starved the
+        EventsExecutor's timer. This check costs a clock read.
+        """
+        now = time.monotonic()
+        last, held = self._throttle.get(kind, (-math.inf, 0))
+        if now - last < THROTTLE_S:
+            self._throttle[kind] = (last, held + 1)
+            return None
+        self._throttle[kind] = (now, 0)
+        return f' ({held} more since the last such line)' if held else ''
+
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
-        log = self.get_logger()
         if not self._perturbation_enabled:
-            log.warning('perturbation refused: perturbation_enabled is false',
-                        throttle_duration_sec=THROTTLE_S)
+            suffix = self._throttled('disabled')
+            if suffix is not None:
+                self.get_logger().warning(
+                    f'perturbation refused: perturbation_enabled is false{suffix}')
             return
         try:
             kicks = parse_perturbation(msg.name, msg.position, msg.velocity,
                                        self._joint_names, self._max_position,
                                        self._max_velocity)
         except InputError as err:
-            log.warning(f'perturbation refused: {err}', throttle_duration_sec=THROTTLE_S)
+            suffix = self._throttled('refused')
+            if suffix is not None:
+                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
             return
         for index, dtheta, ddtheta in kicks:
             self._gen.perturb(self._network.names[index], dtheta, ddtheta, unit='rad')
-        if kicks:
+        suffix = self._throttled('applied') if kicks else None
+        if suffix is not None:
             words = ', '.join(f'{self._joint_names[i]} {p:+.4g} rad {v:+.4g} rad/s'
                               for i, p, v in kicks)
-            log.info(f'perturbation applied at t = {self._gen.t:.3f} s: {words}',
-                     throttle_duration_sec=THROTTLE_S)
+            self.get_logger().info(
+                f'perturbation applied at t = {self._gen.t:.3f} s: {words}{suffix}')
 
 
 def _parse_options(argv):
@@ -345,37 +370,65 @@ def _parse_options(argv):
     return parser.parse_args(remove_ros_args(argv)[1:])
 
 
+class _Stop:
+    """The stop signals (SIGINT, SIGTERM) that :func:`main` has received."""
+
+    received = []
+
+    @classmethod
+    def handler(cls, signum, frame):
+        cls.received.append(signum)
+
+
 def main(args=None):
-    """Run the node until SIGINT or SIGTERM; return the exit code (0, or 1 at a bad start)."""
-    argv = list(sys.argv if args is None else args)
-    try:
-        options = _parse_options(argv)
-        rclpy.init(args=argv)
-    except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
-        print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
-        return 2
+    """
+    Run the node until SIGINT or SIGTERM; return the exit code (0, 1 at a bad start, 2).
+
+    A signal at any moment from here on ends the node with 0 and no traceback. Both signals
+    are only noted (by ``_Stop``, whose handler rclpy also calls once ``rclpy.init`` has
+    installed its own, which shut the context down and wake the executor): the node is not
+    created after one, and the spin loop ends on one. Nothing raises KeyboardInterrupt: one
+    raised by a signal handler lands wherever the main thread is, which may be a weakref
+    callback or a ``__del__`` that swallows it (seen: a node that then ignored the signal) or
+    a half-made rclpy ``Task``. A SIGTERM before ``rclpy.init`` no longer kills the process
+    (exit -15). An error of a node being created or a message being published on the context
+    a signal has just shut down (``RCLError``) is the shutdown, not a failure.
+    """
+    _Stop.received.clear()
+    if threading.current_thread() is threading.main_thread():
+        for stop in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(stop, _Stop.handler)
     node = None
     code = 0
     try:
-        if options.executor == 'events':
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor()
-        else:
-            executor = SingleThreadedExecutor()
-        node = CpgNode()
-        executor.add_node(node)
-        node.start()
-        if options.executor == 'events':
+        argv = list(sys.argv if args is None else args)
+        try:
+            options = _parse_options(argv)
+            rclpy.init(args=argv)
+        except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
+            print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
+            return 2
+        if not _Stop.received:
+            if options.executor == 'events':
+                from rclpy.experimental import EventsExecutor
+                executor = EventsExecutor()
+            else:
+                executor = SingleThreadedExecutor()
+            node = CpgNode()
+            executor.add_node(node)
+            node.start()
             # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            executor.spin()
+            timeout = 0.1 if options.executor == 'events' else None
+            while rclpy.ok() and not _Stop.received:
+                executor.spin_once(timeout_sec=timeout)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except StartupError as err:
         get_logger(NODE_NAME).error(str(err))
         code = 1
+    except Exception:  # noqa: B902 - see the docstring
+        if rclpy.ok() and not _Stop.received:
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,0 +1,748 @@
+"""
+Robustness: fuzzed inputs through the core, and ``cpg_node`` under abuse over real DDS.
+
+Property tests (hypothesis) drive the node's own chain of pure functions: any perturbation
+message through :func:`~cpg_gait.inputs.parse_perturbation` and
+``PatternGenerator.perturb``, any parameter value of any type through
+:func:`~cpg_gait.inputs.check_parameter`, ``PatternGenerator.check_target`` and
+``set_target``; the core advanced 10 ms later is always finite and within
+``PatternGenerator.bounds()`` (its guard may have put it back on the limit cycle).
+
+Then the node process: a kick beyond the bounds (the guard logs an ERROR and the gait is
+back on its limit cycle), a flood of perturbation messages from another process
+(``flood_publisher.py``), a SIGSTOP stall of 2 s, and SIGINT / SIGTERM right after start,
+while publishing and during a flood (exit 0, no traceback, no Fast DDS shared memory left
+in ``/dev/shm`` by the node). Waits are on events with the conftest timeouts; the flood
+and the stall are fixed-length windows.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import report
+from conftest import TIMEOUT
+from conftest import wait_until
+from cpg_gait.inputs import check_parameter
+from cpg_gait.inputs import InputError
+from cpg_gait.inputs import PARAMETERS
+from cpg_gait.inputs import parse_perturbation
+from cpg_gait.inputs import SPECS
+from cpg_gait.integrator import PatternGenerator
+from cpg_gait.network import ConfigError
+from cpg_gait.network import load_network
+from cpg_gait.network import unit_factor
+from hypothesis import event
+from hypothesis import example
+from hypothesis import given
+from hypothesis import settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+from test_node import arrays
+from test_node import check_messages
+from test_node import EXACT
+from test_node import hip_gait
+from test_node import joint_state
+from test_node import residuals
+from test_node import stamps_ns
+from test_node import start
+
+JOINTS = ['knee_a', 'hip', 'knee_b']
+HIP = 1
+HIP_AMPLITUDE = 0.8727
+NETWORK = load_network(None)
+TO_NETWORK = unit_factor('rad', NETWORK.unit)
+FLOOD = Path(__file__).resolve().parent / 'flood_publisher.py'
+RATE = 100.0
+
+
+# -- the core's state -------------------------------------------------------------------------
+
+def out_of_bounds(gen):
+    """Return what is wrong with the core's state ('' if finite and within its bounds)."""
+    center, angle, velocity = (np.array(b) for b in gen.bounds())
+    theta, dtheta = gen.positions, gen.velocities
+    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(dtheta))):
+        return f'non-finite state {theta} {dtheta}'
+    if not np.all(np.abs(theta - center) <= angle):
+        return f'angles {theta} beyond {center} +- {angle}'
+    if not np.all(np.abs(dtheta) <= velocity):
+        return f'velocities {dtheta} beyond +- {velocity}'
+    return ''
+
+
+def assert_on_limit_cycle_if_recovered(gen, recoveries):
+    """Check that a guard trip left the core exactly on the limit cycle at its own phase."""
+    if gen.recoveries == recoveries:
+        return
+    theta, dtheta = gen.limit_cycle_state(gen.phase)
+    assert np.allclose(gen.positions, theta, rtol=0.0, atol=1e-9)
+    assert np.allclose(gen.velocities, dtheta, rtol=0.0, atol=1e-9)
+
+
+FLOATS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),
+    st.floats(-11.0, 11.0),
+    st.sampled_from([math.nan, math.inf, -math.inf, 5e-324, -5e-324, 2.2e-308, 1e308, -1e308,
+                     0.0, -0.0, 0.35, -0.35, 1.0, -1.0, 2.0, -2.0, 10.0, -10.0,
+                     math.nextafter(1.0, 2.0), math.nextafter(10.0, 11.0)]))
+GAITS = st.tuples(
+    st.one_of(st.floats(0.1, 20.0), st.sampled_from([0.1, 1.0, 4.0, 20.0])),
+    st.one_of(st.floats(0.0175, 1.396), st.sampled_from([0.0175, 0.8727, 1.396])))
+LIMITS = st.tuples(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.35, 1.0, 1.0])),
+                   st.one_of(st.floats(0.0, 10.0), st.sampled_from([0.0, 2.0, 10.0, 10.0])))
+
+
+@st.composite
+def perturbation_messages(draw):
+    """
+    Draw (name, position, velocity, max_position, max_velocity).
+
+    The message fields are consistent or not, within the limits or not, finite or not.
+    """
+    max_position, max_velocity = draw(LIMITS)
+    valid_names = st.lists(st.sampled_from(JOINTS), min_size=1, max_size=3, unique=True)
+    names = draw(st.one_of(
+        valid_names, valid_names, valid_names,
+        st.lists(st.one_of(st.sampled_from(JOINTS), st.text(max_size=6)), max_size=5)))
+
+    def values(sane):
+        sane_list = st.lists(sane, min_size=len(names), max_size=len(names))
+        return st.one_of(st.just([]), sane_list, sane_list, sane_list,
+                         st.lists(FLOATS, min_size=len(names), max_size=len(names)),
+                         st.lists(FLOATS, max_size=5))
+
+    def within(limit):
+        return st.one_of(st.floats(-limit, limit), st.sampled_from([-limit, limit]))
+    return (names, draw(values(within(max_position))), draw(values(within(max_velocity))),
+            max_position, max_velocity)
+
+
+def generator(omega, hip_amplitude_rad, phase=0.0):
+    """Return a core of the node's network and gait, on its limit cycle at ``phase``."""
+    gen = PatternGenerator(NETWORK, omega=omega, hip_amplitude=hip_amplitude_rad * TO_NETWORK)
+    gen.reset('limit-cycle', phase)
+    return gen
+
+
+#: Examples run and guard trips seen by each property: {kind: [examples, trips]}.
+FUZZED = {'perturbation': [0, 0], 'parameter': [0, 0]}
+
+
+@settings(max_examples=600, deadline=None)
+@given(message=perturbation_messages(), gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
+@example(message=(['hip'], [], [10.0], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
+@example(message=(JOINTS, [1.0, -1.0, 1.0], [10.0, -10.0, 10.0], 1.0, 10.0),
+         gait=(0.1, 1.396), phase=1.0)
+@example(message=(JOINTS, [-1.0, 1.0, -1.0], [-10.0, 10.0, -10.0], 1.0, 10.0),
+         gait=(20.0, 0.0175), phase=4.0)
+@example(message=(['knee_b'], [], [1e308], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
+@example(message=(['knee_a'], [5e-324], [-5e-324], 0.0, 0.0), gait=(1.0, 0.8727), phase=0.0)
+def test_any_perturbation_leaves_the_core_finite_and_in_bounds(message, gait, phase):
+    names, positions, velocities, max_position, max_velocity = message
+    omega, hip_amplitude = gait
+    # The values the node can hold: its parameter checks and the core's accept them.
+    check_parameter('omega', omega)
+    check_parameter('hip_amplitude', hip_amplitude)
+    check_parameter('max_perturbation_position', max_position)
+    check_parameter('max_perturbation_velocity', max_velocity)
+    gen = generator(omega, hip_amplitude, phase)
+    assert not out_of_bounds(gen)
+    before, recoveries = gen.y, gen.recoveries
+    try:
+        kicks = parse_perturbation(names, positions, velocities, JOINTS, max_position,
+                                   max_velocity)
+    except InputError as err:
+        assert str(err), 'a refusal needs a reason'
+        assert gen.y == before  # refused whole: nothing applied
+        event('refused')
+    else:
+        for index, dtheta, ddtheta in kicks:
+            gen.perturb(NETWORK.names[index], dtheta, ddtheta, unit='rad')
+        event(f'applied: {len(kicks)} kick(s)')
+    t = gen.t
+    gen.advance_to(t + 0.01)
+    assert gen.t == t + 0.01
+    problem = out_of_bounds(gen)
+    assert not problem, problem
+    assert_on_limit_cycle_if_recovered(gen, recoveries)
+    if gen.recoveries != recoveries:
+        event('guard trip')
+    FUZZED['perturbation'][0] += 1
+    FUZZED['perturbation'][1] += gen.recoveries - recoveries
+
+
+ANY_VALUE = st.one_of(
+    FLOATS, st.floats(0.0, 25.0), st.integers(), st.just(10 ** 400), st.booleans(),
+    st.text(max_size=4), st.none(), st.binary(max_size=3),
+    st.lists(st.text(max_size=3), max_size=4), st.lists(FLOATS, max_size=3),
+    st.lists(st.sampled_from(['knee_a', 'hip', 'knee_b', 'x', '']), min_size=3, max_size=3),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2))
+PARAMETER_NAMES = st.sampled_from([spec.name for spec in PARAMETERS] + ['use_sim_time', 'x'])
+
+
+def acceptable_values(name):
+    """Return a strategy of values of the parameter's type, mostly within its range."""
+    spec = SPECS.get(name)
+    if spec is None:
+        return ANY_VALUE
+    if spec.kind == 'double':
+        return st.one_of(st.floats(spec.low, spec.high), st.sampled_from([spec.low, spec.high]))
+    if spec.kind == 'string_array':
+        return st.lists(st.text(min_size=1, max_size=4), min_size=3, max_size=3, unique=True)
+    if spec.kind == 'bool':
+        return st.booleans()
+    return st.text(max_size=8)
+
+
+@st.composite
+def parameter_changes(draw):
+    """Draw a (name, value) change: any value of any type, or one of the right kind."""
+    name = draw(PARAMETER_NAMES)
+    acceptable = acceptable_values(name)
+    gait = st.sampled_from(['omega', 'hip_amplitude'])
+    return draw(st.one_of(
+        st.tuples(st.just(name), st.one_of(ANY_VALUE, acceptable, acceptable)),
+        gait.flatmap(lambda n: st.tuples(st.just(n), acceptable_values(n)))))
+
+
+@settings(max_examples=250, deadline=None)
+@given(changes=st.lists(parameter_changes(), min_size=1, max_size=3),
+       gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
+@example(changes=[('omega', 20.0), ('hip_amplitude', 1.396)], gait=(0.1, 0.0175), phase=0.0)
+@example(changes=[('transition_time', 0.0), ('omega', 0.1), ('hip_amplitude', 0.0175)],
+         gait=(20.0, 1.396), phase=2.0)
+@example(changes=[('omega', math.nan), ('hip_amplitude', 10 ** 400)], gait=(1.0, 0.8727),
+         phase=0.0)
+def test_any_parameter_value_leaves_the_core_finite_and_in_bounds(changes, gait, phase):
+    gen = generator(*gait, phase)
+    gen.transition_time = 0.05  # short ramps, so that the whole ramp is checked
+    recoveries = gen.recoveries
+    for name, value in changes:  # one set_parameters call each, as the node checks them
+        target = gen.target
+        try:
+            check_parameter(name, value)
+            if name in ('omega', 'hip_amplitude'):
+                gen.check_target(unit='rad', **{name: value})
+        except InputError as err:
+            assert str(err) and (name not in SPECS or name in str(err))
+            event('refused by check_parameter')
+        except ConfigError as err:
+            assert str(err)
+            assert gen.target == target  # refused: the target is unchanged
+            event('refused by check_target')
+        else:
+            event(f'accepted: {name}')
+            assert name in SPECS and isinstance(value, type(SPECS[name].default))
+            if name in ('omega', 'hip_amplitude'):
+                gen.set_target(unit='rad', **{name: value})
+            elif name == 'transition_time':
+                gen.transition_time = min(value, 0.05)
+        t = gen.t
+        gen.advance_to(t + 0.01)
+        problem = out_of_bounds(gen)
+        assert not problem, f'after {name} = {value!r}: {problem}'
+    for _ in range(8):  # through the rest of the ramp, checked every 10 ms
+        gen.advance_to(gen.t + 0.01)
+        problem = out_of_bounds(gen)
+        assert not problem, problem
+    assert_on_limit_cycle_if_recovered(gen, recoveries)
+    FUZZED['parameter'][0] += 1
+    FUZZED['parameter'][1] += gen.recoveries - recoveries
+
+
+@pytest.fixture(scope='module', autouse=True)
+def report_fuzzing():
+    """Report, after this module's tests, how often the properties tripped the guard."""
+    yield
+    for kind, (examples, trips) in FUZZED.items():
+        if examples:
+            report(f'fuzzing ({kind} property): examples / guard trips', f'{examples} / {trips}')
+
+
+# -- Fast DDS shared memory -------------------------------------------------------------------
+
+SHM = Path('/dev/shm')
+SHM_PREFIXES = ('fastrtps_', 'fast_datasharing', 'sem.fastrtps_', 'sem.fast_datasharing')
+
+
+def shm_files():
+    """Return the names of the Fast DDS files in /dev/shm."""
+    return {p.name for p in SHM.iterdir() if p.name.startswith(SHM_PREFIXES)}
+
+
+def segment_of(name):
+    """Return the segment a file belongs to (``x`` for ``x``, ``x_el``, ``sem.x_mutex``)."""
+    if name.startswith('sem.'):
+        name = name[len('sem.'):]
+    for suffix in ('_el', '_mutex'):
+        if name.endswith(suffix):
+            name = name[:-len(suffix)]
+    return name
+
+
+def shm_used_by(pid, locks_only=False):
+    """
+    Return the Fast DDS segments that process ``pid`` maps or holds open.
+
+    With ``locks_only``, those whose lock file (``x_el``) it holds open: the segments it
+    created (its data segment) or listens on (its ports), not those it only writes to or
+    reads from.
+    """
+    names = set()
+    try:
+        if not locks_only:
+            with open(f'/proc/{pid}/maps') as f:
+                for line in f:
+                    at = line.find('/dev/shm/')
+                    if at >= 0:
+                        names.add(line[at + len('/dev/shm/'):].strip().replace(' (deleted)', ''))
+        for fd in os.listdir(f'/proc/{pid}/fd'):
+            try:
+                target = os.readlink(f'/proc/{pid}/fd/{fd}')
+            except OSError:
+                continue
+            if target.startswith('/dev/shm/') and (not locks_only or target.endswith('_el')):
+                names.add(target[len('/dev/shm/'):])
+    except OSError:  # the process is gone (or not ours to read)
+        pass
+    return {segment_of(n) for n in names if n.startswith(SHM_PREFIXES)}
+
+
+def shm_in_use():
+    """Return the Fast DDS segments some live process maps or holds open."""
+    used = set()
+    for pid in os.listdir('/proc'):
+        if pid.isdigit():
+            used |= shm_used_by(pid)
+    return used
+
+
+def stale_files(created_after=None):
+    """
+    Return {name: ctime} of the Fast DDS files of /dev/shm that no live process uses.
+
+    Only those created since ``created_after`` (a ``time.time()``) if given.
+    """
+    used = shm_in_use()
+    stale = {}
+    for name in shm_files():
+        if segment_of(name) in used:
+            continue
+        try:
+            ctime = (SHM / name).stat().st_ctime
+        except OSError:  # removed meanwhile
+            continue
+        if created_after is None or ctime >= created_after:
+            stale[name] = ctime
+    return stale
+
+
+def owned_segments(segments, existing):
+    """
+    Return those of a node's locked ``segments`` that are its own, not shared with others.
+
+    ``segments`` are those whose lock file it held (``shm_used_by(pid, locks_only=True)``).
+    Its own are its data segment (``fastrtps_`` and 16 hex digits: a random id) and its
+    ports in this session's ROS domain (7400 + 250 d ... + 249: its unicast ports; others,
+    like ``fastrtps_port7000``, are listened on by every participant of the machine,
+    whatever its domain), less the ``existing`` segments from before it started.
+    """
+    base = 7400 + 250 * int(os.environ['ROS_DOMAIN_ID'])
+    own = set()
+    for segment in segments - existing:
+        if re.fullmatch(r'fastrtps_[0-9a-f]{16}', segment):
+            own.add(segment)
+        port = re.fullmatch(r'fastrtps_port(\d+)', segment)
+        if port and base <= int(port.group(1)) < base + 250:
+            own.add(segment)
+    return own
+
+
+def catches_sigterm(pid):
+    """Return whether process ``pid`` has a handler for SIGTERM (its main() has begun)."""
+    try:
+        with open(f'/proc/{pid}/status') as f:
+            for line in f:
+                if line.startswith('SigCgt:'):
+                    return bool((int(line.split()[1], 16) >> (signal.SIGTERM - 1)) & 1)
+    except OSError:
+        pass
+    return False
+
+
+# -- helpers for the node ---------------------------------------------------------------------
+
+class Flood:
+    """One ``flood_publisher.py`` process; its stdout in a file."""
+
+    def __init__(self, topic, workdir, duration=5.0, mode='mixed', rate=0.0):
+        self.stdout_path = Path(workdir) / f'flood_{topic.strip("/").replace("/", "_")}.out'
+        self.stderr_path = self.stdout_path.with_suffix('.err')
+        with open(self.stdout_path, 'wb') as out, open(self.stderr_path, 'wb') as err:
+            self.popen = subprocess.Popen(
+                [sys.executable, str(FLOOD), '--topic', topic, '--duration', str(duration),
+                 '--mode', mode, '--rate', str(rate)], stdout=out, stderr=err,
+                env=dict(os.environ))
+        self.started = None
+
+    def wait_started(self):
+        """Wait until the flood runs; return its start on the monotonic clock."""
+        def started():
+            line = self.stdout_path.read_text().partition('\n')[0]
+            return line.startswith('flooding ') and float(line.split()[1])
+        self.started = wait_until(started, TIMEOUT, 'the flood publisher to start')
+        assert self.popen.poll() is None, self.stderr_path.read_text()
+        return self.started
+
+    def result(self, timeout=TIMEOUT):
+        """Wait for the end of the flood; return its JSON summary."""
+        try:
+            code = self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.stop()
+            pytest.fail('the flood publisher did not end')
+        assert code == 0, self.stderr_path.read_text()
+        return json.loads(self.stdout_path.read_text().strip().splitlines()[-1])
+
+    def stop(self):
+        """End the process if it still runs (SIGINT, SIGKILL as a last resort)."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGINT)
+            try:
+                self.popen.wait(10.0)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(10.0)
+
+
+def wait_for_span(recorder, since, seconds):
+    """Wait until the messages received since ``since`` span ``seconds`` of stamps."""
+    def spanned():
+        messages = recorder.messages(since=since)
+        return len(messages) > 1 and \
+            (stamps_ns(messages[-1:])[0] - stamps_ns(messages[:1])[0]) * 1e-9 >= seconds
+    wait_until(spanned, TIMEOUT, f'{seconds:g} s of references')
+    return recorder.messages(since=since)
+
+
+def all_finite(messages):
+    return all(math.isfinite(v) for m in messages for v in list(m.position) + list(m.velocity))
+
+
+@pytest.fixture(autouse=True)
+def probe_entities_cleaned_up(request):
+    """Destroy the subscriptions and publishers a test added to the probe node."""
+    if 'ros' not in request.fixturenames:
+        yield
+        return
+    node = request.getfixturevalue('ros').node
+    subscriptions, publishers = set(node.subscriptions), set(node.publishers)
+    yield
+    for subscription in set(node.subscriptions) - subscriptions:
+        node.destroy_subscription(subscription)
+    for publisher in set(node.publishers) - publishers:
+        node.destroy_publisher(publisher)
+
+
+# -- the integrator's guard through the node --------------------------------------------------
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_guard_trip_logs_an_error_and_the_gait_returns_to_its_limit_cycle(ros, launch_node):
+    omega = 2.0
+    process, recorder = start(ros, launch_node, '/guard', '-p', f'omega:={omega}',
+                              '-p', 'max_perturbation_velocity:=10.0')
+    publisher = ros.publisher('/guard/perturbation')
+    wait_for_span(recorder, None, 0.3)  # some gait before the kick
+    kicked_at = time.monotonic()
+    # 10 rad/s = 573 deg/s on the hip, whose velocity bound is 3 * 50 deg * omega = 300 deg/s.
+    publisher.publish(joint_state(['hip'], velocity=[10.0]))
+    wait_until(lambda: 'left its bounds' in process.stderr, TIMEOUT, 'the guard ERROR line')
+    window = wait_for_span(recorder, kicked_at - 0.3, 3.6)
+    check_messages(window)
+    _, position, velocity, _ = arrays(window)
+    bound = 3.0 * HIP_AMPLITUDE * omega
+    assert np.abs(velocity[:, HIP]).max() <= bound, 'a state beyond the bounds was published'
+    # The core re-integrates every message but one: the recovery onto the limit cycle.
+    res = residuals(window, omega, HIP_AMPLITUDE)
+    jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
+    assert len(jumps) == 1, f'expected one recovery, got jumps at {jumps}'
+    jump = jumps[0]
+    step = np.abs(position[jump + 1] - position[jump]).max()
+    after = window[jump + 1:]
+    amplitude, period, count = hip_gait(after)
+    report('guard trip: hip amplitude after the recovery',
+           f'{amplitude:.4f} rad ({100 * (amplitude / HIP_AMPLITUDE - 1):+.2f} %, '
+           f'{count} extrema), period {period:.4f} s (pi)')
+    report('guard trip: largest position step at the recovery', f'{step:.4f} rad')
+    assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
+    assert period == pytest.approx(math.pi, rel=0.03)
+    assert step < 0.1, 'the recovery jumped: it resumes at the last good hip phase'
+    errors = [line for line in process.stderr.splitlines()
+              if '[ERROR]' in line and 'left its bounds' in line]
+    assert len(errors) == 1, process.stderr
+    rate = (len(after) - 1) / (stamps_ns(after[-1:])[0] - stamps_ns(after[:1])[0]) * 1e9
+    assert rate >= 0.9 * RATE, 'still publishing at its rate'
+
+
+# -- a flood of perturbations -----------------------------------------------------------------
+
+#: Flood rates [msg/s] per executor: as fast as one process can send for the default
+#: executor; the EventsExecutor runs its events in order at ~100 us each, so above ~10 000
+#: messages a second its timer starves (docs/reliability.md): 3000 a second there (before
+#: the node's own log throttle, 2000 a second already cut it to 40 Hz).
+FLOOD_RATES = {'single': 0.0, 'events': 3000.0}
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
+    namespace = f'/flood_{executor}'
+    process, recorder = start(ros, launch_node, namespace, '-p', 'omega:=4.0',
+                              executor=executor)
+    client = ros.parameter_client(f'{namespace}/cpg_node')
+    flood = Flood(f'{namespace}/perturbation', tmp_path, duration=5.0,
+                  rate=FLOOD_RATES[executor])
+    try:
+        flood.wait_started()
+        time.sleep(1.0)  # fixed-length flood window: one second into it
+        asked = time.monotonic()
+        (result,) = ros.set_parameters(client, {'joint_names': ['knee_a', 'pelvis', 'knee_b']})
+        answered = time.monotonic() - asked
+        assert result.successful, result.reason
+        renamed = wait_until(
+            lambda: next((t for t, m in recorder.items(since=asked)
+                          if list(m.name) == ['knee_a', 'pelvis', 'knee_b']), None),
+            TIMEOUT, 'references with the new joint names')
+        stats = flood.result()
+    finally:
+        flood.stop()
+    items = recorder.items()
+    messages = [m for _, m in items]
+    assert all_finite(messages), 'a non-finite reference was published'
+    stamps = stamps_ns(messages)
+    inside = (stamps >= stats['start_ns']) & (stamps <= stats['end_ns'])
+    duration = (stats['end_ns'] - stats['start_ns']) * 1e-9
+    rate = inside.sum() / duration
+    intervals = np.diff(stamps[inside]) * 1e-6
+    report(f'flood ({executor} executor): perturbation messages sent',
+           f'{stats["sent"]} in {stats["duration_s"]:.2f} s = {stats["rate_hz"]:.0f} msg/s '
+           f'({stats["valid"]} valid, {stats["invalid"]} invalid)')
+    report(f'flood ({executor} executor): node rate during the flood',
+           f'{rate:.1f} Hz (target {RATE:g}), interval p50 / p99 / max '
+           f'{np.percentile(intervals, 50):.1f} / {np.percentile(intervals, 99):.1f} / '
+           f'{intervals.max():.1f} ms')
+    report(f'flood ({executor} executor): SetParameters answered / visible',
+           f'{answered * 1e3:.0f} ms / {(renamed - asked) * 1e3:.0f} ms after the call')
+    assert rate >= 0.9 * RATE
+    assert answered < 2.0 and renamed - asked < 2.0
+    assert renamed < stats['end_monotonic'], 'the change took effect during the flood'
+    stderr = process.stderr
+    assert 'perturbation refused' in stderr and 'perturbation applied' in stderr
+    # Throttled: at most about one line of each kind per second, not one per message.
+    assert stderr.count('perturbation refused') <= 2 * stats['duration_s'] + 4
+    # Only the tiny kicks were applied: against the core re-integrated from each message,
+    # the next one differs by their sum in knee_a's velocity and by nothing else.
+    flood_window = [m for m, keep in zip(messages, inside) if keep]
+    for names in (['knee_a', 'hip', 'knee_b'], ['knee_a', 'pelvis', 'knee_b']):
+        part = [m for m in flood_window if list(m.name) == names]
+        res = np.abs(residuals(part, 4.0, HIP_AMPLITUDE))
+        others = np.delete(res, 3, axis=1).max()
+        report(f'flood ({executor} executor): residual against the core, knee_a velocity '
+               f'/ the rest', f'{res[:, 3].max():.2e} rad/s / {others:.2e}')
+        assert res[:, 3].max() < 0.01 and others < 1e-5 + 0.02 * res[:, 3].max()
+    # Still publishing the gait after the flood.
+    check_messages(wait_for_span(recorder, time.monotonic(), 0.5),
+                   ['knee_a', 'pelvis', 'knee_b'])
+
+
+# -- a stalled process ------------------------------------------------------------------------
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_stall_is_integrated_through_without_a_burst(ros, launch_node):
+    omega = 4.0
+    process, recorder = start(ros, launch_node, '/stall', '-p', f'omega:={omega}')
+    wait_for_span(recorder, None, 0.5)
+    pid = process.popen.pid
+    os.kill(pid, signal.SIGSTOP)
+    stopped = time.monotonic()
+    try:
+        time.sleep(2.0)  # fixed-length stall
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    resumed = time.monotonic()
+    window = wait_for_span(recorder, stopped - 0.5, 4.2)
+    check_messages(window)
+    burst = len(recorder.items(since=resumed, until=resumed + 0.1))
+    stamps = stamps_ns(window)
+    gaps = np.diff(stamps) * 1e-9
+    k = int(np.argmax(gaps))
+    report('stall: SIGSTOP 2 s, stamp gap / messages in the first 100 ms after SIGCONT',
+           f'{gaps[k]:.3f} s / {burst} (rate x 0.1 s = {RATE * 0.1:g})')
+    assert gaps[k] >= 1.9
+    assert burst <= RATE * 0.1 + 3, 'a burst of stale messages after the stall'
+    # Continuous in the gait's sense: the first message after the stall is the core
+    # integrated through the 2 s from the last one before it, and so is every other one.
+    res = residuals(window, omega, HIP_AMPLITUDE)
+    report('stall: largest residual against the core across the stall',
+           f'{np.abs(res).max():.2e}')
+    assert np.abs(res).max() < EXACT
+    after = window[k + 1:]
+    amplitude, period, count = hip_gait(after)
+    report('stall: hip amplitude of the cycle after it',
+           f'{amplitude:.4f} rad ({100 * (amplitude / HIP_AMPLITUDE - 1):+.2f} %)')
+    assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
+    rate = (len(after) - 1) / ((stamps_ns(after[-1:])[0] - stamps_ns(after[:1])[0]) * 1e-9)
+    report('stall: rate after it', f'{rate:.1f} Hz')
+    assert rate >= 0.9 * RATE
+
+
+# -- signals ----------------------------------------------------------------------------------
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: When to signal a starting node: (moment, delay [s]). 'main': its main() has begun (it
+#: handles SIGTERM from then on; before, Python is importing: see docs/reliability.md);
+#: 'node': the node is created (its start-up INFO line), its first tick is due.
+EARLY = (('main', 0.0), ('main', 0.03), ('node', 0.0))
+
+
+#: Fast DDS files of /dev/shm that no live process used after a node's exit but that were not
+#: the node's own: not attributable to it (a sender can re-create the port of a participant
+#: that just left; ports like fastrtps_port7000 are shared by all; other sessions share
+#: /dev/shm): counted, reported.
+UNATTRIBUTED = set()
+
+
+def check_stopped(process, code, segments, existing, started_at, exited_at):
+    """
+    Assert a clean exit, and that the node's own Fast DDS files in /dev/shm are gone.
+
+    ``segments``: those whose lock files the node held open (its /proc/<pid>/fd);
+    ``existing``: the segments of /dev/shm before it started. Each of its own segments
+    (:func:`owned_segments`) must be gone after the exit, or used by a live process, or be
+    a new file of the same name made after the exit (by a sender to a port that just left).
+    """
+    process.check_clean_exit(code)
+    own = owned_segments(segments, existing)
+    stale = stale_files(created_after=started_at)
+    left = sorted(n for n, ctime in stale.items()
+                  if segment_of(n) in own and ctime <= exited_at)
+    assert not left, (f'{process.label} left its Fast DDS files in /dev/shm: {left} '
+                      f'(its own: {sorted(own)})')
+    UNATTRIBUTED.update(set(stale) - set(left))
+    return own
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_signal_right_after_start(ros, launch_node):
+    started_at = time.time()
+    existing = {segment_of(n) for n in shm_files()}
+    runs = []
+    for sig in SIGNALS:
+        for moment, delay in EARLY:
+            label = f'early_{sig.name.lower()}_{moment}_{round(delay * 1000)}ms'
+            recorder = ros.recorder(f'/{label}/joint_references')
+            process = launch_node('--ros-args', '-r', f'__ns:=/{label}', label=label)
+            runs.append({'sig': sig, 'moment': moment, 'delay': delay, 'process': process,
+                         'recorder': recorder, 'at': None})
+    pending = list(runs)
+    deadline = time.monotonic() + 2 * TIMEOUT
+    while pending:
+        now = time.monotonic()
+        for run in list(pending):
+            process = run['process']
+            assert process.popen.poll() is None, f'{process.label} ended:\n{process.output}'
+            if run['at'] is None:
+                if run['moment'] == 'main':
+                    reached = catches_sigterm(process.popen.pid)
+                else:
+                    reached = 'gait: omega' in process.stderr
+                run['at'] = now if reached else None
+            if run['at'] is not None and now >= run['at'] + run['delay']:
+                run['segments'] = shm_used_by(process.popen.pid, locks_only=True)
+                run['messages'] = run['recorder'].count()
+                process.popen.send_signal(run['sig'])
+                pending.remove(run)
+        if now > deadline:
+            pytest.fail(f'{len(pending)} node(s) did not start')
+        time.sleep(0.0005)
+    # The participant may come into being after the signal: collect what each node maps or
+    # holds open until it has exited.
+    alive = list(runs)
+    deadline = time.monotonic() + TIMEOUT
+    while alive and time.monotonic() < deadline:
+        for run in list(alive):
+            if run['process'].popen.poll() is not None:
+                run['exited'] = time.time()
+                alive.remove(run)
+            else:
+                run['segments'] |= shm_used_by(run['process'].popen.pid, locks_only=True)
+        time.sleep(0.0005)
+    codes = [run['process'].wait() for run in runs]  # all gone before /dev/shm is checked
+    for run, code in zip(runs, codes):
+        run['own'] = check_stopped(run['process'], code, run['segments'], existing,
+                                   started_at, run.get('exited', time.time()))
+    words = ', '.join(f'{r["sig"].name} at {r["moment"]} +{r["delay"] * 1e3:.0f} ms '
+                      f'({"after" if r["messages"] else "before"} the first message, '
+                      f'{len(r["own"])} own shm segments released)' for r in runs)
+    report('signal right after start: exit 0, no traceback, no shm left', words)
+    assert all(r['messages'] == 0 for r in runs if r['moment'] == 'main')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_signal_while_publishing(ros, launch_node):
+    started_at = time.time()
+    existing = {segment_of(n) for n in shm_files()}
+    runs = [(sig, *start(ros, launch_node, f'/pub_{sig.name.lower()}')) for sig in SIGNALS]
+    for sig, process, recorder in runs:
+        wait_until(lambda: recorder.count() >= 20, TIMEOUT, 'references')
+        segments = shm_used_by(process.popen.pid, locks_only=True)
+        code = process.stop(sig)
+        own = check_stopped(process, code, segments, existing, started_at, time.time())
+        assert own, 'the node had Fast DDS shared memory of its own'
+        report(f'{sig.name} while publishing: exit', f'{code} in {process.stopped_in:.3f} s, '
+               f'{len(own)} own shm segments released')
+        assert process.stopped_in < 1.0
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_signal_during_a_flood(ros, launch_node, tmp_path):
+    started_at = time.time()
+    existing = {segment_of(n) for n in shm_files()}
+    runs = []
+    for sig in SIGNALS:
+        process, recorder = start(ros, launch_node, f'/flood_{sig.name.lower()}')
+        runs.append((sig, process, recorder,
+                     Flood(f'/flood_{sig.name.lower()}/perturbation', tmp_path, duration=3.0)))
+    try:
+        for sig, process, recorder, flood in runs:
+            flood.wait_started()
+        time.sleep(1.0)  # fixed-length window into the flood
+        for sig, process, recorder, flood in runs:
+            assert recorder.items(since=time.monotonic() - 0.5), 'publishing during the flood'
+            segments = shm_used_by(process.popen.pid, locks_only=True)
+            code = process.stop(sig)
+            own = check_stopped(process, code, segments, existing, started_at, time.time())
+            report(f'{sig.name} during a flood: exit', f'{code} in {process.stopped_in:.3f} s, '
+                   f'{len(own)} own shm segments released')
+            assert process.stopped_in < 1.0
+        for *_, flood in runs:
+            flood.result()
+    finally:
+        for *_, flood in runs:
+            flood.stop()
+    report('signals: new unused Fast DDS files in /dev/shm not owned by a node (10 cycles)',
+           f'{len(UNATTRIBUTED)} {sorted(UNATTRIBUTED)}')
