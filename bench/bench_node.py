@@ -126,18 +126,6 @@ class Process:
             return ''
 
 
-def read_rss_kb(pid):
-    """Return VmRSS [kB] of a process, or None."""
-    try:
-        with open(f'/proc/{pid}/status') as f:
-            for line in f:
-                if line.startswith('VmRSS:'):
-                    return int(line.split()[1])
-    except OSError:
-        pass
-    return None
-
-
 def analyse(record, rate, publisher_pid):
     """Return the figures of one window recorded by the subscriber."""
     start, end = record['window_start_ns'], record['window_end_ns']
@@ -264,7 +252,7 @@ def startup_run(kind, domain, tmp, discovery, rss_after):
             pass
         if rss_after:
             time.sleep(max(0.0, pub.launched_ns * 1e-9 + rss_after - time.time()))
-            result['rss_kb'] = read_rss_kb(pub.pid)
+            result['rss_kb'] = benchlib.read_rss_kb(pub.pid)
     finally:
         sub.popen.stdout.close()
         sub.stop()

@@ -37,6 +37,7 @@ import sys
 import tempfile
 import time
 
+import benchlib  # noqa: I100 - bench/ is on sys.path when run as a script
 import numpy as np
 
 BENCH_DIR = Path(__file__).resolve().parent
@@ -95,18 +96,6 @@ def subscribe(topic, duration, output):
 
 
 # -- measuring the node -----------------------------------------------------------------------
-
-def rss_kb(pid):
-    """Return VmRSS [kB] of process ``pid`` (None if it is gone)."""
-    try:
-        with open(f'/proc/{pid}/status') as f:
-            for line in f:
-                if line.startswith('VmRSS:'):
-                    return int(line.split()[1])
-    except OSError:
-        pass
-    return None
-
 
 def cpu_s(pid):
     """Return the user + system CPU time [s] of process ``pid`` (None if it is gone)."""
@@ -215,7 +204,7 @@ def _soak(options, env, namespace, topic, tmp):
         while subscriber.poll() is None:
             now = time.monotonic()
             if now >= next_sample:
-                kb = rss_kb(node.pid)
+                kb = benchlib.read_rss_kb(node.pid)
                 if kb is None:
                     raise SystemExit('cpg_node ended during the soak:\n'
                                      + node_log.read_text(errors='replace')[-2000:])

@@ -80,6 +80,18 @@ def add_common_options(parser):
                         'bench/results.json, bench/scratch/results.json with --quick)')
 
 
+def read_rss_kb(pid):
+    """Return VmRSS [kB] of a process, or None."""
+    try:
+        with open(f'/proc/{pid}/status') as f:
+            for line in f:
+                if line.startswith('VmRSS:'):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
 def per_call_us(fn, number, repeat):
     """Return (best, median) µs per call of ``fn`` over ``repeat`` rounds of ``number``."""
     rounds = timeit.Timer(fn).repeat(repeat=repeat, number=number)
