@@ -484,9 +484,19 @@ BAD_STARTUPS = [
 
 
 def test_bad_startup_values_exit_with_one_clear_line(launch_node):
-    processes = [(launch_node('--ros-args', *args, label=f'bad_{i}'), words)
-                 for i, (args, words) in enumerate(BAD_STARTUPS)]
+    # three at a time: 11 participants created at once on 2 cores once stalled for > 15 s
     longest = 0.0
+    for batch in range(0, len(BAD_STARTUPS), 3):
+        longest = max(longest, _check_bad_startups(launch_node, batch,
+                                                   BAD_STARTUPS[batch:batch + 3]))
+    report('bad start-up value: slowest exit', f'{longest:.2f} s after start')
+
+
+def _check_bad_startups(launch_node, first, cases):
+    """Start ``cases`` at once; check each exits with one ERROR line; return the slowest."""
+    longest = 0.0
+    processes = [(launch_node('--ros-args', *args, label=f'bad_{first + i}'), words)
+                 for i, (args, words) in enumerate(cases)]
     for process, words in processes:
         code = process.wait()
         longest = max(longest, time.monotonic() - process.started_at)
@@ -495,7 +505,7 @@ def test_bad_startup_values_exit_with_one_clear_line(launch_node):
         assert 'Traceback' not in stderr, stderr
         errors = [line for line in stderr.splitlines() if 'ERROR' in line]
         assert len(errors) == 1 and words in errors[0], stderr
-    report('bad start-up value: slowest exit', f'{longest:.2f} s after start')
+    return longest
 
 
 # -- names -------------------------------------------------------------------------------------
