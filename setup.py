@@ -40,7 +40,7 @@ setup(
     entry_points={
         'console_scripts': [
             'cpg_node = cpg_gait.node:main',
-            'cpg_sim = cpg_gait.sim:main',
+            'cpg_sim = cpg_gait.cli:main',
         ],
     },
 )

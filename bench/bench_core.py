@@ -25,10 +25,10 @@ import tempfile
 import time
 
 import benchlib
-from cpg_gait.integrator import PatternGenerator
-from cpg_gait.integrator import reference_trajectory
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.pattern_generator import reference_trajectory
 from cpg_gait.simulation import simulate
 import numpy as np
 

@@ -19,8 +19,8 @@ import timeit
 
 import benchlib
 from cpg_gait.dynamics import SCALAR_LIMIT
-from cpg_gait.integrator import PatternGenerator
-from cpg_gait.network import ring_network
+from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.presets import ring_network
 import numpy as np
 
 SIZES = (3, 30, 300, 3000)

@@ -1,8 +1,8 @@
 """
 Figures of the paper's results (Figs 10-16) and of a perturbation, drawn from the core.
 
-:func:`make_figures` runs :class:`~cpg_gait.integrator.PatternGenerator` on the paper's preset
-(``config/hip_knee.yaml``, degrees) and writes PNG files:
+:func:`make_figures` runs :class:`~cpg_gait.pattern_generator.PatternGenerator` on the paper's
+preset (``config/hip_knee.yaml``, degrees) and writes PNG files:
 
 * ``fig10_angles.png``: θ3, θ9, θ12 against time from rest, the growth to the limit cycle;
 * ``fig11_phase.png``: the limit cycles in the phase plane (θ, θ̇), one panel per joint;
@@ -25,12 +25,12 @@ import numpy as np
 from .analysis import amplitude_recovery
 from .analysis import cycle_table
 from .analysis import recovery_time
-from .integrator import PatternGenerator
 from .kinematics import DEFAULT_MODEL
 from .kinematics import measured_step_lengths
 from .kinematics import step_length
 from .kinematics import walk
 from .network import load_network
+from .pattern_generator import PatternGenerator
 from .simulation import simulate
 
 #: Resolution of every figure [dots per inch].

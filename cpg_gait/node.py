@@ -1,7 +1,7 @@
 """
 The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern generator.
 
-A thin shell around :class:`~cpg_gait.integrator.PatternGenerator`: a timer advances the
+A thin shell around :class:`~cpg_gait.pattern_generator.PatternGenerator`: a timer advances the
 core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
 parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
 All the mathematics is in the core, all the checks of what comes in are in
@@ -27,12 +27,12 @@ from cpg_gait.inputs import JOINT_COUNT
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
 from cpg_gait.inputs import SPECS
-from cpg_gait.integrator import PatternGenerator
 from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import PatternGenerator
 from rcl_interfaces.msg import FloatingPointRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType

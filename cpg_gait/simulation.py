@@ -2,7 +2,7 @@
 Offline runs of a pattern generator: sampled trajectories with timed events.
 
 An event is a pair (time [s], action) where action is a callable taking the
-:class:`~cpg_gait.integrator.PatternGenerator`; :func:`perturbation` and :func:`retarget`
+:class:`~cpg_gait.pattern_generator.PatternGenerator`; :func:`perturbation` and :func:`retarget`
 make the two kinds the simulator offers. :func:`simulate` integrates exactly to each event
 time, applies it, and samples the state on a regular grid.
 """

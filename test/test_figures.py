@@ -6,8 +6,8 @@ from cpg_gait.figures import _sample
 from cpg_gait.figures import amplitude_recovery
 from cpg_gait.figures import FIGURE_NAMES
 from cpg_gait.figures import make_figures
-from cpg_gait.integrator import PatternGenerator
 from cpg_gait.network import load_network
+from cpg_gait.pattern_generator import PatternGenerator
 import matplotlib
 import matplotlib.image
 import numpy as np

@@ -7,7 +7,7 @@ availability) with generous timeouts that fail loudly.
 
 Besides simple checks of the messages, the published trajectory is compared with the core:
 :func:`residuals` re-integrates each published state over the stamp gap to the next message
-with a :class:`~cpg_gait.integrator.PatternGenerator` of the same gait. Unperturbed, the
+with a :class:`~cpg_gait.pattern_generator.PatternGenerator` of the same gait. Unperturbed, the
 node's next message is reproduced to ~1e-9; a refused parameter change or perturbation must
 leave it so, an accepted kick must show as a jump of exactly its size.
 """
@@ -20,10 +20,10 @@ from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
 from cpg_gait.inputs import PARAMETERS
-from cpg_gait.integrator import PatternGenerator
 from cpg_gait.kinematics import hip_extrema
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import PatternGenerator
 import numpy as np
 import pytest
 import yaml

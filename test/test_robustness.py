@@ -34,10 +34,10 @@ from cpg_gait.inputs import InputError
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
 from cpg_gait.inputs import SPECS
-from cpg_gait.integrator import PatternGenerator
 from cpg_gait.network import ConfigError
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import PatternGenerator
 from hypothesis import event
 from hypothesis import example
 from hypothesis import given

@@ -14,8 +14,8 @@ import sys
 
 import numpy as np
 
-from .integrator import PatternGenerator, STARTS
 from .network import ConfigError, load_network
+from .pattern_generator import PatternGenerator, STARTS
 from .simulation import perturbation, retarget, simulate
 
 MAX_HIP_AMPLITUDE_DEG = 80.0

@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 from cpg_gait.analysis import cycle_table
-from cpg_gait.sim import main
+from cpg_gait.cli import main
 import numpy as np
 import pytest
 

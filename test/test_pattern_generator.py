@@ -6,8 +6,9 @@ import math
 from cpg_gait.analysis import amplitude_recovery, cycle_table, hip_extrema, recovery_time
 from cpg_gait.dynamics import Dynamics, UnitMismatch
 from cpg_gait.harmonic_balance import oscillator_parameters
-from cpg_gait.integrator import PatternGenerator, reference_trajectory
-from cpg_gait.network import ConfigError, load_network, ring_network
+from cpg_gait.network import ConfigError, load_network
+from cpg_gait.pattern_generator import PatternGenerator, reference_trajectory
+from cpg_gait.presets import ring_network
 from cpg_gait.simulation import perturbation, retarget, simulate
 import numpy as np
 import pytest
