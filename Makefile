@@ -19,7 +19,7 @@ endif
 # (in front of a sourced ROS workspace, if any).
 VENV_PREFIX_PATH := $(abspath $(VENV))$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
-.PHONY: venv run test bench clean distclean
+.PHONY: venv run test test-core lint bench clean distclean
 
 venv: $(STAMP)
 
@@ -51,6 +51,17 @@ test: export AMENT_PREFIX_PATH := $(VENV_PREFIX_PATH)
 test: venv
 	mkdir -p $(ROS_LOG_DIR)
 	$(VENV_PY) -m pytest test -q -p no:cacheprovider $(PYTEST_ARGS)
+
+# Everything that needs no DDS (no node process, no linters, no colcon build): the core.
+test-core: export ROS_LOG_DIR := $(ROS_LOG_DIR)
+test-core: export AMENT_PREFIX_PATH := $(VENV_PREFIX_PATH)
+test-core: venv
+	mkdir -p $(ROS_LOG_DIR)
+	$(VENV_PY) -m pytest test -q -p no:cacheprovider -m "not ros and not linter and not colcon" \
+		$(PYTEST_ARGS)
+
+lint: venv
+	$(VENV_PY) -m pytest test/test_flake8.py test/test_pep257.py -q -p no:cacheprovider
 
 bench: export ROS_LOG_DIR := $(ROS_LOG_DIR)
 bench: export AMENT_PREFIX_PATH := $(VENV_PREFIX_PATH)

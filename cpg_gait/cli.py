@@ -60,14 +60,13 @@ def parse_perturb(text, network):
         raise UsageError(f'--perturb {text!r}: expected T:J:DTHETA:DTHETADOT')
     t = _number(parts[0], f'--perturb {text!r}: time', 0.0)
     try:
-        joint = int(parts[1])
-        network.index(joint)
+        index = network.index(int(parts[1]))
     except (ValueError, KeyError):
         raise UsageError(f'--perturb {text!r}: unknown joint {parts[1]!r} '
                          f'(joints are {", ".join(map(str, network.joints))})') from None
-    dtheta = _number(parts[2], f'--perturb {text!r}: DTHETA')
-    ddtheta = _number(parts[3], f'--perturb {text!r}: DTHETADOT')
-    return t, perturbation(joint, dtheta, ddtheta, unit='rad')
+    delta_theta = _number(parts[2], f'--perturb {text!r}: DTHETA')
+    delta_theta_dot = _number(parts[3], f'--perturb {text!r}: DTHETADOT')
+    return t, perturbation(index, delta_theta, delta_theta_dot, unit='rad')
 
 
 def parse_at(text):
@@ -118,7 +117,6 @@ def _simulate(args):
     amplitude = None
     if args.hip_amplitude_deg is not None:
         amplitude = _hip_amplitude(args.hip_amplitude_deg)
-        amplitude *= 1.0 if network.unit == 'deg' else math.pi / 180.0
     duration = _number(args.duration, 'duration [s]', 0.0, 1e6, low_open=True)
     dt = _number(args.dt, 'dt [s]', 0.0, 0.01, low_open=True)
     sample = _number(args.sample, 'sample [s]', 0.0, 0.01, low_open=True)
@@ -126,11 +124,11 @@ def _simulate(args):
         raise UsageError(f'--start must be one of {", ".join(STARTS)}, got {args.start!r}')
     events = [parse_perturb(p, network) for p in args.perturb]
     events += [parse_at(a) for a in args.at]
-    gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, dt=dt,
-                           start=args.start, max_substeps=10 ** 9)
+    gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, unit='deg', dt=dt,
+                           start=args.start, max_gap=math.inf)
     for _, action in events:  # refuse an unreachable target before running, not midway
         if hasattr(action, 'target'):
-            gen.check_target(*action.target)
+            gen.resolve(**action.target)
     traj = simulate(gen, duration, sample=sample, events=events).in_unit('rad')
     header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
     data = np.column_stack([traj.t, traj.theta, traj.dtheta])

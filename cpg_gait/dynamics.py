@@ -6,15 +6,17 @@ Solved for the accelerations, the network equation of :mod:`cpg_gait.network` re
     θ̈h = δh (1 − qh θ̇h²) θ̇h − Ωh² (θh − θho)
          + Σi c×[h,i] θ̇i (θi − θio) + Σk c=[h,k] (θ̇h − θ̇k)
 
-:class:`Dynamics` evaluates it on two paths with the same arithmetic:
+Two classes evaluate it with the same arithmetic:
 
-* small networks (n ≤ ``SCALAR_LIMIT``): a step function generated for the network's coupling
-  structure, unrolled in plain Python floats (the way sympy's ``lambdify`` builds code), since
-  numpy's per-call overhead dominates at n = 3 (~6 µs a step against ~25 µs);
-* large networks: numpy arrays with sparse coupling matrices, cost linear in n.
+* :class:`ScalarDynamics` for small networks (n ≤ ``SCALAR_LIMIT``): a step function generated
+  for the network's coupling structure, unrolled in plain Python floats (the way sympy's
+  ``lambdify`` builds code), since numpy's per-call overhead dominates at n = 3 (~6 µs a step
+  against ~25 µs);
+* :class:`VectorDynamics` for large networks: numpy arrays with sparse coupling matrices,
+  cost linear in n.
 
-States are flat sequences ``(θ1 … θn, θ̇1 … θ̇n)``: a tuple of floats on the scalar path, a
-numpy array on the vector path. :meth:`Dynamics.state_array` converts either to an array.
+:func:`make_dynamics` picks one. States are flat sequences ``(θ1 … θn, θ̇1 … θ̇n)``: a tuple of
+floats on the scalar path, a numpy array on the vector path.
 """
 
 import numpy as np
@@ -77,46 +79,60 @@ def _generate_scalar_step(n, same_pairs, cross_pairs):
     return '\n'.join(body) + '\n'
 
 
-class Dynamics:
+def make_dynamics(network, vectorised=None):
     """
-    Equations of motion of one network structure; coefficients are passed per call.
+    Return the equations of motion of ``network`` on the path that suits its size.
 
-    Parameters
-    ----------
-    network: the :class:`~cpg_gait.network.Network` whose coupling structure is used.
-    vectorised: force the numpy path (True) or the scalar path (False); by default the
-        scalar path for n ≤ ``SCALAR_LIMIT``.
+    ``vectorised`` forces the numpy path (True) or the scalar path (False); by default the
+    scalar path is used for n ≤ ``SCALAR_LIMIT``.
+    """
+    vectorised = network.size > SCALAR_LIMIT if vectorised is None else bool(vectorised)
+    return VectorDynamics(network) if vectorised else ScalarDynamics(network)
 
+
+class _Dynamics:
+    """What both paths share: the network's structure and the unit check of coefficients."""
+
+    vectorised = None
+
+    def __init__(self, network):
+        self.size = network.size
+        self._same_pairs = list(zip(*network.same_pairs[:2]))
+        self._cross_pairs = list(zip(*network.cross_pairs[:2]))
+
+    @staticmethod
+    def _check_unit(network, params):
+        if params.unit != network.unit:
+            raise UnitMismatch(f'q was computed for angles in {params.unit!r} but the network '
+                               f'is in {network.unit!r}: q scales with the angle unit squared')
+
+
+class ScalarDynamics(_Dynamics):
+    """
+    The scalar path: an RK4 step generated and unrolled for one coupling structure.
+
+    ``step(y, h, coefficients)`` is that generated function (an attribute, not a method, so
+    that the hot loop calls it without a bound-method indirection); states are tuples of
+    floats and coefficients the flat tuple :meth:`coefficients` packs.
     """
 
-    def __init__(self, network, vectorised=None):
-        self.size = n = network.size
-        self.vectorised = n > SCALAR_LIMIT if vectorised is None else bool(vectorised)
-        self._same_pairs = list(zip(*np.nonzero(network.same)))
-        self._cross_pairs = list(zip(*np.nonzero(network.cross)))
-        self._sparse = None
-        if not self.vectorised:
-            source = _generate_scalar_step(n, self._same_pairs, self._cross_pairs)
-            namespace = {}
-            exec(compile(source, f'<cpg_gait step n={n}>', 'exec'), namespace)  # noqa: S102
-            self.step = namespace['step']
-            self.source = source
+    vectorised = False
+
+    def __init__(self, network):
+        super().__init__(network)
+        source = _generate_scalar_step(self.size, self._same_pairs, self._cross_pairs)
+        namespace = {}
+        exec(compile(source, f'<cpg_gait step n={self.size}>', 'exec'), namespace)  # noqa: S102
+        self.step = namespace['step']
 
     def coefficients(self, network, params):
         """
-        Pack δ, q, Ω², θo and the couplings of ``network`` for :meth:`step`.
+        Pack δ, q, Ω², θo and the couplings of ``network`` for :attr:`step`.
 
         ``network`` must have the structure this object was built for (its coupling values
         may differ, e.g. scaled to zero).
         """
-        if params.unit != network.unit:
-            raise UnitMismatch(f'q was computed for angles in {params.unit!r} but the network '
-                               f'is in {network.unit!r}: q scales with the angle unit squared')
-        if self.vectorised:
-            if self._sparse is None or self._sparse[0] is not network.same \
-                    or self._sparse[1] is not network.cross:
-                self._sparse = (network.same, network.cross) + _sparse_couplings(network)
-            return _VectorCoefficients(network, params, *self._sparse[2:])
+        self._check_unit(network, params)
         values = [float(v) for v in network.delta]
         values += [float(v) for v in params.q]
         values += [float(v) ** 2 for v in params.Omega]
@@ -125,37 +141,55 @@ class Dynamics:
         values += [float(network.cross[h, i]) for h, i in self._cross_pairs]
         return tuple(values)
 
+    def derivative(self, y, coefficients):
+        """Return dy/dt = (θ̇, θ̈) as a numpy array (for reference solvers)."""
+        y = np.asarray(y, dtype=float)
+        c = coefficients
+        n = self.size
+        x, v = y[:n], y[n:]
+        d, q, w2, o = (np.array(c[k * n:(k + 1) * n]) for k in range(4))
+        rest = c[4 * n:]
+        acc = d * (1.0 - q * v * v) * v - w2 * (x - o)
+        for j, (h, k) in enumerate(self._same_pairs):
+            acc[h] += rest[j] * (v[h] - v[k])
+        rest = rest[len(self._same_pairs):]
+        for j, (h, i) in enumerate(self._cross_pairs):
+            acc[h] += rest[j] * v[i] * (x[i] - o[i])
+        return np.concatenate([v, acc])
+
+    def state(self, positions, velocities):
+        """Return the state as a tuple of 2n floats from position/velocity sequences."""
+        return tuple(float(v) for v in positions) + tuple(float(v) for v in velocities)
+
+
+class VectorDynamics(_Dynamics):
+    """The numpy path: arrays and sparse coupling matrices, cost linear in n."""
+
+    vectorised = True
+
+    def __init__(self, network):
+        super().__init__(network)
+        self._sparse = None
+
+    def coefficients(self, network, params):
+        """Return the arrays of δ, q, Ω², θo and the sparse couplings of ``network``."""
+        self._check_unit(network, params)
+        if self._sparse is None or self._sparse[0] is not network.same \
+                or self._sparse[1] is not network.cross:
+            self._sparse = (network.same, network.cross) + _sparse_couplings(network)
+        return _VectorCoefficients(network, params, *self._sparse[2:])
+
     def step(self, y, h, coefficients):
-        """Advance the state ``y`` by one RK4 step of ``h`` seconds (vector path)."""
+        """Advance the state ``y`` by one RK4 step of ``h`` seconds."""
         return rk4_step(lambda s: _vector_derivative(s, coefficients), y, h)
 
     def derivative(self, y, coefficients):
-        """Return dy/dt = (θ̇, θ̈) as a numpy array, on either path (for reference solvers)."""
-        y = np.asarray(y, dtype=float)
-        if not self.vectorised:
-            c = coefficients
-            n = self.size
-            x, v = y[:n], y[n:]
-            d, q, w2, o = (np.array(c[k * n:(k + 1) * n]) for k in range(4))
-            rest = c[4 * n:]
-            acc = d * (1.0 - q * v * v) * v - w2 * (x - o)
-            for j, (h, k) in enumerate(self._same_pairs):
-                acc[h] += rest[j] * (v[h] - v[k])
-            rest = rest[len(self._same_pairs):]
-            for j, (h, i) in enumerate(self._cross_pairs):
-                acc[h] += rest[j] * v[i] * (x[i] - o[i])
-            return np.concatenate([v, acc])
-        return _vector_derivative(y, coefficients)
+        """Return dy/dt = (θ̇, θ̈) as a numpy array."""
+        return _vector_derivative(np.asarray(y, dtype=float), coefficients)
 
     def state(self, positions, velocities):
-        """Return the state in this path's representation from position/velocity arrays."""
-        y = np.concatenate([np.asarray(positions, float), np.asarray(velocities, float)])
-        return y if self.vectorised else tuple(float(v) for v in y)
-
-    @staticmethod
-    def state_array(y):
-        """Return any state as a float numpy array."""
-        return np.asarray(y, dtype=float)
+        """Return the state as a numpy array from position/velocity sequences."""
+        return np.concatenate([np.asarray(positions, float), np.asarray(velocities, float)])
 
 
 def _sparse_couplings(network):

@@ -245,7 +245,7 @@ def _kick_runs(net, cycles=40.0, omega=1.0):
     period = 2 * math.pi / omega
     t_kick = KICK_CYCLES * period
     runs = []
-    for events in ((), [(t_kick, lambda g: g.perturb(3, 0.0, KICK_SIZE, unit='rad'))]):
+    for events in ((), [(t_kick, lambda g: g.perturb(net.index(3), 0.0, KICK_SIZE, unit='rad'))]):
         gen = PatternGenerator(net, omega=omega, start='limit-cycle')
         t, theta, dtheta = _sample(gen, cycles * period, events=events)
         runs.append((theta, dtheta))

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .network import ConfigError, coupling_pairs
+from .network import ConfigError
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,11 +72,11 @@ def oscillator_parameters(network, omega, half=0, amplitude=None):
     w = m * omega
     alpha = network.phase
     # sums over the non-zero couplings only (O(couplings), not O(n²), for large networks)
-    h, k, c = coupling_pairs(network.same)
+    h, k, c = network.same_pairs
     same_freq = m[h] == m[k]                          # [mk = mh]
     s_sum = np.bincount(h, c * (amp[h] - same_freq * amp[k] * np.cos(alpha[h] - alpha[k])), n)
     same_sin = np.bincount(h, c * same_freq * amp[k] * np.sin(alpha[h] - alpha[k]), n)
-    h, i, c = coupling_pairs(network.cross)
+    h, i, c = network.cross_pairs
     driven = 2 * m[i] == m[h]                         # [2 mi = mh]
     cross_amp = c * driven * (w[i] * amp[i] ** 2 / 2.0)
     x_sum = np.bincount(h, cross_amp * np.cos(alpha[h] - 2.0 * alpha[i]), n) / w

@@ -184,7 +184,7 @@ def check_parameter(name, value):
 
     These are the checks that are not the core's: type, NaN and infinities, zero, sign,
     range and the shape of ``joint_names``. Whether a (omega, hip_amplitude) target gives a
-    limit cycle is the core's question (``PatternGenerator.check_target``).
+    limit cycle is the core's question (``PatternGenerator.resolve``).
     """
     spec = SPECS.get(name)
     if spec is None:
@@ -251,8 +251,8 @@ def parse_perturbation(names, positions, velocities, joint_names, max_position,
     Returns
     -------
     list of (int, float, float)
-        ``(index, dtheta, ddtheta)`` per name, ``index`` into ``joint_names`` (the network
-        order), ``dtheta`` in rad and ``ddtheta`` in rad/s, all finite and within the limits.
+        ``(index, delta_theta, delta_theta_dot)`` per name, ``index`` into ``joint_names``
+        (the network order), Δθ in rad and Δθ̇ in rad/s, all finite and within the limits.
         Empty for a message without names.
 
     Raises
@@ -283,13 +283,13 @@ def parse_perturbation(names, positions, velocities, joint_names, max_position,
     positions = _values('position', positions, len(names))
     velocities = _values('velocity', velocities, len(names))
     kicks = []
-    for name, dtheta, ddtheta in zip(names, positions, velocities):
-        for label, value, limit, unit in (('position', dtheta, max_position, 'rad'),
-                                          ('velocity', ddtheta, max_velocity, 'rad/s')):
+    for name, delta_theta, delta_theta_dot in zip(names, positions, velocities):
+        for label, value, limit, unit in (('position', delta_theta, max_position, 'rad'),
+                                          ('velocity', delta_theta_dot, max_velocity, 'rad/s')):
             if not math.isfinite(value):
                 raise InputError(f'{label} of {name!r} is {_describe_non_finite(value)}')
             if not abs(value) <= limit:
                 raise InputError(f'{label} of {name!r} is {value!r} {unit}, beyond the limit '
                                  f'of {limit!r} {unit} (refused, not clamped)')
-        kicks.append((joint_names.index(name), dtheta, ddtheta))
+        kicks.append((joint_names.index(name), delta_theta, delta_theta_dot))
     return kicks

@@ -59,6 +59,8 @@ class Network:
     omega: default hip frequency ω [rad/s].
     hip: index of the oscillator whose amplitude is A_h and whose phase picks the half,
         or None for a network without halves.
+    same_pairs, cross_pairs: (rows, cols, values) of the non-zero entries of ``same`` and
+        ``cross`` (derived, read-only).
 
     """
 
@@ -113,6 +115,9 @@ class Network:
         for array in (self.multiple, self.delta, self.amplitude, self.offset, self.phase,
                       self.same, self.cross):
             array.setflags(write=False)
+        # the non-zero couplings, found once: harmonic balance and the step use only these
+        object.__setattr__(self, 'same_pairs', _pairs(self.same))
+        object.__setattr__(self, 'cross_pairs', _pairs(self.cross))
 
     @property
     def size(self):
@@ -139,11 +144,17 @@ class Network:
         raise KeyError(f'no oscillator {key!r} in this network '
                        f'(names {list(self.names)}, joints {list(self.joints)})')
 
-    def with_hip_amplitude(self, hip_amplitude):
-        """Return a copy whose hip amplitude A_h is ``hip_amplitude`` (in ``unit``), sign kept."""
-        amplitude = np.array(self.amplitude)
-        amplitude[:, self.hip] = np.copysign(hip_amplitude, amplitude[:, self.hip])
-        return replace(self, amplitude=amplitude)
+    def amplitudes(self, half=0, hip_amplitude=None):
+        """
+        Return the wanted amplitudes A_i of one half, with the hip's set to ``hip_amplitude``.
+
+        ``hip_amplitude`` is A_h in ``unit`` (its sign is the network's: a signed amplitude is
+        a phase of π); None keeps the network's own row.
+        """
+        row = np.array(self.amplitude[half], dtype=float)
+        if hip_amplitude is not None:
+            row[self.hip] = math.copysign(hip_amplitude, row[self.hip])
+        return row
 
     def with_coupling_scale(self, scale):
         """Return a copy with every coupling c multiplied by ``scale`` (0 uncouples)."""
@@ -162,32 +173,11 @@ class Network:
         return replace(self, unit=unit, amplitude=self.amplitude * factor,
                        offset=self.offset * factor)
 
-    def structure_key(self):
-        """Return a hashable description of which couplings exist (for compiled code)."""
-        return (self.size, tuple(map(tuple, self.same != 0)), tuple(map(tuple, self.cross != 0)))
 
-
-_PAIRS = {}
-
-
-def coupling_pairs(matrix):
-    """
-    Return (rows, cols, values) of the non-zero entries of a network's coupling matrix.
-
-    Cached by identity: a :class:`Network`'s matrices are read-only and shared by the copies
-    ``with_hip_amplitude`` makes, so a ramp that recomputes q every few milliseconds does not
-    scan an n×n matrix each time.
-    """
-    hit = _PAIRS.get(id(matrix))
-    if hit is not None and hit[0] is matrix:
-        return hit[1]
+def _pairs(matrix):
+    """Return (rows, cols, values) of the non-zero entries of a coupling matrix."""
     rows, cols = np.nonzero(matrix)
-    pairs = (rows, cols, np.asarray(matrix)[rows, cols])
-    if not matrix.flags.writeable:
-        if len(_PAIRS) >= 32:
-            _PAIRS.clear()
-        _PAIRS[id(matrix)] = (matrix, pairs)
-    return pairs
+    return rows, cols, np.asarray(matrix)[rows, cols]
 
 
 def _matrix(data, n, name):

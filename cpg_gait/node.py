@@ -31,7 +31,7 @@ from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import DEFAULT_MAX_GAP
 from cpg_gait.pattern_generator import PatternGenerator
 from rcl_interfaces.msg import FloatingPointRange
 from rcl_interfaces.msg import ParameterDescriptor
@@ -92,8 +92,9 @@ def _reason(error, name):
     return text[text.index(marker) + len(marker):] if marker in text else text
 
 
-def _degrees(angle_rad):
-    return math.degrees(angle_rad)
+def _max_gap(publish_rate):
+    """Return the longest gap [s] between ticks the gait catches up on: beyond it, a stall."""
+    return max(DEFAULT_MAX_GAP, 5.0 / publish_rate)
 
 
 class CpgNode(Node):
@@ -148,20 +149,22 @@ class CpgNode(Node):
                 f'network {self._network_path!r} has {self._network.size} oscillators '
                 f'{list(self._network.names)} and hip {self._network.hip!r}: cpg_node needs '
                 f'{JOINT_COUNT} (theta3, theta9, theta12) with a hip oscillator')
-        self._to_network = unit_factor('rad', self._network.unit)
         try:
             self._gen = PatternGenerator(
-                self._network, omega=value['omega'],
-                hip_amplitude=value['hip_amplitude'] * self._to_network,
-                dt=value['integration_step'], transition_time=value['transition_time'],
-                start='limit-cycle')
+                self._network, omega=value['omega'], hip_amplitude=value['hip_amplitude'],
+                unit='rad', dt=value['integration_step'],
+                transition_time=value['transition_time'], start='limit-cycle',
+                max_gap=_max_gap(value['publish_rate']))
         except ConfigError as err:
             raise StartupError(f'the pattern generator refuses the start-up gait: {err}') \
                 from None
+        self._pending_gait = None
+        self._skipped_time = 0.0
         self._joint_names = list(value['joint_names'])
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
+        self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
         self._rate = value['publish_rate']
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
@@ -177,7 +180,7 @@ class CpgNode(Node):
     def _gait_words(self, hip_amplitude_rad=None):
         amplitude = (self.get_parameter('hip_amplitude').value if hip_amplitude_rad is None
                      else hip_amplitude_rad)
-        return (f'hip amplitude {_degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
+        return (f'hip amplitude {math.degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
                 f'step length {step_length(amplitude):.3f} m')
 
     def start(self):
@@ -224,8 +227,8 @@ class CpgNode(Node):
             return SetParametersResult(successful=False, reason=str(err))
         if self._gen is not None and ('omega' in own or 'hip_amplitude' in own):
             try:
-                self._gen.check_target(omega=own.get('omega'),
-                                       hip_amplitude=own.get('hip_amplitude'), unit='rad')
+                self._pending_gait = self._gen.resolve(
+                    omega=own.get('omega'), hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
                 self.get_logger().warning(f'parameter change refused: {reason}')
@@ -244,20 +247,16 @@ class CpgNode(Node):
         if 'transition_time' in changed:
             self._gen.transition_time = changed['transition_time']
             log.info(f'transition_time {changed["transition_time"]:g} s')
-        target = {k: changed[k] for k in ('omega', 'hip_amplitude') if k in changed}
-        if target:
-            try:
-                self._gen.set_target(unit='rad', **target)
-            except ConfigError as err:  # checked in _check_parameters: should not happen
-                log.error(f'gait change failed after it was accepted: {err}')
-            else:
-                omega = self.get_parameter('omega').value
-                log.info(
-                    f'gait change to omega {omega:.4g} rad/s (hip period about '
-                    f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
-                    f'{self._gen.transition_time:g} s')
+        if 'omega' in changed or 'hip_amplitude' in changed:
+            self._gen.retarget(self._pending_gait)  # resolved by _check_parameters
+            omega = self.get_parameter('omega').value
+            log.info(
+                f'gait change to omega {omega:.4g} rad/s (hip period about '
+                f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
+                f'{self._gen.transition_time:g} s')
         if 'publish_rate' in changed:
             self._rate = changed['publish_rate']
+            self._gen.max_gap = _max_gap(self._rate)
             self._make_timer()
             log.info(f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
@@ -268,9 +267,11 @@ class CpgNode(Node):
             log.info(f'perturbation_enabled {self._perturbation_enabled}')
         if 'max_perturbation_position' in changed:
             self._max_position = changed['max_perturbation_position']
+            self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
             log.info(f'max_perturbation_position {self._max_position:g} rad')
         if 'max_perturbation_velocity' in changed:
             self._max_velocity = changed['max_perturbation_velocity']
+            self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
             log.info(f'max_perturbation_velocity {self._max_velocity:g} rad/s')
 
     # -- publishing ------------------------------------------------------------------------
@@ -293,6 +294,11 @@ class CpgNode(Node):
             self._t0_ns = now_ns - round(gen.t * 1e9)
             elapsed = gen.t
         gen.advance_to(elapsed)
+        if gen.skipped_time != self._skipped_time:
+            self.get_logger().warning(
+                f'stalled: {gen.skipped_time - self._skipped_time:.3f} s of the gait skipped '
+                f'(a gap longer than {gen.max_gap:g} s is not caught up)')
+            self._skipped_time = gen.skipped_time
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
             self.get_logger().error(
@@ -350,8 +356,16 @@ class CpgNode(Node):
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
             return
-        for index, dtheta, ddtheta in kicks:
-            self._gen.perturb(self._network.names[index], dtheta, ddtheta, unit='rad')
+        before = self._gen.y
+        try:
+            for index, delta_theta, delta_theta_dot in kicks:
+                self._gen.perturb(index, delta_theta, delta_theta_dot, unit='rad')
+        except ValueError as err:
+            self._gen.set_state(before[:3], before[3:])  # refused whole
+            suffix = self._throttled('refused')
+            if suffix is not None:
+                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            return
         suffix = self._throttled('applied') if kicks else None
         if suffix is not None:
             words = ', '.join(f'{self._joint_names[i]} {p:+.4g} rad {v:+.4g} rad/s'

@@ -10,10 +10,11 @@ The running pattern generator: a fixed-step integrator that advances the network
   (θ̇9 < 0), the second while it swings up. The switch is located inside the step by secant
   iteration on θ̇9 = 0, so it does not wait for the next step boundary and never drifts as a
   clock on ωt would (the real period is not exactly 2π/ω);
-* collapse-free changes of ω and A_h: q and Ω are recomputed while (ω, A_h) ramp smoothly to
-  the new target, and at each update the state is mapped so that every oscillator keeps its
-  phase and its amplitude relative to the target: θ̇ scaled by ω'/ω (every frequency is a
-  multiple of ω), the hip's θ9 − θ9o and θ̇9 by A_h'/A_h. Positions move continuously.
+* the gait (ω, A_h) resolved to oscillator parameters (:class:`Gait`), and collapse-free
+  changes of it: q and Ω are recomputed while (ω, A_h) ramp to the new target, the state
+  mapped at each update (:mod:`cpg_gait.transition`);
+* the guard: a state that is not finite or swings far beyond the gait is put back on the
+  limit cycle, and a kick the guard could not hold is refused up front.
 
 :func:`reference_trajectory` is the accurate reference: scipy's ``solve_ivp`` with the switch
 as a terminal event.
@@ -24,11 +25,14 @@ import math
 
 import numpy as np
 
-from .dynamics import Dynamics, UnitMismatch  # noqa: F401 - re-exported
+from .dynamics import make_dynamics
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
+from .transition import map_state, Ramp
 
 STARTS = ('limit-cycle', 'rest', 'table2')
+#: A gap longer than this [s] between two ``advance_to`` targets is a stall (see max_gap).
+DEFAULT_MAX_GAP = 5.0
 
 
 def half_of(displacement, velocity):
@@ -48,102 +52,132 @@ def hip_phase(displacement, velocity, frequency):
     return math.atan2(-velocity / frequency, displacement) % (2.0 * math.pi)
 
 
-@dataclass
-class _Transition:
-    start: float
-    duration: float
-    omega: tuple
-    hip_amplitude: tuple
+@dataclass(frozen=True, eq=False)
+class Gait:
+    """
+    A resolved gait: (ω, A_h) and the oscillator parameters that give it, per half.
 
-    def at(self, t):
-        """Return (ω, A_h, done) on the ramp at time t."""
-        s = 1.0 if self.duration <= 0 else min(max((t - self.start) / self.duration, 0.0), 1.0)
-        s = s * s * (3.0 - 2.0 * s)  # smoothstep: no kink where the ramp begins or ends
-        a0, a1 = self.hip_amplitude
-        return (self.omega[0] + s * (self.omega[1] - self.omega[0]),
-                None if a0 is None else a0 + s * (a1 - a0), s >= 1.0)
+    Attributes
+    ----------
+    omega: hip frequency ω [rad/s].
+    hip_amplitude: A_h in the network's unit (None for a network without a hip).
+    parameters: one :class:`~cpg_gait.harmonic_balance.OscillatorParameters` per half.
+    coefficients: the same packed for the dynamics' step, per half.
+
+    """
+
+    omega: float
+    hip_amplitude: float
+    parameters: tuple
+    coefficients: tuple
 
 
 class PatternGenerator:
     """
-    Integrate a network in real time: ``advance_to(t)``, ``perturb``, retarget.
+    Integrate a network in real time: ``advance_to(t)``, ``perturb``, ``set_target``.
 
     Parameters
     ----------
     network: the :class:`~cpg_gait.network.Network`; its unit is the state's unit.
     omega: hip frequency ω [rad/s]; the network's default when None.
-    hip_amplitude: A_h in the network's unit; the network's default when None.
+    hip_amplitude: A_h in ``unit``; the network's default when None.
+    unit: the unit of ``hip_amplitude``; the network's when None.
     dt: largest integration step [s]; each ``advance_to`` lands exactly on its target
         with equal sub-steps no longer than this.
     start: ``'limit-cycle'``, ``'rest'`` or ``'table2'`` (see :meth:`reset`).
     transition_time: duration [s] of the smooth ramp of a change of ω or A_h.
-    preserve_phase: map the state on each change (see module docstring); False is the
-        naive change, kept to show what it does.
-    max_substeps: at most this many steps per ``advance_to``; a longer gap (a stalled
-        process) is skipped: the gait resumes where it was, time jumps.
-    vectorised: force the numpy path of :class:`~cpg_gait.dynamics.Dynamics`.
+    preserve_phase: map the state on each change (see :mod:`cpg_gait.transition`); False is
+        the naive change, kept to show what it does.
+    max_gap: a gap [s] between two ``advance_to`` targets longer than this is a stall: only
+        its last ``max_gap`` seconds are integrated, the rest is skipped (``skipped_time``).
+    vectorised: force the numpy path of the dynamics (:func:`~cpg_gait.dynamics.make_dynamics`).
 
     """
 
     RAMP_UPDATE = 2e-3  # s of simulated time between parameter updates during a ramp
 
-    def __init__(self, network, omega=None, hip_amplitude=None, dt=1e-3, start='limit-cycle',
-                 transition_time=1.0, preserve_phase=True, max_substeps=5000, vectorised=None):
+    def __init__(self, network, omega=None, hip_amplitude=None, unit=None, dt=1e-3,
+                 start='limit-cycle', transition_time=1.0, preserve_phase=True,
+                 max_gap=DEFAULT_MAX_GAP, vectorised=None):
         if not (math.isfinite(dt) and 0 < dt <= 0.1):
             raise ConfigError(f'dt must be in (0, 0.1] s, got {dt!r}')
         self.network = network
         self.unit = network.unit
         self.dt = float(dt)
-        self.max_substeps = int(max_substeps)
+        self.max_gap = float(max_gap)
         self.preserve_phase = bool(preserve_phase)
         self.transition_time = float(transition_time)
-        self.dynamics = Dynamics(network, vectorised=vectorised)
+        self.dynamics = make_dynamics(network, vectorised=vectorised)
         self._n = network.size
         self._hip = network.hip
-        self._switching = network.halves == 2 and network.hip is not None
-        self.omega = float(network.omega if omega is None else omega)
-        self.hip_amplitude = float(network.hip_amplitude if hip_amplitude is None
-                                   else hip_amplitude) if self._hip is not None else None
-        self.target = (self.omega, self.hip_amplitude)
-        self._transition = None
-        self._coefficients, self.parameters = self._parameters_for(
-            self.omega, self.hip_amplitude)
-        self._bounds = self.bounds()
+        #: True when the Table 2 half switches on the hip's phase.
+        self.switching = network.halves == 2 and network.hip is not None
+        self._kick_limits = (0.0, 0.0)
+        self._ramp = None
+        self.target = None
+        self.gait = self.target = self.resolve(omega, hip_amplitude, unit)
+        self._update_bounds()
         self.t = 0.0
         self.skipped_time = 0.0
         self.recoveries = 0
+        self.half = 0
         self.reset(start)
 
-    # -- parameters ------------------------------------------------------------------------
+    # -- gaits -----------------------------------------------------------------------------
 
-    def _network_for(self, hip_amplitude):
-        if self._hip is None:
-            return self.network
-        return self.network.with_hip_amplitude(hip_amplitude)
+    @property
+    def omega(self):
+        """Return the hip frequency ω [rad/s] now (on a ramp: the ramp's current value)."""
+        return self.gait.omega
 
-    def _parameters_for(self, omega, hip_amplitude):
-        network = self._network_for(hip_amplitude)
-        params = [oscillator_parameters(network, omega, half) for half in range(network.halves)]
-        return [self.dynamics.coefficients(network, p) for p in params], params
+    @property
+    def hip_amplitude(self):
+        """Return A_h now, in the network's unit."""
+        return self.gait.hip_amplitude
 
-    def check_target(self, omega=None, hip_amplitude=None, unit=None):
+    @property
+    def parameters(self):
+        """Return the oscillator parameters now, one set per half."""
+        return self.gait.parameters
+
+    @property
+    def coefficients(self):
+        """Return the dynamics' packed coefficients now, one set per half."""
+        return self.gait.coefficients
+
+    def resolve(self, omega=None, hip_amplitude=None, unit=None):
         """
-        Raise ConfigError (with the reason) unless (ω, A_h) gives a valid limit cycle.
+        Return the :class:`Gait` of (ω [rad/s], A_h in ``unit``), or raise ConfigError.
 
-        ``hip_amplitude`` is in ``unit`` (default the network's); None keeps the target.
+        None keeps the target's value (the network's defaults before there is one); ``unit``
+        defaults to the network's.
         """
-        omega = self.target[0] if omega is None else omega
-        if unit is not None and isinstance(hip_amplitude, (int, float)) \
-                and not isinstance(hip_amplitude, bool):
-            hip_amplitude = hip_amplitude * unit_factor(unit, self.unit)
-        hip_amplitude = self.target[1] if hip_amplitude is None else hip_amplitude
+        if hip_amplitude is not None and self._hip is None:
+            raise ConfigError('this network has no hip oscillator to take an amplitude')
         for name, value in (('omega', omega), ('hip_amplitude', hip_amplitude)):
-            if value is None and name == 'hip_amplitude' and self._hip is None:
-                continue
-            if not isinstance(value, (int, float)) or isinstance(value, bool) \
-                    or not math.isfinite(value) or value <= 0:
+            if value is not None and (not isinstance(value, (int, float))
+                                      or isinstance(value, bool)
+                                      or not math.isfinite(value) or value <= 0):
                 raise ConfigError(f'{name} must be a finite number > 0, got {value!r}')
-        self._parameters_for(float(omega), hip_amplitude)
+        target = self.target
+        if omega is None:
+            omega = self.network.omega if target is None else target.omega
+        if hip_amplitude is None and self._hip is not None:
+            hip_amplitude = self.network.hip_amplitude if target is None else target.hip_amplitude
+        elif hip_amplitude is not None and unit is not None:
+            hip_amplitude = float(hip_amplitude) * unit_factor(unit, self.unit)
+        return self._gait(float(omega), hip_amplitude)
+
+    def _gait(self, omega, hip_amplitude):
+        """Return the Gait of (ω, A_h in the network's unit): harmonic balance per half."""
+        net = self.network
+        parameters = tuple(
+            oscillator_parameters(net, omega, half,
+                                  amplitude=net.amplitudes(half, hip_amplitude)
+                                  if self._hip is not None else None)
+            for half in range(net.halves))
+        coefficients = tuple(self.dynamics.coefficients(net, p) for p in parameters)
+        return Gait(omega, hip_amplitude, parameters, coefficients)
 
     def set_target(self, omega=None, hip_amplitude=None, unit=None):
         """
@@ -152,41 +186,41 @@ class PatternGenerator:
         The change ramps over ``transition_time``; an invalid target raises ConfigError and
         leaves everything as it was.
         """
-        if hip_amplitude is not None and unit is not None:
-            hip_amplitude = hip_amplitude * unit_factor(unit, self.unit)
-        if hip_amplitude is not None and self._hip is None:
-            raise ConfigError('this network has no hip oscillator to take an amplitude')
-        omega = self.target[0] if omega is None else omega
-        hip_amplitude = self.target[1] if hip_amplitude is None else hip_amplitude
-        self.check_target(omega, hip_amplitude)
-        self.target = (float(omega), hip_amplitude)
-        self._transition = _Transition(
-            self.t, self.transition_time, (self.omega, float(omega)),
-            (self.hip_amplitude, hip_amplitude))
+        self.retarget(self.resolve(omega, hip_amplitude, unit))
+
+    def retarget(self, gait):
+        """Start the ramp from the current gait to a resolved :class:`Gait`."""
+        self.target = gait
+        self._ramp = Ramp(self.t, self.transition_time, (self.omega, gait.omega),
+                          (self.hip_amplitude, gait.hip_amplitude))
         self._last_update = self.t
         if not self.preserve_phase or self.transition_time <= 0:
-            self._apply_transition(self.t)
+            self._follow_ramp(self.t)
 
-    def _apply_transition(self, t):
+    @property
+    def in_transition(self):
+        """Return True while a change of gait is ramping."""
+        return self._ramp is not None
+
+    def _follow_ramp(self, t):
         """Move (ω, A_h) along the ramp to time t and map the state; end the ramp at its end."""
-        tr = self._transition
-        omega, amp, done = tr.at(t)
+        omega, amp, done = self._ramp.at(t)
         if done or not self.preserve_phase:
-            omega, amp = tr.omega[1], tr.hip_amplitude[1]
-            self._transition = None
+            gait = self.target
+            self._ramp = None
+        else:
+            gait = self._gait(omega, amp)
         if self.preserve_phase:
-            y = np.array(self.y, float)
-            n, hip = self._n, self._hip
-            y[n:] *= omega / self.omega
-            if hip is not None and amp != self.hip_amplitude:
-                a_ratio = amp / self.hip_amplitude
-                o = self.parameters[self.half].offset[hip]
-                y[hip] = o + (y[hip] - o) * a_ratio
-                y[n + hip] *= a_ratio
-            self.y = self.dynamics.state(y[:n], y[n:])
-        self.omega, self.hip_amplitude = omega, amp
-        self._coefficients, self.parameters = self._parameters_for(omega, amp)
-        self._bounds = self.bounds()
+            hip = self._hip
+            ratio = (1.0 if hip is None or gait.hip_amplitude == self.hip_amplitude
+                     else gait.hip_amplitude / self.hip_amplitude)
+            y = self.y
+            theta, dtheta = map_state(
+                y[:self._n], y[self._n:], gait.omega / self.omega, hip,
+                self.parameters[self.half].offset[hip] if hip is not None else 0.0, ratio)
+            self.y = self.dynamics.state(theta, dtheta)
+        self.gait = gait
+        self._update_bounds()
         self._last_update = t
 
     # -- state -----------------------------------------------------------------------------
@@ -194,10 +228,7 @@ class PatternGenerator:
     def limit_cycle_state(self, phase=0.0):
         """Return (θ, θ̇) on the target solution (eqs 17-19) at hip phase φ9 = ``phase``."""
         net = self.network
-        half = 0 if (math.sin(phase) > 0 or math.isclose(phase % (2 * math.pi), 0.0,
-                                                         abs_tol=1e-12)) else 1
-        if not self._switching:
-            half = 0
+        half = half_of(math.cos(phase), -math.sin(phase)) if self.switching else 0
         params = self.parameters[half]
         m = net.multiple
         arg = m * phase + net.phase
@@ -237,10 +268,11 @@ class PatternGenerator:
             self._good = (self.y, self.half)
 
     def _update_half(self):
-        if self._switching:
+        if self.switching:
             hip = self._hip
-            # the offset of θ9 is the same in both halves of the preset; use the current one
-            offset = self.parameters[0].offset[hip]
+            # θ9o is the same in both halves (a network whose hip offset differed per half
+            # would switch at θ̇9 = 0 all the same: only the velocity's sign decides)
+            offset = self.parameters[self.half].offset[hip]
             self.half = half_of(self.y[hip] - offset, self.y[self._n + hip])
         else:
             self.half = 0
@@ -271,21 +303,46 @@ class PatternGenerator:
 
     # -- perturbation ----------------------------------------------------------------------
 
-    def perturb(self, key, dtheta=0.0, ddtheta=0.0, unit=None):
+    def set_kick_limits(self, delta_theta, delta_theta_dot, unit=None):
         """
-        Add Δθ and Δθ̇ to one oscillator (by name or paper index), in ``unit``.
+        Declare the largest kick |Δθ|, |Δθ̇| (in ``unit``) that :meth:`perturb` must hold.
 
-        ``unit`` defaults to the network's; pass ``'rad'`` for values in rad and rad/s.
+        The guard (:meth:`bounds`) widens by what such a kick can add to an oscillator's
+        swing, so that a kick within these limits is never undone by it.
+        """
+        factor = 1.0 if unit is None else unit_factor(unit, self.unit)
+        limits = (abs(float(delta_theta)) * factor, abs(float(delta_theta_dot)) * factor)
+        if not all(math.isfinite(v) for v in limits):
+            raise ValueError('kick limits must be finite')
+        self._kick_limits = limits
+        self._update_bounds()
+
+    def perturb(self, index, delta_theta=0.0, delta_theta_dot=0.0, unit=None):
+        """
+        Add Δθ and Δθ̇ (in ``unit``, default the network's) to oscillator ``index``.
+
+        Raises ValueError, changing nothing, for a non-finite kick or one that would swing
+        the oscillator beyond what the guard holds (see :meth:`bounds`) or beyond ±π rad.
         """
         if unit is not None and unit != self.unit:
             factor = unit_factor(unit, self.unit)
-            dtheta, ddtheta = dtheta * factor, ddtheta * factor
-        if not (math.isfinite(dtheta) and math.isfinite(ddtheta)):
+            delta_theta, delta_theta_dot = delta_theta * factor, delta_theta_dot * factor
+        if not (math.isfinite(delta_theta) and math.isfinite(delta_theta_dot)):
             raise ValueError('a perturbation must be finite')
-        i = self.network.index(key)
         y = list(self.y)
-        y[i] += dtheta
-        y[self._n + i] += ddtheta
+        y[index] += delta_theta
+        y[self._n + index] += delta_theta_dot
+        center, hold, _ = self._bounds
+        swing = self._swing(y, index)
+        half_turn = math.pi * unit_factor('rad', self.unit)
+        name = self.network.names[index]
+        if not swing <= hold[index]:
+            raise ValueError(
+                f'{name} would swing {swing:.4g} {self.unit} about its centre, beyond the '
+                f'{hold[index]:.4g} {self.unit} the guard holds (still swinging from an '
+                'earlier kick, or a kick beyond the declared limits)')
+        if not abs(center[index]) + swing <= half_turn:
+            raise ValueError(f'{name} would swing beyond ±π rad')
         self.y = self.dynamics.state(y[:self._n], y[self._n:])
         self._update_half()
 
@@ -295,52 +352,55 @@ class PatternGenerator:
         """
         Integrate to time ``t_target`` [s] in equal sub-steps of at most ``dt``.
 
-        Returns the number of steps taken. A gap needing more than ``max_substeps`` steps is
-        integrated for ``max_substeps · dt`` and the rest skipped (added to
-        ``skipped_time``). A non-finite or out-of-bounds state is replaced by the limit
-        cycle at the last good hip phase (counted in ``recoveries``).
+        Returns the number of steps taken. A gap longer than ``max_gap`` is a stall: its
+        last ``max_gap`` seconds are integrated and the rest skipped (added to
+        ``skipped_time``). Every state it leaves, after a zero-length advance too, has passed
+        the guard: a non-finite or out-of-bounds state is replaced by the limit cycle at the
+        last good hip phase (counted in ``recoveries``).
         """
         t_target = float(t_target)  # a numpy scalar would make every step numpy arithmetic
         gap = t_target - self.t
-        if not gap > 0.0:
-            return 0
-        steps = max(1, math.ceil(gap / self.dt - 1e-9))
-        if steps > self.max_substeps:
-            self.skipped_time += gap - self.max_substeps * self.dt
-            self.t = t_target - self.max_substeps * self.dt
-            steps = self.max_substeps
+        steps = 0
+        if gap > 0.0:
+            if gap > self.max_gap:
+                self.skipped_time += gap - self.max_gap
+                self.t = t_target - self.max_gap
+            steps = self._integrate(t_target)
+        if self._state_ok():
+            self._good = (self.y, self.half)
+        else:
+            self._recover()
+        return steps
+
+    def _integrate(self, t_target):
+        steps = max(1, math.ceil((t_target - self.t) / self.dt - 1e-9))
         h = (t_target - self.t) / steps
         step = self.dynamics.step
         t0 = self.t
         y = self.y
+        iv = self._n + self._hip if self.switching else None
         for k in range(steps):
-            if self._transition is not None:
+            if self._ramp is not None:
                 t_now = t0 + k * h
-                if t_now - self._last_update >= self.RAMP_UPDATE or \
-                        t_now >= self._transition.start + self._transition.duration:
+                if t_now - self._last_update >= self.RAMP_UPDATE or t_now >= self._ramp.end:
                     self.y = y
-                    self._apply_transition(t_now)
+                    self._follow_ramp(t_now)
                     y = self.y
-            coefficients = self._coefficients[self.half]
-            y_new = step(y, h, coefficients)
-            if self._switching:
-                v = y_new[self._n + self._hip]
+            y_new = step(y, h, self.gait.coefficients[self.half])
+            if iv is not None:
+                v = y_new[iv]
                 if (v > 0.0) if self.half == 0 else (v < 0.0):
                     y_new = self._step_through_switch(y, h)
             y = y_new
         self.y = y
         self.t = t_target
-        if self._state_ok():
-            self._good = (y, self.half)
-        else:
-            self._recover()
         return steps
 
     def _step_through_switch(self, y, h):
         """Step to where θ̇9 = 0 inside this step, switch the half, step the rest."""
         step = self.dynamics.step
         iv = self._n + self._hip
-        coefficients = self._coefficients[self.half]
+        coefficients = self.gait.coefficients[self.half]
         v0 = y[iv]
         lo, hi, v_lo, v_hi = 0.0, h, v0, step(y, h, coefficients)[iv]
         s = h * v_lo / (v_lo - v_hi)
@@ -358,36 +418,47 @@ class PatternGenerator:
             y_s = step(y, s, coefficients)
         self.half = 1 - self.half
         rest = h - s
-        return step(y_s, rest, self._coefficients[self.half]) if rest > 0 else y_s
+        return step(y_s, rest, self.gait.coefficients[self.half]) if rest > 0 else y_s
+
+    # -- guard -----------------------------------------------------------------------------
 
     def bounds(self):
         """
-        Return (angle, velocity) half-widths [network unit, unit/s] a state must stay in.
+        Return (center, hold, guard) per oscillator, in the network's unit.
 
-        Each angle must stay within ``center ± 3·span`` and each velocity within
-        ``± 3·span·m·ω``, where center is the mean of the oscillator's offsets and span the
-        largest |θo − center| + |A| over the halves: three times the widest target motion.
+        An oscillator's swing is its distance from ``center`` in the phase plane,
+        hypot(θ − center, θ̇ / w) with w = m·ω its frequency; center is the mean of its
+        offsets and span the largest |θo − center| + |A| over the halves (the widest target
+        motion). A kick may leave a swing up to ``hold`` = 1.5·span + the largest declared
+        kick's swing (:meth:`set_kick_limits`); the guard replaces a state whose swing
+        exceeds ``guard`` = 3·span + twice that, or that is not finite.
         """
         params = self.parameters
         offsets = np.array([p.offset for p in params])
         amps = np.abs(np.array([p.amplitude for p in params]))
         center = offsets.mean(axis=0)
         span = (np.abs(offsets - center) + amps).max(axis=0)
-        velocity = 3.0 * span * self.network.multiple * self.omega
-        return center.tolist(), (3.0 * span).tolist(), velocity.tolist()
+        kick = self._kick_limits[0] + self._kick_limits[1] / (self.network.multiple
+                                                              * self.omega)
+        return center.tolist(), (1.5 * span + kick).tolist(), (3.0 * span + 2.0 * kick).tolist()
+
+    def swings(self):
+        """Return each oscillator's swing now (see :meth:`bounds`), in the network's unit."""
+        return [self._swing(self.y, i) for i in range(self._n)]
+
+    def _update_bounds(self):
+        self._bounds = self.bounds()
+        self._frequency = (self.network.multiple * self.omega).tolist()
+
+    def _swing(self, y, i):
+        return math.hypot(y[i] - self._bounds[0][i], y[self._n + i] / self._frequency[i])
 
     def _state_ok(self):
-        # NaN fails every comparison, so 'not (|x| <= limit)' also catches non-finite values
-        center, angle_limit, velocity_limit = self._bounds
-        n = self._n
-        if self.dynamics.vectorised:
-            y = np.asarray(self.y, float)
-            return bool(np.all(np.abs(y[:n] - center) <= angle_limit)
-                        and np.all(np.abs(y[n:]) <= velocity_limit))
+        # NaN fails every comparison, so 'not (swing <= limit)' also catches non-finite values
+        guard = self._bounds[2]
         y = self.y
-        for i in range(n):
-            if not (abs(y[i] - center[i]) <= angle_limit[i]
-                    and abs(y[n + i]) <= velocity_limit[i]):
+        for i in range(self._n):
+            if not self._swing(y, i) <= guard[i]:
                 return False
         return True
 
@@ -416,13 +487,13 @@ def reference_trajectory(network, y0, t_span, omega=None, hip_amplitude=None, t_
     n, hip = network.size, network.hip
     gen.set_state(np.asarray(y0[:n]), np.asarray(y0[n:]))
     half = gen.half
-    switching = gen._switching
+    switching = gen.switching
     t0, t1 = t_span
     t_eval = np.asarray(t_eval if t_eval is not None else [t1], float)
     out_t, out_y = [], []
     y = np.asarray(y0, float)
     while t0 < t1:
-        coefficients = gen._coefficients[half]
+        coefficients = gen.coefficients[half]
 
         def fun(_t, s, c=coefficients):
             return gen.dynamics.derivative(s, c)

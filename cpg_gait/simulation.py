@@ -35,11 +35,12 @@ class Trajectory:
         return Trajectory(self.t, self.theta * factor, self.dtheta * factor, self.names, unit)
 
 
-def perturbation(key, dtheta, ddtheta, unit='rad'):
-    """Return an action adding Δθ and Δθ̇ (in ``unit``) to oscillator ``key``."""
+def perturbation(index, delta_theta, delta_theta_dot, unit='rad'):
+    """Return an action adding Δθ and Δθ̇ (in ``unit``) to oscillator ``index``."""
     def action(gen):
-        gen.perturb(key, dtheta, ddtheta, unit=unit)
-    action.description = f'perturb {key}: {dtheta:+g} {unit}, {ddtheta:+g} {unit}/s'
+        gen.perturb(index, delta_theta, delta_theta_dot, unit=unit)
+    action.description = (f'perturb oscillator {index}: {delta_theta:+g} {unit}, '
+                          f'{delta_theta_dot:+g} {unit}/s')
     return action
 
 
@@ -47,7 +48,7 @@ def retarget(omega=None, hip_amplitude=None, unit=None):
     """Return an action changing ω [rad/s] and/or A_h (in ``unit``) while running."""
     def action(gen):
         gen.set_target(omega=omega, hip_amplitude=hip_amplitude, unit=unit)
-    action.target = (omega, hip_amplitude, unit)
+    action.target = {'omega': omega, 'hip_amplitude': hip_amplitude, 'unit': unit}
     return action
 
 

@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.colcon
+
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = 'cpg_gait'
 EXECUTABLES = ('cpg_node', 'cpg_sim')

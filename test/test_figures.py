@@ -58,7 +58,7 @@ def test_sample_times_and_events():
 
     def kick(g):
         calls.append(g.t)
-        g.perturb(3, 0.0, 20.0)
+        g.perturb(0, 0.0, 20.0)
 
     t, theta, dtheta = _sample(gen, 1.0, dt=0.01, events=[(0.505, kick)])
     assert t.shape == (101,) and theta.shape == (101, 3) and dtheta.shape == (101, 3)

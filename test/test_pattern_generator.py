@@ -3,8 +3,7 @@
 import functools
 import math
 
-from cpg_gait.analysis import amplitude_recovery, cycle_table, hip_extrema, recovery_time
-from cpg_gait.dynamics import Dynamics, UnitMismatch
+from cpg_gait.analysis import amplitude_recovery, cycle_table, hip_extrema
 from cpg_gait.harmonic_balance import oscillator_parameters
 from cpg_gait.network import ConfigError, load_network
 from cpg_gait.pattern_generator import PatternGenerator, reference_trajectory
@@ -25,7 +24,7 @@ def last_cycles(traj, count=3):
 
 def check_on_target(table, omega, hip_amplitude):
     """Assert hip within 1 %, every knee half-cycle amplitude within 3 %, period within 1 %."""
-    target = np.abs(NET.with_hip_amplitude(hip_amplitude).amplitude)   # (2 halves, 3)
+    target = np.abs([NET.amplitudes(half, hip_amplitude) for half in (0, 1)])  # (halves, 3)
     amp = table['amplitude']                                            # (cycles, 2, 3)
     np.testing.assert_array_less(np.abs(table['hip_amplitude'] / hip_amplitude - 1), 0.01)
     for knee in (0, 2):
@@ -108,7 +107,7 @@ def test_fixed_step_matches_solve_ivp_within_a_hundredth_of_a_degree():
 
 
 def test_advance_to_lands_exactly_with_bounded_substeps():
-    gen = PatternGenerator(NET, dt=1e-3, max_substeps=100)
+    gen = PatternGenerator(NET, dt=1e-3, max_gap=0.1)
     assert gen.advance_to(0.0105) == 11
     assert gen.t == 0.0105
     assert gen.advance_to(0.0105) == 0           # no time, no step
@@ -118,20 +117,6 @@ def test_advance_to_lands_exactly_with_bounded_substeps():
     assert gen.t == 10.0
     assert gen.skipped_time == pytest.approx(10.0 - 0.0105 - 0.1)
     assert np.abs(gen.positions - positions).max() < 10.0   # resumed where it was (0.1 s on)
-
-
-def test_scalar_and_vector_paths_compute_the_same_step():
-    for net in (NET, ring_network(30), ring_network(7, closed=False)):
-        params = oscillator_parameters(net, 1.3)
-        fast, vec = Dynamics(net, vectorised=False), Dynamics(net, vectorised=True)
-        rng = np.random.default_rng(1)
-        y = rng.uniform(-30, 30, 2 * net.size)
-        a = np.array(fast.step(tuple(y), 1e-3, fast.coefficients(net, params)))
-        b = vec.step(y, 1e-3, vec.coefficients(net, params))
-        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-12)
-        np.testing.assert_allclose(fast.derivative(y, fast.coefficients(net, params)),
-                                   vec.derivative(y, vec.coefficients(net, params)),
-                                   rtol=1e-13, atol=1e-12)
 
 
 def test_a_large_ring_runs_on_its_limit_cycle():
@@ -161,23 +146,17 @@ def test_units_are_part_of_the_model():
     assert 0.02 < diff < 3.0, diff
 
 
-def test_q_for_one_unit_never_meets_states_in_the_other():
-    deg, rad = NET, NET.in_unit('rad')
-    dyn = Dynamics(deg)
-    with pytest.raises(UnitMismatch):
-        dyn.coefficients(deg, oscillator_parameters(rad, 1.0))
-    with pytest.raises(UnitMismatch):
-        Dynamics(rad, vectorised=True).coefficients(rad, oscillator_parameters(deg, 1.0))
+def test_states_given_in_rad_are_converted_into_the_network_unit():
     # states given in rad are converted into the network's degrees, never used raw
-    gen = PatternGenerator(deg)
+    gen = PatternGenerator(NET)
     gen.set_state(np.radians([3.0, 50.0, -3.0]), np.zeros(3), unit='rad')
     np.testing.assert_allclose(gen.positions, [3.0, 50.0, -3.0])
     theta, dtheta = gen.state_in('rad')
     np.testing.assert_allclose(theta, np.radians([3.0, 50.0, -3.0]))
-    gen.perturb(12, 0.0, 0.35, unit='rad')
+    gen.perturb(NET.index(12), 0.0, 0.35, unit='rad')
     assert gen.velocities[2] == pytest.approx(math.degrees(0.35))
     gen.set_target(hip_amplitude=math.radians(30.0), unit='rad')
-    assert gen.target[1] == pytest.approx(30.0)
+    assert gen.target.hip_amplitude == pytest.approx(30.0)
 
 
 # -- online changes ------------------------------------------------------------------------
@@ -256,7 +235,7 @@ def recovery_cycles(scale, joint, phase):
     t_kick = (3 + phase) * TWO_PI
     kicked = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 16 * TWO_PI,
                       sample=0.01,
-                      events=[(t_kick, perturbation(joint, 0.0, 0.35, unit='rad'))])
+                      events=[(t_kick, perturbation(NET.index(joint), 0.0, 0.35, unit='rad'))])
     t, theta, dtheta = unperturbed_run(scale)
     np.testing.assert_array_equal(kicked.t, t)
     seconds = amplitude_recovery(t, (kicked.theta, kicked.dtheta), (theta, dtheta), t_kick)
@@ -278,15 +257,6 @@ def test_uncoupled_network_takes_more_than_ten_cycles():
     assert np.median(cycles) > 10
 
 
-def test_trajectory_deviation_measure():
-    t = np.linspace(0, 10, 101)
-    ref = np.zeros((101, 2))
-    kicked = ref.copy()
-    kicked[30:60, 0] = 1.0
-    assert recovery_time(t, kicked, ref, [10.0, 10.0], 2.0) == pytest.approx(4.0)
-    assert recovery_time(t, ref, ref, [10.0, 10.0], 2.0) == 0.0
-
-
 # -- guard ---------------------------------------------------------------------------------
 
 
@@ -303,17 +273,41 @@ def test_guard_replaces_a_non_finite_state_by_the_limit_cycle():
     theta, _ = gen.limit_cycle_state(gen.phase)
     np.testing.assert_allclose(gen.positions, theta, atol=1e-9)
     assert abs(gen.phase - phase) < 0.05
-    gen.perturb(9, 0.0, 1e6)   # far outside the bounds: also caught on the next advance
+    y = list(gen.y)
+    y[4] += 1e6   # hip velocity far outside the bounds: caught on the next advance
+    gen.y = tuple(y)
     gen.advance_to(2.02)
     assert gen.recoveries == 2
-    center, angle_limit, velocity_limit = gen.bounds()
-    assert np.all(np.abs(gen.positions - center) <= angle_limit)
-    assert np.all(np.abs(gen.velocities) <= velocity_limit)
+    assert np.all(np.array(gen.swings()) <= gen.bounds()[2])
+
+
+def test_a_zero_length_advance_still_guards():
+    """A re-base advances by nothing: the state it leaves must still pass the guard."""
+    gen = PatternGenerator(NET)
+    gen.advance_to(1.0)
+    y = list(gen.y)
+    y[1] += 500.0   # 500 deg on the hip
+    gen.y = tuple(y)
+    gen.advance_to(1.0)
+    assert gen.recoveries == 1
+    assert np.all(np.array(gen.swings()) <= gen.bounds()[2])
+
+
+def test_a_kick_the_guard_cannot_hold_is_refused_whole():
+    gen = PatternGenerator(NET)
+    gen.advance_to(1.0)
+    before = gen.y
+    with pytest.raises(ValueError, match='theta9 would swing'):
+        gen.perturb(1, 0.0, 5.0, unit='rad')
+    assert gen.y == before
+    with pytest.raises(ValueError, match='finite'):
+        gen.perturb(1, float('nan'), 0.0)
+    assert gen.y == before
 
 
 def test_soak_a_million_steps_keeps_the_limit_cycle():
     """After settling, 10⁶ steps at 1 ms (1000 s, 159 cycles) move the amplitudes < 0.1 %."""
-    gen = PatternGenerator(NET, dt=1e-3, max_substeps=10 ** 7)
+    gen = PatternGenerator(NET, dt=1e-3, max_gap=math.inf)
     gen.advance_to(30 * TWO_PI)      # from the harmonic-balance target onto the true cycle
     first = simulate(gen, 2.2 * TWO_PI, sample=0.005)
     gen.advance_to(gen.t + 1000.0)   # 10⁶ steps in one call

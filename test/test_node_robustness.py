@@ -1,19 +1,11 @@
 """
-Robustness: fuzzed inputs through the core, and ``cpg_node`` under abuse over real DDS.
+``cpg_node`` under abuse over real DDS.
 
-Property tests (hypothesis) drive the node's own chain of pure functions: any perturbation
-message through :func:`~cpg_gait.inputs.parse_perturbation` and
-``PatternGenerator.perturb``, any parameter value of any type through
-:func:`~cpg_gait.inputs.check_parameter`, ``PatternGenerator.check_target`` and
-``set_target``; the core advanced 10 ms later is always finite and within
-``PatternGenerator.bounds()`` (its guard may have put it back on the limit cycle).
-
-Then the node process: a kick beyond the bounds (the guard logs an ERROR and the gait is
-back on its limit cycle), a flood of perturbation messages from another process
-(``flood_publisher.py``), a SIGSTOP stall of 2 s, and SIGINT / SIGTERM right after start,
-while publishing and during a flood (exit 0, no traceback, no Fast DDS shared memory left
-in ``/dev/shm`` by the node). Waits are on events with the conftest timeouts; the flood
-and the stall are fixed-length windows.
+A kick the guard could not hold (refused up front) and one it holds; a flood of perturbation
+messages from another process (``flood_publisher.py``); a SIGSTOP stall of 2 s; SIGINT /
+SIGTERM right after start, while publishing and during a flood (exit 0, no traceback, no
+Fast DDS shared memory left in ``/dev/shm`` by the node). Waits are on events with the
+conftest timeouts; the flood and the stall are fixed-length windows.
 """
 
 import json
@@ -29,24 +21,13 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
-from cpg_gait.inputs import check_parameter
-from cpg_gait.inputs import InputError
-from cpg_gait.inputs import PARAMETERS
-from cpg_gait.inputs import parse_perturbation
-from cpg_gait.inputs import SPECS
-from cpg_gait.network import ConfigError
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
-from cpg_gait.pattern_generator import PatternGenerator
-from hypothesis import event
-from hypothesis import example
-from hypothesis import given
-from hypothesis import settings
-from hypothesis import strategies as st
 import numpy as np
 import pytest
 from test_node import arrays
 from test_node import check_messages
+from test_node import check_timer_period
 from test_node import EXACT
 from test_node import hip_gait
 from test_node import joint_state
@@ -63,208 +44,7 @@ FLOOD = Path(__file__).resolve().parent / 'flood_publisher.py'
 RATE = 100.0
 
 
-# -- the core's state -------------------------------------------------------------------------
-
-def out_of_bounds(gen):
-    """Return what is wrong with the core's state ('' if finite and within its bounds)."""
-    center, angle, velocity = (np.array(b) for b in gen.bounds())
-    theta, dtheta = gen.positions, gen.velocities
-    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(dtheta))):
-        return f'non-finite state {theta} {dtheta}'
-    if not np.all(np.abs(theta - center) <= angle):
-        return f'angles {theta} beyond {center} +- {angle}'
-    if not np.all(np.abs(dtheta) <= velocity):
-        return f'velocities {dtheta} beyond +- {velocity}'
-    return ''
-
-
-def assert_on_limit_cycle_if_recovered(gen, recoveries):
-    """Check that a guard trip left the core exactly on the limit cycle at its own phase."""
-    if gen.recoveries == recoveries:
-        return
-    theta, dtheta = gen.limit_cycle_state(gen.phase)
-    assert np.allclose(gen.positions, theta, rtol=0.0, atol=1e-9)
-    assert np.allclose(gen.velocities, dtheta, rtol=0.0, atol=1e-9)
-
-
-FLOATS = st.one_of(
-    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),
-    st.floats(-11.0, 11.0),
-    st.sampled_from([math.nan, math.inf, -math.inf, 5e-324, -5e-324, 2.2e-308, 1e308, -1e308,
-                     0.0, -0.0, 0.35, -0.35, 1.0, -1.0, 2.0, -2.0, 10.0, -10.0,
-                     math.nextafter(1.0, 2.0), math.nextafter(10.0, 11.0)]))
-GAITS = st.tuples(
-    st.one_of(st.floats(0.1, 20.0), st.sampled_from([0.1, 1.0, 4.0, 20.0])),
-    st.one_of(st.floats(0.0175, 1.396), st.sampled_from([0.0175, 0.8727, 1.396])))
-LIMITS = st.tuples(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.35, 1.0, 1.0])),
-                   st.one_of(st.floats(0.0, 10.0), st.sampled_from([0.0, 2.0, 10.0, 10.0])))
-
-
-@st.composite
-def perturbation_messages(draw):
-    """
-    Draw (name, position, velocity, max_position, max_velocity).
-
-    The message fields are consistent or not, within the limits or not, finite or not.
-    """
-    max_position, max_velocity = draw(LIMITS)
-    valid_names = st.lists(st.sampled_from(JOINTS), min_size=1, max_size=3, unique=True)
-    names = draw(st.one_of(
-        valid_names, valid_names, valid_names,
-        st.lists(st.one_of(st.sampled_from(JOINTS), st.text(max_size=6)), max_size=5)))
-
-    def values(sane):
-        sane_list = st.lists(sane, min_size=len(names), max_size=len(names))
-        return st.one_of(st.just([]), sane_list, sane_list, sane_list,
-                         st.lists(FLOATS, min_size=len(names), max_size=len(names)),
-                         st.lists(FLOATS, max_size=5))
-
-    def within(limit):
-        return st.one_of(st.floats(-limit, limit), st.sampled_from([-limit, limit]))
-    return (names, draw(values(within(max_position))), draw(values(within(max_velocity))),
-            max_position, max_velocity)
-
-
-def generator(omega, hip_amplitude_rad, phase=0.0):
-    """Return a core of the node's network and gait, on its limit cycle at ``phase``."""
-    gen = PatternGenerator(NETWORK, omega=omega, hip_amplitude=hip_amplitude_rad * TO_NETWORK)
-    gen.reset('limit-cycle', phase)
-    return gen
-
-
-#: Examples run and guard trips seen by each property: {kind: [examples, trips]}.
-FUZZED = {'perturbation': [0, 0], 'parameter': [0, 0]}
-
-
-@settings(max_examples=600, deadline=None)
-@given(message=perturbation_messages(), gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
-@example(message=(['hip'], [], [10.0], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
-@example(message=(JOINTS, [1.0, -1.0, 1.0], [10.0, -10.0, 10.0], 1.0, 10.0),
-         gait=(0.1, 1.396), phase=1.0)
-@example(message=(JOINTS, [-1.0, 1.0, -1.0], [-10.0, 10.0, -10.0], 1.0, 10.0),
-         gait=(20.0, 0.0175), phase=4.0)
-@example(message=(['knee_b'], [], [1e308], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
-@example(message=(['knee_a'], [5e-324], [-5e-324], 0.0, 0.0), gait=(1.0, 0.8727), phase=0.0)
-def test_any_perturbation_leaves_the_core_finite_and_in_bounds(message, gait, phase):
-    names, positions, velocities, max_position, max_velocity = message
-    omega, hip_amplitude = gait
-    # The values the node can hold: its parameter checks and the core's accept them.
-    check_parameter('omega', omega)
-    check_parameter('hip_amplitude', hip_amplitude)
-    check_parameter('max_perturbation_position', max_position)
-    check_parameter('max_perturbation_velocity', max_velocity)
-    gen = generator(omega, hip_amplitude, phase)
-    assert not out_of_bounds(gen)
-    before, recoveries = gen.y, gen.recoveries
-    try:
-        kicks = parse_perturbation(names, positions, velocities, JOINTS, max_position,
-                                   max_velocity)
-    except InputError as err:
-        assert str(err), 'a refusal needs a reason'
-        assert gen.y == before  # refused whole: nothing applied
-        event('refused')
-    else:
-        for index, dtheta, ddtheta in kicks:
-            gen.perturb(NETWORK.names[index], dtheta, ddtheta, unit='rad')
-        event(f'applied: {len(kicks)} kick(s)')
-    t = gen.t
-    gen.advance_to(t + 0.01)
-    assert gen.t == t + 0.01
-    problem = out_of_bounds(gen)
-    assert not problem, problem
-    assert_on_limit_cycle_if_recovered(gen, recoveries)
-    if gen.recoveries != recoveries:
-        event('guard trip')
-    FUZZED['perturbation'][0] += 1
-    FUZZED['perturbation'][1] += gen.recoveries - recoveries
-
-
-ANY_VALUE = st.one_of(
-    FLOATS, st.floats(0.0, 25.0), st.integers(), st.just(10 ** 400), st.booleans(),
-    st.text(max_size=4), st.none(), st.binary(max_size=3),
-    st.lists(st.text(max_size=3), max_size=4), st.lists(FLOATS, max_size=3),
-    st.lists(st.sampled_from(['knee_a', 'hip', 'knee_b', 'x', '']), min_size=3, max_size=3),
-    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2))
-PARAMETER_NAMES = st.sampled_from([spec.name for spec in PARAMETERS] + ['use_sim_time', 'x'])
-
-
-def acceptable_values(name):
-    """Return a strategy of values of the parameter's type, mostly within its range."""
-    spec = SPECS.get(name)
-    if spec is None:
-        return ANY_VALUE
-    if spec.kind == 'double':
-        return st.one_of(st.floats(spec.low, spec.high), st.sampled_from([spec.low, spec.high]))
-    if spec.kind == 'string_array':
-        return st.lists(st.text(min_size=1, max_size=4), min_size=3, max_size=3, unique=True)
-    if spec.kind == 'bool':
-        return st.booleans()
-    return st.text(max_size=8)
-
-
-@st.composite
-def parameter_changes(draw):
-    """Draw a (name, value) change: any value of any type, or one of the right kind."""
-    name = draw(PARAMETER_NAMES)
-    acceptable = acceptable_values(name)
-    gait = st.sampled_from(['omega', 'hip_amplitude'])
-    return draw(st.one_of(
-        st.tuples(st.just(name), st.one_of(ANY_VALUE, acceptable, acceptable)),
-        gait.flatmap(lambda n: st.tuples(st.just(n), acceptable_values(n)))))
-
-
-@settings(max_examples=250, deadline=None)
-@given(changes=st.lists(parameter_changes(), min_size=1, max_size=3),
-       gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
-@example(changes=[('omega', 20.0), ('hip_amplitude', 1.396)], gait=(0.1, 0.0175), phase=0.0)
-@example(changes=[('transition_time', 0.0), ('omega', 0.1), ('hip_amplitude', 0.0175)],
-         gait=(20.0, 1.396), phase=2.0)
-@example(changes=[('omega', math.nan), ('hip_amplitude', 10 ** 400)], gait=(1.0, 0.8727),
-         phase=0.0)
-def test_any_parameter_value_leaves_the_core_finite_and_in_bounds(changes, gait, phase):
-    gen = generator(*gait, phase)
-    gen.transition_time = 0.05  # short ramps, so that the whole ramp is checked
-    recoveries = gen.recoveries
-    for name, value in changes:  # one set_parameters call each, as the node checks them
-        target = gen.target
-        try:
-            check_parameter(name, value)
-            if name in ('omega', 'hip_amplitude'):
-                gen.check_target(unit='rad', **{name: value})
-        except InputError as err:
-            assert str(err) and (name not in SPECS or name in str(err))
-            event('refused by check_parameter')
-        except ConfigError as err:
-            assert str(err)
-            assert gen.target == target  # refused: the target is unchanged
-            event('refused by check_target')
-        else:
-            event(f'accepted: {name}')
-            assert name in SPECS and isinstance(value, type(SPECS[name].default))
-            if name in ('omega', 'hip_amplitude'):
-                gen.set_target(unit='rad', **{name: value})
-            elif name == 'transition_time':
-                gen.transition_time = min(value, 0.05)
-        t = gen.t
-        gen.advance_to(t + 0.01)
-        problem = out_of_bounds(gen)
-        assert not problem, f'after {name} = {value!r}: {problem}'
-    for _ in range(8):  # through the rest of the ramp, checked every 10 ms
-        gen.advance_to(gen.t + 0.01)
-        problem = out_of_bounds(gen)
-        assert not problem, problem
-    assert_on_limit_cycle_if_recovered(gen, recoveries)
-    FUZZED['parameter'][0] += 1
-    FUZZED['parameter'][1] += gen.recoveries - recoveries
-
-
-@pytest.fixture(scope='module', autouse=True)
-def report_fuzzing():
-    """Report, after this module's tests, how often the properties tripped the guard."""
-    yield
-    for kind, (examples, trips) in FUZZED.items():
-        if examples:
-            report(f'fuzzing ({kind} property): examples / guard trips', f'{examples} / {trips}')
+pytestmark = pytest.mark.ros
 
 
 # -- Fast DDS shared memory -------------------------------------------------------------------
@@ -452,45 +232,54 @@ def probe_entities_cleaned_up(request):
         node.destroy_publisher(publisher)
 
 
-# -- the integrator's guard through the node --------------------------------------------------
+# -- the guard through the node ---------------------------------------------------------------
 
 @pytest.mark.ros
-@pytest.mark.slow
-def test_guard_trip_logs_an_error_and_the_gait_returns_to_its_limit_cycle(ros, launch_node):
+def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, launch_node):
+    """
+    A kick inside the limits is applied and kept; one the guard could not hold is refused.
+
+    At omega 2 the hip moves at up to 1.75 rad/s: a +2 rad/s kick at full speed (inside the
+    default max_perturbation_velocity) used to be logged "applied" and then undone by the
+    guard. With the limit raised to 10 rad/s, a 10 rad/s kick would swing the hip beyond
+    +-pi: it is refused up front and the gait goes on untouched.
+    """
     omega = 2.0
-    process, recorder = start(ros, launch_node, '/guard', '-p', f'omega:={omega}',
-                              '-p', 'max_perturbation_velocity:=10.0')
+    process, recorder = start(ros, launch_node, '/guard', '-p', f'omega:={omega}')
     publisher = ros.publisher('/guard/perturbation')
-    wait_for_span(recorder, None, 0.3)  # some gait before the kick
+
+    def kick_at_full_speed(velocity):
+        # wait for the hip to move fast (near theta9 = 0) in the kick's direction
+        def fast():
+            last = recorder.messages()[-1:]
+            return last and last[0].velocity[HIP] * velocity > 0 \
+                and abs(last[0].velocity[HIP]) > 0.9 * HIP_AMPLITUDE * omega
+        wait_until(fast, TIMEOUT, 'the hip at full speed')
+        kicked_at = time.monotonic()
+        publisher.publish(joint_state(['hip'], velocity=[velocity]))
+        return kicked_at
+
+    for velocity in (2.0, -2.0):
+        lines = process.stderr.count('perturbation applied')
+        kicked_at = kick_at_full_speed(velocity)
+        wait_until(lambda: process.stderr.count('perturbation applied') > lines, TIMEOUT,
+                   'the kick applied')
+        window = wait_for_span(recorder, kicked_at - 0.1, 1.5)
+        check_messages(window)
+        _, position, hip_velocity, _ = arrays(window)
+        assert np.abs(hip_velocity[:, HIP]).max() > 2.5, 'the kick was undone'
+        assert np.abs(position).max() < math.pi
+    assert 'left its bounds' not in process.stderr
+
+    client = ros.parameter_client('/guard/cpg_node')
+    (result,) = ros.set_parameters(client, {'max_perturbation_velocity': 10.0})
+    assert result.successful, result.reason
     kicked_at = time.monotonic()
-    # 10 rad/s = 573 deg/s on the hip, whose velocity bound is 3 * 50 deg * omega = 300 deg/s.
     publisher.publish(joint_state(['hip'], velocity=[10.0]))
-    wait_until(lambda: 'left its bounds' in process.stderr, TIMEOUT, 'the guard ERROR line')
-    window = wait_for_span(recorder, kicked_at - 0.3, 3.6)
+    wait_until(lambda: 'would swing beyond' in process.stderr, TIMEOUT, 'the refusal')
+    window = wait_for_span(recorder, kicked_at, 1.0)
     check_messages(window)
-    _, position, velocity, _ = arrays(window)
-    bound = 3.0 * HIP_AMPLITUDE * omega
-    assert np.abs(velocity[:, HIP]).max() <= bound, 'a state beyond the bounds was published'
-    # The core re-integrates every message but one: the recovery onto the limit cycle.
-    res = residuals(window, omega, HIP_AMPLITUDE)
-    jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
-    assert len(jumps) == 1, f'expected one recovery, got jumps at {jumps}'
-    jump = jumps[0]
-    step = np.abs(position[jump + 1] - position[jump]).max()
-    after = window[jump + 1:]
-    amplitude, period, count = hip_gait(after)
-    report('guard trip: hip amplitude after the recovery',
-           f'{amplitude:.4f} rad ({100 * (amplitude / HIP_AMPLITUDE - 1):+.2f} %, '
-           f'{count} extrema), period {period:.4f} s (pi)')
-    report('guard trip: largest position step at the recovery', f'{step:.4f} rad')
-    assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
-    assert period == pytest.approx(math.pi, rel=0.03)
-    assert step < 0.1, 'the recovery jumped: it resumes at the last good hip phase'
-    errors = [line for line in process.stderr.splitlines()
-              if '[ERROR]' in line and 'left its bounds' in line]
-    assert len(errors) == 1, process.stderr
-    rate = (len(after) - 1) / (stamps_ns(after[-1:])[0] - stamps_ns(after[:1])[0]) * 1e9
-    assert rate >= 0.9 * RATE, 'still publishing at its rate'
+    assert 'left its bounds' not in process.stderr
 
 
 # -- a flood of perturbations -----------------------------------------------------------------
@@ -543,7 +332,8 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
            f'{intervals.max():.1f} ms')
     report(f'flood ({executor} executor): SetParameters answered / visible',
            f'{answered * 1e3:.0f} ms / {(renamed - asked) * 1e3:.0f} ms after the call')
-    assert rate >= 0.9 * RATE
+    # still publishing at its timer's rate: the achieved rate is bench/'s figure
+    assert 0.5e3 / RATE <= np.median(intervals) <= 5e3 / RATE
     assert answered < 2.0 and renamed - asked < 2.0
     assert renamed < stats['end_monotonic'], 'the change took effect during the flood'
     stderr = process.stderr
@@ -604,7 +394,7 @@ def test_stall_is_integrated_through_without_a_burst(ros, launch_node):
     assert amplitude == pytest.approx(HIP_AMPLITUDE, rel=0.03)
     rate = (len(after) - 1) / ((stamps_ns(after[-1:])[0] - stamps_ns(after[:1])[0]) * 1e-9)
     report('stall: rate after it', f'{rate:.1f} Hz')
-    assert rate >= 0.9 * RATE
+    check_timer_period(after, RATE)
 
 
 # -- signals ----------------------------------------------------------------------------------
