@@ -71,14 +71,48 @@ def cycle_table(t, theta, dtheta, hip=1):
             'hip_amplitude': np.array(hip_amp)}
 
 
+def turning_points(x):
+    """
+    Return the sample indices of the interior extrema of a sampled signal (no velocity needed).
+
+    An extremum is where the sign of the sample-to-sample change flips (zero changes are
+    skipped, so a flat top yields its first sample). The first and last samples are never
+    returned.
+
+    Parameters
+    ----------
+    x : array_like
+        1-D samples, e.g. of θ9 (any unit).
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing int indices.
+
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError('the samples must be 1-D')
+    change = np.diff(x)
+    moving = np.flatnonzero(change)
+    sign = np.sign(change[moving])
+    flips = np.flatnonzero(sign[1:] != sign[:-1])
+    return moving[flips] + 1
+
+
 def hip_extrema(t, theta_hip, dtheta_hip):
-    """Return (times, |θ9 − mean|) at every hip extremum (θ̇9 = 0), peak by peak."""
+    """
+    Return (times, values) of θ9 at every hip extremum, where θ̇9 changes sign.
+
+    Times and values are interpolated linearly between the samples around each sign change
+    of the velocity; values keep their sign (a maximum is positive on the preset).
+    """
     t = np.asarray(t, float)
     idx = np.nonzero(np.sign(dtheta_hip[:-1]) * np.sign(dtheta_hip[1:]) < 0)[0]
     frac = dtheta_hip[idx] / (dtheta_hip[idx] - dtheta_hip[idx + 1])
     times = t[idx] + frac * (t[idx + 1] - t[idx])
     values = theta_hip[idx] + frac * (theta_hip[idx + 1] - theta_hip[idx])
-    return times, np.abs(values)
+    return times, values
 
 
 def recovery_time(t, perturbed, reference, amplitude, t_kick, tolerance=0.05):

@@ -137,28 +137,13 @@ def _simulate(args):
     except OSError as err:
         raise UsageError(f'cannot write --csv {args.csv!r}: {err.strerror}') from None
     if args.plot:
-        _plot(traj.in_unit('deg'), args.plot)
+        from .figures import plot_trajectory
+        try:
+            plot_trajectory(traj, args.plot)
+        except OSError as err:
+            raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
     print(f'wrote {len(traj.t)} samples of {duration:g} s to {args.csv}')
     return 0
-
-
-def _plot(traj, path):
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib import pyplot as plt
-    fig, ax = plt.subplots(figsize=(10, 4), dpi=110)
-    for k, name in enumerate(traj.names):
-        ax.plot(traj.t, traj.theta[:, k], label=name)
-    ax.set(xlabel='time [s]', ylabel='angle [deg]', title='cpg_sim simulate')
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc='upper right')
-    fig.tight_layout()
-    try:
-        fig.savefig(path)
-    except OSError as err:
-        raise UsageError(f'cannot write --plot {path!r}: {err.strerror}') from None
-    finally:
-        plt.close(fig)
 
 
 def _step_length(args):

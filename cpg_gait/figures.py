@@ -301,6 +301,36 @@ def _perturbation_figure(plt, net, path, cycles=40.0):
     return results
 
 
+def _pyplot():
+    """Return matplotlib's pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_trajectory(traj, path, title='cpg_sim simulate'):
+    """
+    Write a PNG of every angle of a :class:`~cpg_gait.simulation.Trajectory` against time.
+
+    The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
+    file cannot be written.
+    """
+    plt = _pyplot()
+    traj = traj.in_unit('deg')
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=DPI)
+    try:
+        for k, name in enumerate(traj.names):
+            ax.plot(traj.t, traj.theta[:, k], label=name)
+        ax.set(xlabel='time [s]', ylabel='angle [deg]', title=title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper right')
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+
+
 def make_figures(outdir, network=None):
     """
     Write the figures of the paper's results into ``outdir`` and return their paths.
@@ -322,10 +352,7 @@ def make_figures(outdir, network=None):
         The written files, in the order of :data:`FIGURE_NAMES`.
 
     """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     net = load_network() if network is None else network

@@ -35,6 +35,8 @@ from dataclasses import fields
 
 import numpy as np
 
+from .analysis import turning_points
+
 #: Paper θ3 at double support of the gait preset: θ3o + A3 = 32 - 29 = 3 degrees (Table 2).
 DOUBLE_SUPPORT_KNEE_A = float(np.radians(3.0))
 #: Paper θ12 at double support of the gait preset: θ12o + A12 = -13 + 10 = -3 degrees.
@@ -197,40 +199,12 @@ def step_length(hip_amplitude, knee_a=DOUBLE_SUPPORT_KNEE_A, knee_b=DOUBLE_SUPPO
     return distance if distance.ndim else float(distance)
 
 
-def hip_extrema(theta9):
-    """
-    Return the sample indices of the interior extrema of a sampled hip angle θ9.
-
-    An extremum is where the sign of the sample-to-sample change flips (zero changes are
-    skipped, so a flat top yields its first sample). The first and last samples are never
-    returned.
-
-    Parameters
-    ----------
-    theta9 : array_like
-        1-D samples of θ9 (any unit).
-
-    Returns
-    -------
-    numpy.ndarray
-        Increasing int indices.
-
-    """
-    theta9 = np.asarray(theta9, dtype=float)
-    if theta9.ndim != 1:
-        raise ValueError('theta9 must be 1-D')
-    change = np.diff(theta9)
-    moving = np.flatnonzero(change)
-    sign = np.sign(change[moving])
-    flips = np.flatnonzero(sign[1:] != sign[:-1])
-    return moving[flips] + 1
-
-
 def measured_step_lengths(theta3, theta9, theta12, model=DEFAULT_MODEL):
     """
     Return the ankle-to-ankle horizontal distances at every extremum of θ9 [m].
 
-    The extrema of the hip angle (see :func:`hip_extrema`) are the double-support instants of
+    The turning points of the hip angle (:func:`~cpg_gait.analysis.turning_points`) are the
+    double-support instants of
     the gait; at each one the legs of the given sample are evaluated, so this checks the step
     length of simulated (e.g. CPG-integrated) trajectories.
 
@@ -254,7 +228,7 @@ def measured_step_lengths(theta3, theta9, theta12, model=DEFAULT_MODEL):
     theta3, theta9, theta12 = _angles(theta3, theta9, theta12)
     if theta9.ndim != 1:
         raise ValueError('the angle samples must be 1-D')
-    index = hip_extrema(theta9)
+    index = turning_points(theta9)
     points = leg_points(theta3[index], theta9[index], theta12[index], model)
     return np.abs(points.ankle_b[:, 0] - points.ankle_a[:, 0])
 

@@ -5,6 +5,7 @@ import math
 from cpg_gait.analysis import cycle_table
 from cpg_gait.analysis import hip_extrema
 from cpg_gait.analysis import recovery_time
+from cpg_gait.analysis import turning_points
 from cpg_gait.analysis import zero_crossings
 import numpy as np
 import pytest
@@ -42,7 +43,14 @@ def test_hip_extrema_times_and_values():
     t = np.arange(0.0, 10.0, 1e-3)
     times, values = hip_extrema(t, 40.0 * np.cos(t), -40.0 * np.sin(t))
     np.testing.assert_allclose(times, [math.pi, 2 * math.pi, 3 * math.pi], atol=1e-6)
-    np.testing.assert_allclose(values, 40.0, rtol=1e-6)
+    np.testing.assert_allclose(values, [-40.0, 40.0, -40.0], rtol=1e-6)
+
+
+def test_turning_points_of_samples():
+    """Interior extrema only, the first sample of a flat top, nothing if monotonic."""
+    np.testing.assert_array_equal(turning_points([0, 1, 2, 1, 0, 1]), [2, 4])
+    np.testing.assert_array_equal(turning_points([0, 1, 2, 2, 2, 1]), [2])
+    np.testing.assert_array_equal(turning_points([0, 1, 1, 2]), [])
 
 
 def test_trajectory_deviation_measure():

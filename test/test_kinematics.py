@@ -3,7 +3,6 @@
 import dataclasses
 
 from cpg_gait.kinematics import DEFAULT_MODEL
-from cpg_gait.kinematics import hip_extrema
 from cpg_gait.kinematics import leg_points
 from cpg_gait.kinematics import LegModel
 from cpg_gait.kinematics import measured_step_lengths
@@ -280,9 +279,6 @@ def test_measured_step_lengths_of_ideal_gait(amplitude):
         np.testing.assert_allclose(lengths, 0.625, atol=5e-4)
 
 
-def test_hip_extrema():
-    """Find interior extrema only, the first sample of a flat top, nothing if monotonic."""
-    np.testing.assert_array_equal(hip_extrema([0, 1, 2, 1, 0, 1]), [2, 4])
-    np.testing.assert_array_equal(hip_extrema([0, 1, 2, 2, 2, 1]), [2])
-    np.testing.assert_array_equal(hip_extrema([0, 1, 1, 2]), [])
+def test_no_turning_point_no_step():
+    """A monotonic hip angle has no double support: no step length."""
     assert measured_step_lengths([0.0, 0.1], [0.0, 0.2], [0.0, 0.0]).shape == (0,)

@@ -19,8 +19,8 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
+from cpg_gait.analysis import turning_points
 from cpg_gait.inputs import PARAMETERS
-from cpg_gait.kinematics import hip_extrema
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
 from cpg_gait.pattern_generator import PatternGenerator
@@ -57,7 +57,7 @@ def arrays(messages):
 def extrema(t, x):
     """Return times and values of the interior extrema of x, refined by a parabola."""
     times, values = [], []
-    for i in hip_extrema(x):
+    for i in turning_points(x):
         t0, t1, t2 = t[i - 1:i + 2]
         y0, y1, y2 = x[i - 1:i + 2]
         # Vertex of the parabola through the three samples (unequal spacing).

@@ -168,6 +168,7 @@ def omega_step(preserve_phase, phase):
     traj = simulate(gen, t_change + 8 * math.pi, sample=0.002,
                     events=[(t_change, retarget(omega=2.0))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
+    peaks = np.abs(peaks)
     after = times > t_change
     bad = np.nonzero(after & (np.abs(peaks / 50.0 - 1) > 0.02))[0]
     settle_cycles = (times[bad[-1]] - t_change) / math.pi if bad.size else 0.0
@@ -197,6 +198,7 @@ def test_hip_amplitude_change_settles_in_three_cycles_without_overshoot(new_ampl
     traj = simulate(gen, t_change + 6 * TWO_PI, sample=0.002,
                     events=[(t_change, retarget(hip_amplitude=new_amplitude))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
+    peaks = np.abs(peaks)
     after = times > t_change
     bad = np.nonzero(after & (np.abs(peaks / new_amplitude - 1) > 0.02))[0]
     settle = (times[bad[-1]] - t_change) / TWO_PI if bad.size else 0.0
