@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 def main():
     """Wait for the node's subscription, publish one perturbation message, exit."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('joint', help='a name of the node\'s joint_names')
+    parser.add_argument('joint', help='one of the node joint_names')
     parser.add_argument('--position', type=float, default=0.0, help='rad')
     parser.add_argument('--velocity', type=float, default=0.0, help='rad/s')
     parser.add_argument('--topic', default='perturbation')
