@@ -1,7 +1,7 @@
 """
 Cost and accuracy of the core: one RK4 step, ``advance_to``, the simulator, the error.
 
-* one ``Dynamics.step`` of the 3-oscillator hip-knee network (scalar path), and
+* one dynamics ``step`` of the 3-oscillator hip-knee network (scalar path), and
   ``PatternGenerator.advance_to`` by 1 ms (one step, as the node's 1 kHz tick does) and by
   10 ms (ten steps, a 100 Hz tick);
 * simulated seconds per wall second: ``cpg_sim simulate --duration 300 --dt 0.001 --csv``
@@ -39,7 +39,7 @@ SIM_DURATION = 300.0
 def bench_steps(quick):
     """Return µs per step and per ``advance_to`` call (best and median of rounds)."""
     gen = PatternGenerator(load_network())
-    coefficients = gen._coefficients[0]
+    coefficients = gen.coefficients[0]
     y = gen.y
     step = gen.dynamics.step
     number, repeat = (5000, 3) if quick else (50000, 7)
@@ -149,7 +149,7 @@ def tables(steps, sim, acc):
     cost = {'title': 'Cost (3-oscillator hip-knee network, scalar RK4)',
             'columns': ['figure', 'value', 'target', 'verdict'],
             'rows': [
-                ['one `Dynamics.step`', f"{steps['step_us']['best']:.2f} µs "
+                ['one dynamics `step`', f"{steps['step_us']['best']:.2f} µs "
                  f"(median {steps['step_us']['median']:.2f})", '', ''],
                 ['`advance_to` +1 ms (1 step)', f"{steps['advance_1ms_us']['best']:.2f} µs "
                  f"(median {steps['advance_1ms_us']['median']:.2f})", '', ''],

@@ -1,7 +1,7 @@
 """
 How the cost of one RK4 step grows with the network: ``ring_network(n)``, n = 3 … 3000.
 
-For each n, one ``Dynamics.step`` (``gen.dynamics.step(gen.y, 1e-3, gen._coefficients[0])``)
+For each n, one dynamics ``step`` (``gen.dynamics.step(gen.y, 1e-3, gen.coefficients[0])``)
 on the scalar path (the default for n <= ``SCALAR_LIMIT``; forced with
 ``vectorised=False`` for n = 30 to compare) and on the numpy path (``vectorised=True``).
 Reports µs per step and the fits: µs per oscillator per step (least squares, and the
@@ -32,7 +32,7 @@ def step_cost(n, vectorised, quick):
     t0 = time.perf_counter()
     gen = PatternGenerator(ring_network(n), vectorised=vectorised)
     build = time.perf_counter() - t0
-    step, y, coefficients = gen.dynamics.step, gen.y, gen._coefficients[0]
+    step, y, coefficients = gen.dynamics.step, gen.y, gen.coefficients[0]
     timer = timeit.Timer(lambda: step(y, 1e-3, coefficients))
     number, _ = timer.autorange()  # at least 0.2 s a round
     if not quick:
