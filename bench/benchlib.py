@@ -21,6 +21,8 @@ import timeit
 
 BENCH_DIR = Path(__file__).resolve().parent
 RESULTS = BENCH_DIR / 'results.json'
+#: Hand-kept measurement notes appended to RESULTS.md.
+NOTES = BENCH_DIR / 'measurement_notes.md'
 QUICK_RESULTS = BENCH_DIR / 'scratch' / 'results.json'
 ORDER = ('core', 'scale', 'node')
 
@@ -186,6 +188,8 @@ def render_markdown(data):
             lines.append(f'- {note}')
         if entry.get('notes'):
             lines.append('')
+    if NOTES.is_file():  # figures measured by tests and stress runs, kept by hand
+        lines += ['', NOTES.read_text().strip(), '']
     return '\n'.join(lines).rstrip() + '\n'
 
 
