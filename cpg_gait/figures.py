@@ -171,7 +171,7 @@ def _gait_figure(plt, net, hip_amplitude, path, figures=13):
             ha='center', va='top', fontsize=9)
     dip = (np.minimum(points.ankle_a[:, 1], points.ankle_b[:, 1])).min()
     ax.text(left + 0.02, bottom + 0.01,
-            f'The swing ankle dips to {-100 * dip:.1f} cm below the stance ankle: the paper\'s '
+            f'The swing ankle dips to {-100 * dip:.1f} cm below the stance ankle: the paper '
             'model has no ankle\n(its future work) and its knee sets do not lift the swing '
             'foot; the foot is rigid at 90° to the shank.', fontsize=7.5, va='bottom',
             color='0.25')
