@@ -204,9 +204,8 @@ def measured_step_lengths(theta3, theta9, theta12, model=DEFAULT_MODEL):
     Return the ankle-to-ankle horizontal distances at every extremum of θ9 [m].
 
     The turning points of the hip angle (:func:`~cpg_gait.analysis.turning_points`) are the
-    double-support instants of
-    the gait; at each one the legs of the given sample are evaluated, so this checks the step
-    length of simulated (e.g. CPG-integrated) trajectories.
+    double-support instants of the gait; at each one the legs of the given sample are
+    evaluated, so this checks the step length of simulated (e.g. CPG-integrated) trajectories.
 
     Parameters
     ----------

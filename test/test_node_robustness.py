@@ -21,8 +21,6 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
-from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
 import numpy as np
 import pytest
 from test_node import arrays
@@ -35,11 +33,8 @@ from test_node import residuals
 from test_node import stamps_ns
 from test_node import start
 
-JOINTS = ['knee_a', 'hip', 'knee_b']
 HIP = 1
 HIP_AMPLITUDE = 0.8727
-NETWORK = load_network(None)
-TO_NETWORK = unit_factor('rad', NETWORK.unit)
 FLOOD = Path(__file__).resolve().parent / 'flood_publisher.py'
 RATE = 100.0
 

@@ -9,7 +9,6 @@ the core advanced 10 ms later is always finite and within the guard of
 """
 
 import math
-from pathlib import Path
 
 from conftest import report
 from cpg_gait.inputs import check_parameter
@@ -30,12 +29,8 @@ import numpy as np
 import pytest
 
 JOINTS = ['knee_a', 'hip', 'knee_b']
-HIP = 1
-HIP_AMPLITUDE = 0.8727
 NETWORK = load_network(None)
 TO_NETWORK = unit_factor('rad', NETWORK.unit)
-FLOOD = Path(__file__).resolve().parent / 'flood_publisher.py'
-RATE = 100.0
 
 
 # -- the core's state -------------------------------------------------------------------------
