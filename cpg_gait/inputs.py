@@ -17,6 +17,17 @@ import numbers
 
 #: Number of oscillators (and joint names) of the hip-knee network: θ3, θ9, θ12.
 JOINT_COUNT = 3
+#: Longest joint name [characters]: names are published in every message and logged.
+MAX_NAME_LENGTH = 128
+#: Longest string parameter [characters] (a file path: Linux's PATH_MAX).
+MAX_STRING_LENGTH = 4096
+#: Largest serialized perturbation message [bytes] that is deserialised at all. A JointState
+#: of 3 names of MAX_NAME_LENGTH characters, 3 positions, velocities and efforts and a frame_id
+#: of 1000 characters serializes to 1524 bytes; anything larger cannot be a valid kick and is
+#: refused from its length, before it costs a deserialisation (a 100 000-name message did).
+MAX_PERTURBATION_BYTES = 4096
+#: Characters of a refused value quoted in a reason (the rest is cut: reasons are logged).
+QUOTE_LENGTH = 60
 
 
 class InputError(ValueError):
@@ -119,6 +130,20 @@ _KIND_WORDS = {
 }
 
 
+def quoted(value, limit=QUOTE_LENGTH):
+    """
+    Return ``repr(value)``, cut to about ``limit`` characters with the full length said.
+
+    Refused values are quoted in reasons that go to the log and back to the caller: a 1 MB
+    string must not come back whole.
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    size = f'{len(value)} characters' if isinstance(value, str) else f'{len(text)} characters'
+    return f'{text[:limit]}... ({size})'
+
+
 def _type_name(value):
     return 'bool' if isinstance(value, bool) else type(value).__name__
 
@@ -144,9 +169,9 @@ def check_double(name, value, low, high, positive=False, unit=''):
     if not isinstance(value, float):
         if _is_real(value):
             raise InputError(f'{name} must be a floating-point number (write {value}.0), '
-                             f'got the {_type_name(value)} {value!r}')
+                             f'got the {_type_name(value)} {quoted(value)}')
         raise InputError(f'{name} must be a floating-point number, got the '
-                         f'{_type_name(value)} {value!r}')
+                         f'{_type_name(value)} {quoted(value)}')
     if not math.isfinite(value):
         raise InputError(f'{name} must be a finite number, got {_describe_non_finite(value)}')
     if positive and value == 0.0:
@@ -159,23 +184,37 @@ def check_double(name, value, low, high, positive=False, unit=''):
 
 
 def check_joint_names(value, name='joint_names'):
-    """Raise InputError unless ``value`` is exactly 3 unique, non-empty strings."""
+    """
+    Raise InputError unless ``value`` is exactly 3 unique, non-empty, printable names.
+
+    Each name has at most :data:`MAX_NAME_LENGTH` characters, all printable
+    (``str.isprintable``: no control characters, no zero-width or other invisible
+    format characters such as U+200B), and is not blank.
+    """
     if value is None:
         raise InputError(f'{name} must be an array of {JOINT_COUNT} strings, got no value '
                          '(an empty array has no type in ROS)')
     if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
         raise InputError(f'{name} must be an array of {JOINT_COUNT} strings, got the '
-                         f'{_type_name(value)} {value!r}')
+                         f'{_type_name(value)} {quoted(value)}')
     if len(value) != JOINT_COUNT:
         raise InputError(f'{name} must hold exactly {JOINT_COUNT} names (theta3, theta9, '
-                         f'theta12), got {len(value)}: {list(value)!r}')
+                         f'theta12), got {len(value)}: {quoted(list(value))}')
     for item in value:
         if not isinstance(item, str):
-            raise InputError(f'{name} must hold strings, got the {_type_name(item)} {item!r}')
+            raise InputError(f'{name} must hold strings, got the {_type_name(item)} '
+                             f'{quoted(item)}')
+        if len(item) > MAX_NAME_LENGTH:
+            raise InputError(f'{name} must hold names of at most {MAX_NAME_LENGTH} '
+                             f'characters, got {quoted(item)}')
         if not item.strip():
-            raise InputError(f'{name} must not hold an empty name, got {list(value)!r}')
+            raise InputError(f'{name} must not hold an empty name, got {quoted(list(value))}')
+        if not item.isprintable():
+            bad = next(c for c in item if not c.isprintable())
+            raise InputError(f'{name} must hold printable names, got {quoted(item)} with '
+                             f'U+{ord(bad):04X}')
     if len(set(value)) != len(value):
-        raise InputError(f'{name} must be unique, got the duplicates {list(value)!r}')
+        raise InputError(f'{name} must be unique, got the duplicates {quoted(list(value))}')
 
 
 def check_parameter(name, value):
@@ -188,7 +227,7 @@ def check_parameter(name, value):
     """
     spec = SPECS.get(name)
     if spec is None:
-        raise InputError(f'unknown parameter {name!r}')
+        raise InputError(f'unknown parameter {quoted(name)}')
     if spec.kind == 'double':
         check_double(name, value, spec.low, spec.high, spec.positive, spec.unit)
     elif spec.kind == 'string_array':
@@ -196,11 +235,14 @@ def check_parameter(name, value):
     elif spec.kind == 'bool':
         if not isinstance(value, bool):
             raise InputError(f'{name} must be a boolean, got the {_type_name(value)} '
-                             f'{value!r}')
+                             f'{quoted(value)}')
     elif spec.kind == 'string':
         if not isinstance(value, str):
             raise InputError(f'{name} must be a string, got the {_type_name(value)} '
-                             f'{value!r}')
+                             f'{quoted(value)}')
+        if len(value) > MAX_STRING_LENGTH or '\0' in value:
+            raise InputError(f'{name} must be at most {MAX_STRING_LENGTH} characters without '
+                             f'NUL, got {quoted(value)}')
     else:  # pragma: no cover - a spec table error
         raise InputError(f'{name}: unknown kind {spec.kind!r}')
 
@@ -220,12 +262,23 @@ def _values(label, values, count):
     for value in values:
         if not _is_real(value):
             raise InputError(f'{label} must hold numbers, got the {_type_name(value)} '
-                             f'{value!r}')
+                             f'{quoted(value)}')
         try:
             floats.append(float(value))
         except OverflowError:
             raise InputError(f'{label} holds a number too large for a float') from None
     return floats
+
+
+def check_perturbation_size(size):
+    """
+    Raise InputError if a serialized perturbation message of ``size`` bytes is too large.
+
+    Checked on the raw bytes, before deserialising (see :data:`MAX_PERTURBATION_BYTES`).
+    """
+    if size > MAX_PERTURBATION_BYTES:
+        raise InputError(f'the message has {size} bytes, more than the '
+                         f'{MAX_PERTURBATION_BYTES} of any valid kick (not deserialised)')
 
 
 def parse_perturbation(names, positions, velocities, joint_names, max_position,
@@ -265,21 +318,22 @@ def parse_perturbation(names, positions, velocities, joint_names, max_position,
     try:
         names = list(names)
     except TypeError:
-        raise InputError(f'name must be an array of strings, got {names!r}') from None
+        raise InputError(f'name must be an array of strings, got {quoted(names)}') from None
     joint_names = list(joint_names)
     if len(names) > len(joint_names):
         raise InputError(f'{len(names)} names for {len(joint_names)} joints '
                          f'{joint_names!r}')
     for name in names:
         if not isinstance(name, str):
-            raise InputError(f'name must hold strings, got the {_type_name(name)} {name!r}')
+            raise InputError(f'name must hold strings, got the {_type_name(name)} '
+                             f'{quoted(name)}')
     seen = set()
     for name in names:
         if name in seen:
-            raise InputError(f'joint {name!r} is named twice')
+            raise InputError(f'joint {quoted(name)} is named twice')
         seen.add(name)
         if name not in joint_names:
-            raise InputError(f'unknown joint {name!r} (joints are {joint_names!r})')
+            raise InputError(f'unknown joint {quoted(name)} (joints are {joint_names!r})')
     positions = _values('position', positions, len(names))
     velocities = _values('velocity', velocities, len(names))
     kicks = []
@@ -287,9 +341,9 @@ def parse_perturbation(names, positions, velocities, joint_names, max_position,
         for label, value, limit, unit in (('position', dtheta, max_position, 'rad'),
                                           ('velocity', ddtheta, max_velocity, 'rad/s')):
             if not math.isfinite(value):
-                raise InputError(f'{label} of {name!r} is {_describe_non_finite(value)}')
+                raise InputError(f'{label} of {quoted(name)} is {_describe_non_finite(value)}')
             if not abs(value) <= limit:
-                raise InputError(f'{label} of {name!r} is {value!r} {unit}, beyond the limit '
-                                 f'of {limit!r} {unit} (refused, not clamped)')
+                raise InputError(f'{label} of {quoted(name)} is {value!r} {unit}, beyond the '
+                                 f'limit of {limit!r} {unit} (refused, not clamped)')
         kicks.append((joint_names.index(name), dtheta, ddtheta))
     return kicks

@@ -16,16 +16,20 @@ Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args 
 
 import argparse
 import math
+import re
 import signal
 import sys
 import threading
 import time
 
 from cpg_gait.inputs import check_parameter
+from cpg_gait.inputs import check_perturbation_size
 from cpg_gait.inputs import InputError
 from cpg_gait.inputs import JOINT_COUNT
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
+from cpg_gait.inputs import QUOTE_LENGTH
+from cpg_gait.inputs import quoted
 from cpg_gait.inputs import SPECS
 from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
@@ -38,12 +42,15 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 
@@ -51,8 +58,17 @@ NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 PERTURBATION_TOPIC = 'perturbation'
 QUEUE_DEPTH = 10
-#: Minimum interval [s] between two log lines of the same kind of refusal.
+#: Perturbation messages held when the node lags: kicks are events, not a stream to replay.
+PERTURBATION_DEPTH = 4
+#: Minimum interval [s] between two log lines of the same kind (a refusal, a change).
 THROTTLE_S = 1.0
+#: For how long [s] after its start a node looks for another of its fully-qualified name.
+DUPLICATE_WINDOW_S = 2.0
+#: Interval [s] of those looks.
+DUPLICATE_POLL_S = 0.1
+#: Hidden private topic whose name ends in the node's start time [ns since the epoch]: tells
+#: another node of the same name which of the two was there first.
+START_TOKEN = '_started_'
 EXECUTORS = ('single', 'events')
 
 _TYPES = {
@@ -84,12 +100,23 @@ def descriptor(spec):
 
 
 def _reason(error, name):
-    """Return the reason of an rclpy parameter exception without its wrapping."""
+    """Return the reason of an rclpy parameter exception without its wrapping, cut short."""
     text = str(error)
     if text.endswith(f': {name}'):
         text = text[:-len(name) - 2]
     marker = 'Reason: '
-    return text[text.index(marker) + len(marker):] if marker in text else text
+    text = text[text.index(marker) + len(marker):] if marker in text else text
+    wrong_type = _WRONG_TYPE.fullmatch(text)
+    if wrong_type:  # the value, whole in rclpy's text, may be a megabyte
+        value, got, expected = wrong_type.groups()
+        shown = quoted(value) if got == 'STRING' or len(value) > QUOTE_LENGTH else value
+        return f'must be of type {expected.lower()}, got the {got.lower()} {shown}'
+    return text if len(text) <= 4 * QUOTE_LENGTH else text[:4 * QUOTE_LENGTH] + '...'
+
+
+#: rclpy's InvalidParameterTypeException text (rclpy/exceptions.py).
+_WRONG_TYPE = re.compile(r"Trying to set parameter '.*?' to '(.*)' of type '(\w+)', "
+                         r"expecting type '(\w+)'", re.DOTALL)
 
 
 def _degrees(angle_rad):
@@ -106,7 +133,18 @@ class CpgNode(Node):
     """
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        try:
+            super().__init__(NODE_NAME, **kwargs)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+            # rclpy's own parameters (use_sim_time, start_type_description_service) are
+            # declared inside Node.__init__, from the same -p and --params-file values.
+            try:
+                self.destroy_node()
+            except Exception:  # noqa: B902 - half made: whatever is there goes at exit
+                pass
+            name = str(err).rpartition(': ')[2]
+            raise StartupError(f'invalid start-up parameter {name}: '
+                               f'{_reason(err, name)}') from None
         try:
             self._setup()
         except BaseException:
@@ -119,12 +157,19 @@ class CpgNode(Node):
         self._gen = None
         self._timer = None
         self._t0_ns = None
+        self._last_tick_ns = None
         self._recoveries = 0
         self._refusal = None
         self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
+        # The values in effect, so that a parameter re-set to its value changes nothing.
+        self._values = {'use_sim_time': self.get_parameter('use_sim_time').value}
+        self._ros_time = self.get_clock().ros_time_is_active
+        self._started_ns = None
+        self._duplicate_timer = None
+        #: Why the node must stop (another node of its name was there first), or None.
+        self.failure = None
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
-        self.add_pre_set_parameters_callback(self._warn_refusals)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         for spec in PARAMETERS:
@@ -165,8 +210,10 @@ class CpgNode(Node):
         self._rate = value['publish_rate']
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
+        # Raw: the serialized length is checked before anything is deserialised.
         self._subscription = self.create_subscription(
-            JointState, PERTURBATION_TOPIC, self._on_perturbation, QUEUE_DEPTH)
+            JointState, PERTURBATION_TOPIC, self._on_perturbation_bytes, PERTURBATION_DEPTH,
+            raw=True)
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
             f'{2.0 * math.pi / self._gen.omega:.3f} s), {self._gait_words()}, '
@@ -181,8 +228,61 @@ class CpgNode(Node):
                 f'step length {step_length(amplitude):.3f} m')
 
     def start(self):
-        """Create the publishing timer (call after the node was added to its executor)."""
+        """
+        Create the publishing timer (call after the node was added to its executor).
+
+        Then, in the background for DUPLICATE_WINDOW_S, look for another node of this
+        fully-qualified name (see :meth:`_look_for_duplicates`).
+        """
         self._make_timer()
+        self._started_ns = time.time_ns()
+        self._start_token = self.create_publisher(
+            JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
+        self._duplicate_deadline = time.monotonic() + DUPLICATE_WINDOW_S
+        # On the steady clock: the ROS clock may be a simulated one that does not run yet.
+        self._duplicate_timer = self.create_timer(
+            DUPLICATE_POLL_S, self._look_for_duplicates,
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _look_for_duplicates(self):
+        """
+        Stop the node (:attr:`failure`) if another of its name was in the graph first.
+
+        Two nodes of one name on one topic would drive one robot with two gaits. Each node
+        publishes, on a hidden private topic, its start time (:data:`START_TOKEN`); a node
+        that sees another of its name in the graph stops if that one started first, or if
+        it has shown no start time by the end of the window (not a cpg_node, or one that
+        started long before). A node whose window has ended never stops for a newcomer: the
+        one that was there first goes on undisturbed.
+        """
+        me = (self.get_name(), self.get_namespace())
+        count = self.get_node_names_and_namespaces().count(me)
+        over = time.monotonic() >= self._duplicate_deadline
+        if count > 1:
+            prefix = f'{self.get_fully_qualified_name()}/{START_TOKEN}'
+            others = [int(name[len(prefix):]) for name, _ in self.get_topic_names_and_types()
+                      if name.startswith(prefix) and name[len(prefix):].isdigit()
+                      and int(name[len(prefix):]) != self._started_ns]
+            first = [t for t in others if t <= self._started_ns]
+            if first or (over and len(others) < count - 1):
+                since = (f'started {(self._started_ns - min(first)) * 1e-9:.3f} s before '
+                         'this one' if first else 'it shows no start time: it was first')
+                self._stop_for(
+                    f'another node named {self.get_fully_qualified_name()} is running '
+                    f'({since}): two pattern generators would publish on '
+                    f'{self._publisher.topic_name}; this one exits')
+                return
+        if over:
+            self.destroy_timer(self._duplicate_timer)
+            self._duplicate_timer = None
+
+    def _stop_for(self, reason):
+        """Stop publishing and looking; :func:`main` logs ``reason`` and exits with 1."""
+        self.failure = reason
+        for timer in (self._timer, self._duplicate_timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self._timer = self._duplicate_timer = None
 
     def _make_timer(self):
         if self._timer is not None:
@@ -191,35 +291,45 @@ class CpgNode(Node):
 
     # -- parameters ------------------------------------------------------------------------
 
-    def _warn_refusals(self, parameters):
+    def set_parameters_atomically(self, parameter_list):
         """
-        Log a WARN for each change that will be refused (pre-set callback); change nothing.
+        Set parameters as rclpy does; log a refusal with the very reason returned.
 
-        rclpy applies the descriptors (type, range, read-only) before the on-set callback and
-        refuses with its own reason without calling it: the warning is logged here, where
-        every requested change passes. The core's refusals are logged by the on-set callback.
+        The parameter services call this for every set (``set_parameters`` one parameter at a
+        time): logged here, what the log says is what the caller got, whichever check refused
+        (rclpy's descriptors: type, range, read-only; or :meth:`_check_parameters`).
         """
-        for parameter in parameters:
-            if parameter.name not in SPECS:
-                continue
-            if SPECS[parameter.name].read_only:
-                reason = f'{parameter.name} is read-only (set it at start-up)'
-            else:
-                try:
-                    check_parameter(parameter.name, parameter.value)
-                    continue
-                except InputError as err:
-                    reason = str(err)
-            self.get_logger().warning(f'parameter change refused: {reason}')
-        return parameters
+        result = super().set_parameters_atomically(parameter_list)
+        if not result.successful:
+            names = ', '.join(dict.fromkeys(p.name for p in parameter_list))
+            suffix = self._throttled(f'refused {parameter_list[0].name}')
+            if suffix is not None:
+                self.get_logger().warning(
+                    f'parameter change refused ({quoted(names)}): {result.reason}{suffix}')
+        return result
 
     def _check_parameters(self, parameters):
-        """Validate a set of parameters as a whole (on-set callback); change nothing."""
+        """
+        Validate a set of parameters as a whole (on-set callback); change nothing.
+
+        A call that names a parameter twice is refused: rclpy keeps the last value while its
+        TimeSource switches the clock on the first use_sim_time, so no one value could be
+        reported. The clock itself switches after this callback (rclpy's TimeSource registered
+        its on-set callback first, and those run last-registered first): a real change of
+        use_sim_time brings the gait to the old clock's now here, and the post-set callback
+        re-bases it on the new clock.
+        """
+        names = [p.name for p in parameters]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            reason = f'parameters named more than once in one call: {quoted(twice)}'
+            self._refusal = reason
+            return SetParametersResult(successful=False, reason=reason)
         own = {p.name: p.value for p in parameters if p.name in SPECS}
         try:
             for name, value in own.items():
                 check_parameter(name, value)
-        except InputError as err:  # already logged by _warn_refusals (or at start-up)
+        except InputError as err:
             self._refusal = str(err)
             return SetParametersResult(successful=False, reason=str(err))
         if self._gen is not None and ('omega' in own or 'hip_amplitude' in own):
@@ -228,59 +338,89 @@ class CpgNode(Node):
                                        hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
-                self.get_logger().warning(f'parameter change refused: {reason}')
                 return SetParametersResult(successful=False, reason=reason)
+        sim = next((p.value for p in parameters if p.name == 'use_sim_time'), None)
+        if self._gen is not None and isinstance(sim, bool) and sim != self._ros_time:
+            self._advance()  # on the clock still in use
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters):
-        """Apply accepted parameters (post-set callback); nothing to do while declaring."""
-        if self._gen is None:
+        """
+        Apply accepted parameters (post-set callback); nothing to do while declaring.
+
+        Only real changes act: a parameter re-set to the value in effect changes nothing (a
+        re-made timer, a re-based clock each cost the time since the last tick). INFO lines
+        are throttled per parameter (THROTTLE_S), each says how many were held back.
+        """
+        values = {p.name: p.value for p in parameters}
+        changed = {name: value for name, value in values.items()
+                   if name not in self._values or self._values[name] != value}
+        self._values.update(values)
+        if self._gen is None or not changed:
             return
-        changed = {p.name: p.value for p in parameters}
-        log = self.get_logger()
-        if 'use_sim_time' in changed:
-            self._t0_ns = None  # re-base on the next tick: the gait continues, no jump
-            log.info(f'use_sim_time {changed["use_sim_time"]}: clock re-based')
+
+        def info(kind, text):
+            suffix = self._throttled(f'set {kind}')
+            if suffix is not None:
+                self.get_logger().info(text + suffix)
+
+        clock = self.get_clock()
+        if clock.ros_time_is_active != self._ros_time:
+            # Brought to the old clock's now by _check_parameters: on to the new one at once.
+            self._ros_time = clock.ros_time_is_active
+            now_ns = clock.now().nanoseconds
+            self._t0_ns = now_ns - round(self._gen.t * 1e9) if now_ns else None
+            self._last_tick_ns = None
+            info('use_sim_time', f'use_sim_time {self._ros_time}: the gait goes on on the '
+                 f'{"simulated (/clock)" if self._ros_time else "system"} clock')
         if 'transition_time' in changed:
             self._gen.transition_time = changed['transition_time']
-            log.info(f'transition_time {changed["transition_time"]:g} s')
+            info('transition_time', f'transition_time {changed["transition_time"]:g} s')
         target = {k: changed[k] for k in ('omega', 'hip_amplitude') if k in changed}
         if target:
             try:
                 self._gen.set_target(unit='rad', **target)
             except ConfigError as err:  # checked in _check_parameters: should not happen
-                log.error(f'gait change failed after it was accepted: {err}')
+                self.get_logger().error(f'gait change failed after it was accepted: {err}')
             else:
                 omega = self.get_parameter('omega').value
-                log.info(
-                    f'gait change to omega {omega:.4g} rad/s (hip period about '
-                    f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
-                    f'{self._gen.transition_time:g} s')
+                info('gait', f'gait change to omega {omega:.4g} rad/s (hip period about '
+                     f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
+                     f'{self._gen.transition_time:g} s')
         if 'publish_rate' in changed:
             self._rate = changed['publish_rate']
+            # The new timer's first tick is one new period away; if one is overdue already,
+            # publish it now (repeated changes must not starve the topic).
+            now_ns = clock.now().nanoseconds
+            due = (self._last_tick_ns is not None and now_ns
+                   and now_ns - self._last_tick_ns >= 1e9 / self._rate)
             self._make_timer()
-            log.info(f'publish_rate {self._rate:g} Hz')
+            if due:
+                self._tick()
+            info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
-            log.info(f'joint_names {self._joint_names}')
+            info('joint_names', f'joint_names {self._joint_names}')
         if 'perturbation_enabled' in changed:
             self._perturbation_enabled = changed['perturbation_enabled']
-            log.info(f'perturbation_enabled {self._perturbation_enabled}')
+            info('perturbation_enabled', f'perturbation_enabled {self._perturbation_enabled}')
         if 'max_perturbation_position' in changed:
             self._max_position = changed['max_perturbation_position']
-            log.info(f'max_perturbation_position {self._max_position:g} rad')
+            info('max_perturbation_position',
+                 f'max_perturbation_position {self._max_position:g} rad')
         if 'max_perturbation_velocity' in changed:
             self._max_velocity = changed['max_perturbation_velocity']
-            log.info(f'max_perturbation_velocity {self._max_velocity:g} rad/s')
+            info('max_perturbation_velocity',
+                 f'max_perturbation_velocity {self._max_velocity:g} rad/s')
 
     # -- publishing ------------------------------------------------------------------------
 
-    def _tick(self):
-        """Advance the core to the clock's now and publish the references."""
+    def _advance(self):
+        """Advance the core to the clock's now; return that now (None before sim time)."""
         now = self.get_clock().now()
         now_ns = now.nanoseconds
         if now_ns == 0:
-            return  # simulated time before the first /clock message
+            return None  # simulated time before the first /clock message
         gen = self._gen
         if self._t0_ns is None:
             self._t0_ns = now_ns - round(gen.t * 1e9)
@@ -298,6 +438,15 @@ class CpgNode(Node):
             self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
+        return now
+
+    def _tick(self):
+        """Advance the core to the clock's now and publish the references."""
+        now = self._advance()
+        if now is None:
+            return
+        self._last_tick_ns = now.nanoseconds
+        gen = self._gen
         theta, dtheta = gen.state_in('rad')
         position, velocity = theta.tolist(), dtheta.tolist()
         if not all(math.isfinite(v) for v in position + velocity):
@@ -332,6 +481,18 @@ class CpgNode(Node):
             return None
         self._throttle[kind] = (now, 0)
         return f' ({held} more since the last such line)' if held else ''
+
+    def _on_perturbation_bytes(self, data):
+        """Refuse an oversized serialized perturbation from its length, else handle it."""
+        try:
+            check_perturbation_size(len(data))
+            msg = deserialize_message(data, JointState)
+        except (InputError, Exception) as err:  # noqa: B902 - any undecodable bytes too
+            suffix = self._throttled('oversized')
+            if suffix is not None:
+                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            return
+        self._on_perturbation(msg)
 
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
@@ -370,14 +531,23 @@ def _parse_options(argv):
     return parser.parse_args(remove_ros_args(argv)[1:])
 
 
+class _Stopped(BaseException):
+    """Raised by the stop signal handler during start-up (see :func:`main`)."""
+
+
 class _Stop:
     """The stop signals (SIGINT, SIGTERM) that :func:`main` has received."""
 
     received = []
+    #: Raise _Stopped from the handler (once): set while the node starts, before spinning.
+    starting = False
 
     @classmethod
     def handler(cls, signum, frame):
         cls.received.append(signum)
+        if cls.starting:
+            cls.starting = False
+            raise _Stopped()
 
 
 def main(args=None):
@@ -393,6 +563,12 @@ def main(args=None):
     a half-made rclpy ``Task``. A SIGTERM before ``rclpy.init`` no longer kills the process
     (exit -15). An error of a node being created or a message being published on the context
     a signal has just shut down (``RCLError``) is the shutdown, not a failure.
+
+    Start-up (the node's creation: its network file, its gait) may take long, and nothing
+    there spins: while it runs, the first signal also raises ``_Stopped`` (not a
+    KeyboardInterrupt: no one catches it by accident), which ends it at once; should it be
+    swallowed all the same, the signal is still noted and the loop never starts. A node that
+    finds another of its name already running (:attr:`CpgNode.failure`) exits with 1.
     """
     _Stop.received.clear()
     if threading.current_thread() is threading.main_thread():
@@ -408,20 +584,27 @@ def main(args=None):
         except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
             print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
             return 2
-        if not _Stop.received:
-            if options.executor == 'events':
-                from rclpy.experimental import EventsExecutor
-                executor = EventsExecutor()
-            else:
-                executor = SingleThreadedExecutor()
-            node = CpgNode()
-            executor.add_node(node)
-            node.start()
-            # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
-            timeout = 0.1 if options.executor == 'events' else None
-            while rclpy.ok() and not _Stop.received:
-                executor.spin_once(timeout_sec=timeout)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        _Stop.starting = not _Stop.received
+        try:
+            if not _Stop.received:
+                if options.executor == 'events':
+                    from rclpy.experimental import EventsExecutor
+                    executor = EventsExecutor()
+                else:
+                    executor = SingleThreadedExecutor()
+                node = CpgNode()
+                executor.add_node(node)
+                node.start()
+        finally:
+            _Stop.starting = False
+        # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
+        timeout = 0.1 if options.executor == 'events' else None
+        while node is not None and rclpy.ok() and not _Stop.received and not node.failure:
+            executor.spin_once(timeout_sec=timeout)
+        if node is not None and node.failure and not _Stop.received:
+            node.get_logger().error(node.failure)
+            code = 1
+    except (KeyboardInterrupt, ExternalShutdownException, _Stopped):
         pass
     except StartupError as err:
         get_logger(NODE_NAME).error(str(err))

@@ -3,10 +3,16 @@
 import math
 
 from cpg_gait.inputs import check_parameter
+from cpg_gait.inputs import check_perturbation_size
 from cpg_gait.inputs import InputError
 from cpg_gait.inputs import JOINT_COUNT
+from cpg_gait.inputs import MAX_NAME_LENGTH
+from cpg_gait.inputs import MAX_PERTURBATION_BYTES
+from cpg_gait.inputs import MAX_STRING_LENGTH
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
+from cpg_gait.inputs import QUOTE_LENGTH
+from cpg_gait.inputs import quoted
 from cpg_gait.inputs import SPECS
 from hypothesis import example
 from hypothesis import given
@@ -104,6 +110,52 @@ def test_zero_is_allowed_where_the_range_starts_at_zero():
 def test_joint_names_refusals(value, words):
     with pytest.raises(InputError, match=words):
         check_parameter('joint_names', value)
+
+
+@pytest.mark.parametrize('bad, words', [
+    ('x' * (MAX_NAME_LENGTH + 1), 'at most 128 characters'),
+    ('x' * 1_000_000, 'at most 128 characters'),
+    ('\u200b', 'printable.*U\\+200B'),
+    ('hip\u200b', 'printable.*U\\+200B'),
+    ('\u2060', 'printable.*U\\+2060'),
+    ('hip\n', 'printable.*U\\+000A'),
+    ('a\tb', 'printable.*U\\+0009'),
+    ('\x00', 'printable'),
+    ('\u00a0', 'empty'),
+])
+def test_joint_names_are_bounded_and_printable(bad, words):
+    with pytest.raises(InputError, match=words) as refused:
+        check_parameter('joint_names', ['knee_a', bad, 'knee_b'])
+    # The reason is logged and returned: it quotes the value, never a megabyte of it.
+    assert len(str(refused.value)) < 4 * QUOTE_LENGTH
+
+
+def test_joint_names_at_the_bounds_are_accepted():
+    check_parameter('joint_names', ['x' * MAX_NAME_LENGTH, 'hüfte', 'knie b'])
+
+
+def test_quoted_values_are_cut_with_their_length():
+    assert quoted('abc') == "'abc'"
+    text = quoted('y' * 1_000_000)
+    assert text.startswith("'yyy") and text.endswith('... (1000000 characters)')
+    assert len(text) < 2 * QUOTE_LENGTH
+    assert len(quoted(['z' * 1000] * 3)) < 2 * QUOTE_LENGTH
+
+
+def test_string_parameters_are_bounded():
+    check_parameter('network_file', '/' + 'd' * (MAX_STRING_LENGTH - 1))
+    for bad in ('/' + 'd' * MAX_STRING_LENGTH, '/tmp/a\0b'):
+        with pytest.raises(InputError, match='at most 4096 characters without NUL') as refused:
+            check_parameter('network_file', bad)
+        assert len(str(refused.value)) < 4 * QUOTE_LENGTH
+
+
+def test_perturbation_size_limit():
+    check_perturbation_size(0)
+    check_perturbation_size(MAX_PERTURBATION_BYTES)
+    for size in (MAX_PERTURBATION_BYTES + 1, 800_044):
+        with pytest.raises(InputError, match=f'{size} bytes, more than the 4096'):
+            check_perturbation_size(size)
 
 
 def test_other_kinds_and_unknown_names():
