@@ -158,6 +158,7 @@ class CpgNode(Node):
         self._timer = None
         self._t0_ns = None
         self._last_tick_ns = None
+        self._stale_ns = None  # the simulated time shown before the first new /clock
         self._recoveries = 0
         self._refusal = None
         self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
@@ -366,10 +367,13 @@ class CpgNode(Node):
 
         clock = self.get_clock()
         if clock.ros_time_is_active != self._ros_time:
-            # Brought to the old clock's now by _check_parameters: on to the new one at once.
+            # Brought to the old clock's now by _check_parameters: on from the new clock's
+            # now. The system clock's is at hand; a simulated clock shows the last /clock it
+            # had (zero, or stale from its last use) until a new one comes: from that one.
             self._ros_time = clock.ros_time_is_active
             now_ns = clock.now().nanoseconds
-            self._t0_ns = now_ns - round(self._gen.t * 1e9) if now_ns else None
+            self._stale_ns = now_ns if self._ros_time else None
+            self._t0_ns = None if self._ros_time else now_ns - round(self._gen.t * 1e9)
             self._last_tick_ns = None
             info('use_sim_time', f'use_sim_time {self._ros_time}: the gait goes on on the '
                  f'{"simulated (/clock)" if self._ros_time else "system"} clock')
@@ -419,8 +423,9 @@ class CpgNode(Node):
         """Advance the core to the clock's now; return that now (None before sim time)."""
         now = self.get_clock().now()
         now_ns = now.nanoseconds
-        if now_ns == 0:
-            return None  # simulated time before the first /clock message
+        if now_ns == 0 or now_ns == self._stale_ns:
+            return None  # simulated time before the first (new) /clock message
+        self._stale_ns = None
         gen = self._gen
         if self._t0_ns is None:
             self._t0_ns = now_ns - round(gen.t * 1e9)

@@ -3,8 +3,8 @@ Flood a ``perturbation`` topic with JointState kicks as fast as one process can 
 
 ::
 
-    flood_publisher.py --topic /ns/perturbation [--duration 5] [--mode mixed|valid|invalid]
-                       [--rate 0] [--match-timeout 15]
+    flood_publisher.py --topic /ns/perturbation [--duration 5]
+                       [--mode mixed|valid|invalid|oversized] [--rate 0] [--match-timeout 15]
 
 Waits until a subscriber is matched (or exits 3 after ``--match-timeout`` s), prints one
 line ``flooding START_MONOTONIC START_NS`` on stdout, publishes for ``--duration`` s in a
@@ -18,7 +18,9 @@ process of the machine) and the system clock (``start_ns``, ``end_ns``: the cloc
 The valid kicks are tiny (velocity +1e-4 then -1e-4 rad/s on ``knee_a``: they cancel in
 pairs); the invalid ones are each refused whole by ``cpg_node`` for a different reason (NaN,
 infinity, 1e308, unknown or duplicate name, too many names, mismatched lengths). ``mixed``
-alternates one valid and one invalid message.
+alternates one valid and one invalid message. ``oversized`` sends one JointState of
+OVERSIZED_NAMES names (800 044 bytes), serialized once and published as bytes, so that the
+sender is not the bottleneck.
 """
 
 import argparse
@@ -31,7 +33,9 @@ import time
 import rclpy
 from sensor_msgs.msg import JointState
 
-MODES = ('mixed', 'valid', 'invalid')
+MODES = ('mixed', 'valid', 'invalid', 'oversized')
+#: Names of the ``oversized`` message (issue 8: 100 000 names cost the node its rate).
+OVERSIZED_NAMES = 100_000
 
 
 def joint_state(names, position=(), velocity=()):
@@ -66,6 +70,9 @@ def messages(mode):
         return [(m, True) for m in VALID]
     if mode == 'invalid':
         return [(m, False) for m in INVALID]
+    if mode == 'oversized':
+        from rclpy.serialization import serialize_message
+        return [(serialize_message(joint_state(['x'] * OVERSIZED_NAMES)), False)]
     valid = itertools.cycle(VALID)
     return [item for bad in INVALID for item in ((next(valid), True), (bad, False))]
 
