@@ -14,6 +14,7 @@ setup(
             ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/robots', glob('config/robots/*.yaml')),
     ],
     # Only the PyPI-installable dependencies: the ROS ones (rclpy, messages,
     # ament_index_python) come from the system ROS or from requirements-ros.txt.

@@ -19,6 +19,7 @@ The running pattern generator: a fixed-step integrator that advances the network
 as a terminal event.
 """
 
+import copy
 from dataclasses import dataclass
 import math
 
@@ -193,17 +194,45 @@ class PatternGenerator:
 
     def limit_cycle_state(self, phase=0.0):
         """Return (θ, θ̇) on the target solution (eqs 17-19) at hip phase φ9 = ``phase``."""
-        net = self.network
-        half = 0 if (math.sin(phase) > 0 or math.isclose(phase % (2 * math.pi), 0.0,
-                                                         abs_tol=1e-12)) else 1
-        if not self._switching:
-            half = 0
-        params = self.parameters[half]
-        m = net.multiple
-        arg = m * phase + net.phase
-        theta = params.offset + params.amplitude * np.cos(arg)
-        dtheta = -m * self.omega * params.amplitude * np.sin(arg)
-        return theta, dtheta
+        theta, dtheta = target_solution(self.network, self.omega, self.hip_amplitude, phase)
+        return theta[0], dtheta[0]
+
+    def target_cycle(self, omega=None, hip_amplitude=None, unit=None, samples=2048):
+        """
+        Return (θ, θ̇) of one whole cycle of the target solution, shape (samples, n) each.
+
+        The gait is (``omega`` [rad/s], ``hip_amplitude`` in ``unit``, default the network's);
+        None takes the current target. The angles come in ``unit`` too (rad/s for the
+        velocities when ``unit`` is ``'rad'``). The samples are equally spaced in the hip
+        phase and include both of its extremes (φ9 = 0 and π).
+        """
+        factor = 1.0 if unit is None else unit_factor(unit, self.unit)
+        omega = self.target[0] if omega is None else float(omega)
+        hip_amplitude = self.target[1] if hip_amplitude is None else hip_amplitude * factor
+        phases = np.arange(samples) * (2.0 * math.pi / samples)
+        theta, dtheta = target_solution(self.network, omega, hip_amplitude, phases)
+        return theta / factor, dtheta / factor
+
+    def predict(self, offsets, unit=None):
+        """
+        Return (θ, θ̇) of the gait's own future at ``t + offsets[k]``, shape (k, n) each.
+
+        A copy of the state (not of the object graph: the network, the dynamics and the
+        coefficients are shared and never changed in place) is integrated ahead exactly as
+        :meth:`advance_to` would integrate this generator, through ramps and half switches;
+        this generator is left unchanged. ``offsets`` [s] must not decrease. Angles come in
+        ``unit`` (default the network's).
+        """
+        ahead = copy.copy(self)
+        factor = 1.0 if unit is None else unit_factor(self.unit, unit)
+        n = self._n
+        out = np.empty((len(offsets), 2 * n))
+        t0 = self.t
+        for k, offset in enumerate(offsets):
+            ahead.advance_to(t0 + offset)
+            out[k] = ahead.y
+        out *= factor
+        return out[:, :n], out[:, n:]
 
     def reset(self, start='limit-cycle', phase=0.0):
         """
@@ -397,6 +426,31 @@ class PatternGenerator:
         self.y, self.half = self._good
         theta, dtheta = self.limit_cycle_state(self.phase)
         self.set_state(theta, dtheta)
+
+
+def target_solution(network, omega, hip_amplitude, phases):
+    """
+    Return (θ, θ̇) of the wanted motion (eqs 17-19) at hip phases φ9, shape (len, n) each.
+
+    θh = θho + Ah cos(mh φ9 + αh) with the amplitude and offset of the half that φ9 is in
+    (the first for 0 ≤ φ9 ≤ π, the hip's maximum included; Table 2), the hip amplitude set to
+    ``hip_amplitude`` (in the network's unit, ignored without a hip) and θ̇ at ω = ``omega``
+    [rad/s]. This is the limit cycle the pattern generator is tuned for.
+    """
+    phases = np.atleast_1d(np.asarray(phases, float))
+    if network.hip is not None:
+        network = network.with_hip_amplitude(hip_amplitude)
+    half = np.zeros(phases.shape, int)
+    if network.halves == 2 and network.hip is not None:
+        first = (np.sin(phases) > 0) | np.isclose(np.mod(phases, 2 * math.pi), 0.0,
+                                                  atol=1e-12)
+        half = np.where(first, 0, 1)
+    m = network.multiple
+    arg = phases[:, None] * m + network.phase
+    amplitude = network.amplitude[half]
+    theta = network.offset[half] + amplitude * np.cos(arg)
+    dtheta = -m * omega * amplitude * np.sin(arg)
+    return theta, dtheta
 
 
 def reference_trajectory(network, y0, t_span, omega=None, hip_amplitude=None, t_eval=None,

@@ -90,6 +90,9 @@ def test_share_files_installed(workspace):
     assert yamls, 'no config/*.yaml installed under share/%s/config' % PACKAGE
     expected = sorted(p.name for p in (PACKAGE_ROOT / 'config').glob('*.yaml'))
     assert [p.name for p in yamls] == expected
+    robots = sorted((prefix / 'share' / PACKAGE / 'config' / 'robots').glob('*.yaml'))
+    expected = sorted(p.name for p in (PACKAGE_ROOT / 'config' / 'robots').glob('*.yaml'))
+    assert expected and [p.name for p in robots] == expected
 
 
 def test_cpg_sim_help_with_setup_sh(workspace):

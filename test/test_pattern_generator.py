@@ -324,3 +324,38 @@ def test_soak_a_million_steps_keeps_the_limit_cycle():
     drift = np.abs(b['amplitude'][-1] / a['amplitude'][-1] - 1)
     assert drift.max() < 1e-3, drift
     assert abs(b['hip_amplitude'][-1] / a['hip_amplitude'][-1] - 1) < 1e-3
+
+
+# -- the target solution and the look-ahead ---------------------------------------------------
+
+def test_target_cycle_is_the_limit_cycle_state_sampled():
+    gen = PatternGenerator(NET, omega=2.0, hip_amplitude=40.0)
+    theta, dtheta = gen.target_cycle(samples=64)
+    for k, phase in enumerate(np.arange(64) * TWO_PI / 64):
+        expected = gen.limit_cycle_state(phase)
+        np.testing.assert_allclose(theta[k], expected[0], atol=1e-12)
+        np.testing.assert_allclose(dtheta[k], expected[1], atol=1e-12)
+    # another gait, in rad, without touching the generator
+    theta, dtheta = gen.target_cycle(4.0, math.radians(30.0), unit='rad')
+    assert np.degrees(theta[:, 1].max()) == pytest.approx(30.0)
+    assert np.degrees(dtheta[:, 1].max()) == pytest.approx(4.0 * 30.0, rel=1e-3)
+    assert gen.target == (2.0, 40.0) and gen.omega == 2.0
+
+
+@pytest.mark.parametrize('change', [False, True])
+def test_predict_is_the_generator_own_future(change):
+    gen = PatternGenerator(NET, omega=3.0)
+    gen.advance_to(1.234)
+    if change:  # through a ramp and, at omega 3, a half switch
+        gen.set_target(omega=4.0, hip_amplitude=40.0)
+    before = (gen.y, gen.t, gen.half, gen.omega, gen.hip_amplitude, gen._transition)
+    offsets = np.linspace(0.0, 0.5, 11)
+    theta, dtheta = gen.predict(offsets, unit='rad')
+    assert (gen.y, gen.t, gen.half, gen.omega, gen.hip_amplitude, gen._transition) == before
+    np.testing.assert_allclose(theta[0], gen.state_in('rad')[0], atol=0)
+    t0 = gen.t
+    for k, offset in enumerate(offsets):
+        gen.advance_to(t0 + offset)
+        position, velocity = gen.state_in('rad')
+        np.testing.assert_allclose(theta[k], position, atol=1e-12)
+        np.testing.assert_allclose(dtheta[k], velocity, atol=1e-12)

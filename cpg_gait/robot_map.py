@@ -1,0 +1,494 @@
+"""
+A robot's joint space as data: how its joints follow from the oscillators, and their limits.
+
+A robot map (``config/robots/<name>.yaml``) turns the network's angles θ3, θ9, θ12 into the
+angles of a real robot's joints, which is what its controllers take. Plain numpy and yaml,
+no ROS.
+
+API (what the node and the simulation clients use)::
+
+    robot = load_robot_map('walker')               # or a path to a .yaml file
+    robot.joint_names                              # tuple, the map's order
+    positions, velocities = robot.map(theta, dtheta)   # rad, rad/s in; rad, rad/s out
+    robot.lower, robot.upper, robot.velocity_limit     # arrays [rad], [rad/s], map order
+    robot.leg_model                                # kinematics.LegModel (thigh, shank, foot)
+    robot.first_violation(theta_cycle, dtheta_cycle)   # None or a LimitViolation
+    robot.check_gait(generator, omega, hip_amplitude)  # raises LimitError naming the joint
+
+``theta`` and ``dtheta`` are in the network's order (``oscillators``, by default
+``('theta3', 'theta9', 'theta12')``), in rad and rad/s, of shape (3,) or (samples, 3).
+
+Each joint is one of three kinds:
+
+* **linear**: ``position = Σ c_i θ_i + offset`` over the oscillators it names, and
+  ``velocity = Σ c_i θ̇_i`` (the same map). Its limits are a contract: a gait whose limit cycle
+  would take it beyond them is refused (:meth:`RobotMap.check_gait`); a transient beyond them
+  (after a perturbation) is saturated by :meth:`RobotMap.map`, which reports it.
+* **fixed**: a constant angle, velocity 0.
+* **foot**: keeps the foot at ``angle`` to the ground, computed from its leg's thigh and knee
+  joints (linear or fixed ones, after their own saturation). With ``axes = (s_t, s_k, s_a)``
+  the signs of the thigh, knee and ankle joints relative to one common sense of rotation (all
+  +1 for dm_control's walker: hip + swings the thigh forward, knee − flexes, ankle + lifts the
+  toe), the foot's pitch in the world is ``s_t·thigh + s_k·knee + s_a·ankle`` with the torso
+  upright, so ``ankle = s_a·(angle − s_t·thigh − s_k·knee)`` and its velocity follows. The
+  map knows no torso pitch: the rule assumes the torso upright. The result is clipped to the
+  joint's range **by design** (a level foot may need more than the ankle can do at mid-swing);
+  a clipped foot joint rests at its limit with velocity 0. Clipping a foot joint is not a
+  violation; exceeding its velocity limit is.
+
+The file (see ``config/robots/walker.yaml``)::
+
+    unit: deg                 # unit of offsets, angles, limits; velocity limits in unit/s
+    leg: {thigh: 0.45, shank: 0.50, foot: 0.21}   # metres, for the step length
+    joints:
+      - {name: right_hip, oscillators: {theta9: 0.5}, offset: 10.0,
+         limits: [-20.0, 100.0], velocity_limit: 573.0}
+      - {name: right_ankle, foot: {thigh: right_hip, knee: right_knee, angle: 0.0},
+         limits: [-45.0, 45.0], velocity_limit: 573.0}
+      - {name: wrist, fixed: 0.0, limits: [-10.0, 10.0], velocity_limit: 100.0}
+
+Every number is converted to rad once, in the loader; every value of a :class:`RobotMap` is
+in rad, rad/s and m.
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .kinematics import LegModel
+from .network import config_dir
+from .network import ConfigError
+from .network import unit_factor
+
+#: The hip-knee network's oscillators, in its order (the default a map is checked against).
+OSCILLATORS = ('theta3', 'theta9', 'theta12')
+#: Largest robot map file [bytes]; a longer file is refused before it is parsed.
+MAX_FILE_BYTES = 256 * 1024
+#: Most joints a map may have.
+MAX_JOINTS = 64
+#: Margins of the gait check: the target solution must stay this far [rad] inside each
+#: position limit and below (1 - VELOCITY_MARGIN) times each velocity limit. The real limit
+#: cycle carries higher harmonics the target solution lacks; on the walker map it was
+#: measured to pass the target's extremes by at most 0.2 deg and 1.6 % of the peak velocity
+#: for 0.5 <= omega <= 20 rad/s (up to 3.5 deg at omega = 0.1, where saturation takes over).
+POSITION_MARGIN = math.radians(0.5)
+VELOCITY_MARGIN = 0.02
+KINDS = ('oscillators', 'fixed', 'foot')
+
+
+class LimitError(ConfigError):
+    """A gait the robot map refuses: its limit cycle leaves a joint's limits."""
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """
+    The first joint a motion takes beyond its limits.
+
+    Attributes
+    ----------
+    joint : str
+        The joint's name.
+    kind : str
+        ``'lower'``, ``'upper'`` (position) or ``'velocity'``.
+    value : float
+        The most extreme value the motion reaches [rad or rad/s].
+    limit : float
+        The limit [rad or rad/s].
+    margin : float
+        How far inside the limit the motion had to stay [rad, or a fraction of the velocity
+        limit].
+
+    """
+
+    joint: str
+    kind: str
+    value: float
+    limit: float
+    margin: float = 0.0
+
+    def __str__(self):
+        """Return the violation in words, in rad and degrees."""
+        if self.kind == 'velocity':
+            text = (f'{self.joint} would reach {self.value:.4g} rad/s '
+                    f'({math.degrees(self.value):.1f} deg/s), beyond its velocity limit '
+                    f'{self.limit:.4g} rad/s')
+            return text + (f' less a margin of {100 * self.margin:g} %' if self.margin else '')
+        where = 'below its lower' if self.kind == 'lower' else 'above its upper'
+        text = (f'{self.joint} would reach {self.value:.4f} rad '
+                f'({math.degrees(self.value):.2f} deg), {where} limit {self.limit:.4f} rad '
+                f'({math.degrees(self.limit):.2f} deg)')
+        return text + (f' within a margin of {math.degrees(self.margin):g} deg'
+                       if self.margin else '')
+
+
+class RobotMap:
+    """
+    The joints of one robot as functions of the oscillators (immutable once built).
+
+    Build one with :func:`load_robot_map` or :func:`robot_map_from_dict`.
+
+    Attributes
+    ----------
+    name : str
+        Where the map came from (file path or name).
+    oscillators : tuple of str
+        The oscillator names, in the order ``theta`` arrives in.
+    joint_names : tuple of str
+        The robot's joints, in the map's order (the order of every output array).
+    coefficients : numpy.ndarray
+        Shape (joints, oscillators): row j is linear joint j's c_i (zero for other kinds).
+    offset : numpy.ndarray
+        Shape (joints,) [rad]: a linear joint's offset, a fixed joint's angle.
+    lower, upper : numpy.ndarray
+        Position limits [rad], shape (joints,).
+    velocity_limit : numpy.ndarray
+        Velocity limits [rad/s], shape (joints,), all > 0.
+    kind : tuple of str
+        Per joint ``'oscillators'`` (linear), ``'fixed'`` or ``'foot'``.
+    leg_model : LegModel
+        Thigh, shank and foot lengths [m], for the step length.
+
+    """
+
+    def __init__(self, name, oscillators, joint_names, kind, coefficients, offset, lower,
+                 upper, velocity_limit, foot, leg_model):
+        self.name = name
+        self.oscillators = tuple(oscillators)
+        self.joint_names = tuple(joint_names)
+        self.kind = tuple(kind)
+        self.coefficients = np.array(coefficients, float)
+        self.offset = np.array(offset, float)
+        self.lower = np.array(lower, float)
+        self.upper = np.array(upper, float)
+        self.velocity_limit = np.array(velocity_limit, float)
+        self.leg_model = leg_model
+        # foot joints: index, thigh index, knee index, angle [rad], (s_t, s_k, s_a)
+        self._foot = np.array([f[0] for f in foot], int)
+        self._foot_thigh = np.array([f[1] for f in foot], int)
+        self._foot_knee = np.array([f[2] for f in foot], int)
+        self._foot_angle = np.array([f[3] for f in foot], float)
+        self._foot_axes = np.array([f[4] for f in foot], float).reshape(-1, 3)
+        self._driven = np.array([k != 'foot' for k in self.kind])
+        for array in (self.coefficients, self.offset, self.lower, self.upper,
+                      self.velocity_limit):
+            array.setflags(write=False)
+
+    def __repr__(self):
+        """Return the map's name and joints."""
+        return f'RobotMap({self.name!r}, joints {list(self.joint_names)})'
+
+    @property
+    def size(self):
+        """Return the number of joints."""
+        return len(self.joint_names)
+
+    def _feet(self, position, velocity):
+        """Set the foot joints (in place) from their thighs and knees; clip them."""
+        if not self._foot.size:
+            return
+        s_t, s_k, s_a = self._foot_axes.T
+        pos = s_a * (self._foot_angle - s_t * position[..., self._foot_thigh]
+                     - s_k * position[..., self._foot_knee])
+        vel = -s_a * (s_t * velocity[..., self._foot_thigh]
+                      + s_k * velocity[..., self._foot_knee])
+        low, high = self.lower[self._foot], self.upper[self._foot]
+        clipped = (pos < low) | (pos > high)
+        position[..., self._foot] = np.clip(pos, low, high)
+        velocity[..., self._foot] = np.where(clipped, 0.0, vel)
+
+    def evaluate(self, theta, dtheta):
+        """
+        Return (positions, velocities) of every joint before any saturation.
+
+        Linear joints may be beyond their limits here; foot joints are clipped (their rule).
+        ``theta`` [rad] and ``dtheta`` [rad/s] have shape (oscillators,) or
+        (samples, oscillators); the results (joints,) or (samples, joints).
+        """
+        theta = np.asarray(theta, float)
+        dtheta = np.asarray(dtheta, float)
+        position = theta @ self.coefficients.T + self.offset
+        velocity = dtheta @ self.coefficients.T
+        self._feet(position, velocity)
+        return position, velocity
+
+    def map_checked(self, theta, dtheta):
+        """
+        Return (positions, velocities, saturated): the robot's commands, never beyond limits.
+
+        As :meth:`map`, and ``saturated`` the tuple of the names of the joints that had to be
+        saturated (empty on the limit cycle of an accepted gait): a linear joint beyond its
+        range is held at the limit with velocity 0, a velocity beyond its limit is clipped.
+        Foot joints then follow the saturated thigh and knee. Single samples only.
+        """
+        theta = np.asarray(theta, float)
+        dtheta = np.asarray(dtheta, float)
+        position = self.coefficients @ theta + self.offset
+        velocity = self.coefficients @ dtheta
+        beyond = (position < self.lower) | (position > self.upper)
+        fast = np.abs(velocity) > self.velocity_limit
+        saturated = ()
+        if beyond.any() or fast.any():
+            bad = (beyond | fast) & self._driven
+            saturated = tuple(n for n, b in zip(self.joint_names, bad) if b)
+            position = np.clip(position, self.lower, self.upper)
+            velocity = np.clip(velocity, -self.velocity_limit, self.velocity_limit)
+            velocity[beyond] = 0.0
+        self._feet(position, velocity)
+        if self._foot.size:
+            feet = self._foot
+            fast = np.abs(velocity[feet]) > self.velocity_limit[feet]
+            if fast.any():
+                saturated += tuple(self.joint_names[i] for i in feet[fast])
+                velocity[feet] = np.clip(velocity[feet], -self.velocity_limit[feet],
+                                         self.velocity_limit[feet])
+        return position, velocity, saturated
+
+    def map(self, theta, dtheta):  # noqa: A003 - a method, always called as robot.map
+        """
+        Return (positions [rad], velocities [rad/s]) of the joints in map order.
+
+        ``theta`` [rad] and ``dtheta`` [rad/s] are the oscillators' angles and velocities in
+        the network's order (shape (oscillators,)). The result never leaves the joints'
+        limits: see :meth:`map_checked`, which also says which joints were saturated.
+        """
+        position, velocity, _ = self.map_checked(theta, dtheta)
+        return position, velocity
+
+    def first_violation(self, theta, dtheta, position_margin=0.0, velocity_margin=0.0):
+        """
+        Return the first joint (map order) a sampled motion takes beyond its limits, or None.
+
+        ``theta`` [rad] and ``dtheta`` [rad/s] have shape (samples, oscillators), e.g. one
+        whole limit cycle (:meth:`~cpg_gait.pattern_generator.PatternGenerator.target_cycle`).
+        A linear or fixed joint must stay ``position_margin`` [rad] inside its range; every
+        joint's speed must stay within ``(1 - velocity_margin)`` times its limit. Positions
+        of foot joints are clipped by their rule and never violate; their velocities can.
+        """
+        position, velocity = self.evaluate(np.atleast_2d(theta), np.atleast_2d(dtheta))
+        low, high = position.min(axis=0), position.max(axis=0)
+        fastest = np.abs(velocity).max(axis=0)
+        margin = np.where(self._driven, position_margin, 0.0)
+        for j, name in enumerate(self.joint_names):
+            if low[j] < self.lower[j] + margin[j]:
+                return LimitViolation(name, 'lower', float(low[j]), float(self.lower[j]),
+                                      float(margin[j]))
+            if high[j] > self.upper[j] - margin[j]:
+                return LimitViolation(name, 'upper', float(high[j]), float(self.upper[j]),
+                                      float(margin[j]))
+            if fastest[j] > (1.0 - velocity_margin) * self.velocity_limit[j]:
+                return LimitViolation(name, 'velocity', float(fastest[j]),
+                                      float(self.velocity_limit[j]), float(velocity_margin))
+        return None
+
+    def check_gait(self, generator, omega=None, hip_amplitude=None):
+        """
+        Raise LimitError unless the gait's limit cycle keeps every joint within its limits.
+
+        ``generator`` is the running :class:`~cpg_gait.pattern_generator.PatternGenerator`;
+        the gait is (``omega`` [rad/s], ``hip_amplitude`` [rad]), None keeping its target.
+        The cycle is the generator's target solution (its wanted motion, sampled densely),
+        checked with the margins ``POSITION_MARGIN`` and ``VELOCITY_MARGIN`` that cover the
+        real limit cycle's higher harmonics.
+        """
+        theta, dtheta = generator.target_cycle(omega, hip_amplitude, unit='rad')
+        violation = self.first_violation(theta, dtheta, POSITION_MARGIN, VELOCITY_MARGIN)
+        if violation is not None:
+            raise LimitError(f'{violation} (robot map {self.name})')
+
+
+# -- loading -----------------------------------------------------------------------------------
+
+def _number(value, what):
+    """Return ``value`` as a finite float, or raise ConfigError naming ``what``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f'{what} must be a number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f'{what} must be finite, got {value!r}')
+    return value
+
+
+def _pair(value, what):
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ConfigError(f'{what} must be a list [lower, upper], got {value!r}')
+    low, high = (_number(v, what) for v in value)
+    if not low < high:
+        raise ConfigError(f'{what} must have lower < upper, got {value!r}')
+    return low, high
+
+
+def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
+    """
+    Build a :class:`RobotMap` from the parsed YAML mapping (see the module docstring).
+
+    ``oscillators`` are the network's oscillator names in its order; a joint naming any other
+    oscillator is refused. Raises ConfigError naming the bad value.
+    """
+    map_name = name
+    if not isinstance(data, dict):
+        raise ConfigError('a robot map must be a mapping')
+    unknown = set(data) - {'unit', 'leg', 'joints', 'description'}
+    if unknown:
+        raise ConfigError(f'unknown key(s) {sorted(map(str, unknown))} (expected unit, leg, '
+                          'joints, description)')
+    if 'unit' not in data:
+        raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
+    factor = unit_factor(str(data['unit']), 'rad')
+    leg = data.get('leg')
+    if not isinstance(leg, dict) or not {'thigh', 'shank'} <= set(leg):
+        raise ConfigError("a robot map needs 'leg' with 'thigh' and 'shank' lengths [m]")
+    extra = set(leg) - {'thigh', 'shank', 'foot'}
+    if extra:
+        raise ConfigError(f'unknown key(s) in leg: {sorted(map(str, extra))} (expected thigh, '
+                          'shank, foot)')
+    lengths = {k: _number(v, f'leg.{k}') for k, v in leg.items()}
+    for k, v in lengths.items():
+        if not (v > 0 or (k == 'foot' and v == 0)):
+            raise ConfigError(f'leg.{k} must be > 0 m, got {v!r}')
+    leg_model = LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
+                         foot=lengths.get('foot', 0.0))
+    joints = data.get('joints')
+    if not isinstance(joints, list) or not joints:
+        raise ConfigError("a robot map needs a non-empty list 'joints'")
+    if len(joints) > MAX_JOINTS:
+        raise ConfigError(f'{len(joints)} joints: at most {MAX_JOINTS}')
+    names = []
+    for k, joint in enumerate(joints):
+        if not isinstance(joint, dict):
+            raise ConfigError(f'joint #{k} must be a mapping, got {joint!r}')
+        joint_name = joint.get('name')
+        if not isinstance(joint_name, str) or not joint_name.strip():
+            raise ConfigError(f'joint #{k} needs a non-empty string name, got {joint_name!r}')
+        if joint_name in names:
+            raise ConfigError(f'joint {joint_name!r} is named twice')
+        names.append(joint_name)
+    n = len(oscillators)
+    kind, coefficients, offset, lower, upper, velocity_limit, foot = [], [], [], [], [], [], []
+    for j, joint in enumerate(joints):
+        name = names[j]
+        allowed = {'name', 'limits', 'velocity_limit', 'offset', *KINDS}
+        if set(joint) - allowed:
+            raise ConfigError(f'joint {name!r}: unknown key(s) '
+                              f'{sorted(map(str, set(joint) - allowed))}')
+        kinds = [k for k in KINDS if k in joint]
+        if len(kinds) != 1:
+            raise ConfigError(f'joint {name!r} needs exactly one of {list(KINDS)}, got '
+                              f'{kinds or "none"}')
+        if 'limits' not in joint or 'velocity_limit' not in joint:
+            raise ConfigError(f'joint {name!r} needs limits [lower, upper] and velocity_limit')
+        low, high = _pair(joint['limits'], f'joint {name!r} limits')
+        vmax = _number(joint['velocity_limit'], f'joint {name!r} velocity_limit')
+        if vmax <= 0:
+            raise ConfigError(f'joint {name!r} velocity_limit must be > 0, got {vmax!r}')
+        row = np.zeros(n)
+        value = 0.0
+        if 'offset' in joint and kinds[0] != 'oscillators':
+            raise ConfigError(f'joint {name!r}: offset belongs to an oscillators joint')
+        if kinds[0] == 'oscillators':
+            terms = joint['oscillators']
+            if not isinstance(terms, dict) or not terms:
+                raise ConfigError(f'joint {name!r} oscillators must map oscillator names to '
+                                  f'coefficients, got {terms!r}')
+            for osc, c in terms.items():
+                if osc not in oscillators:
+                    raise ConfigError(f'joint {name!r}: unknown oscillator {osc!r} (the '
+                                      f'network has {list(oscillators)})')
+                row[oscillators.index(osc)] = _number(c, f'joint {name!r} coefficient of {osc}')
+            value = _number(joint.get('offset', 0.0), f'joint {name!r} offset')
+        elif kinds[0] == 'fixed':
+            value = _number(joint['fixed'], f'joint {name!r} fixed')
+            if not low <= value <= high:
+                raise ConfigError(f'joint {name!r}: fixed angle {value!r} is outside its '
+                                  f'limits {[low, high]!r}')
+        else:
+            rule = joint['foot']
+            keys = {'thigh', 'knee', 'angle', 'axes'}
+            if not isinstance(rule, dict) or not {'thigh', 'knee'} <= set(rule) \
+                    or set(rule) - keys:
+                raise ConfigError(f'joint {name!r} foot must be a mapping with thigh, knee '
+                                  f'and optional angle, axes; got {rule!r}')
+            refs = []
+            for role in ('thigh', 'knee'):
+                ref = rule[role]
+                if ref not in names:
+                    raise ConfigError(f'joint {name!r}: foot {role} {ref!r} is not a joint '
+                                      f'of this map')
+                if 'foot' in joints[names.index(ref)]:
+                    raise ConfigError(f'joint {name!r}: foot {role} {ref!r} must be an '
+                                      'oscillators or fixed joint, not another foot')
+                refs.append(names.index(ref))
+            angle = _number(rule.get('angle', 0.0), f'joint {name!r} foot angle') * factor
+            axes = rule.get('axes', [1, 1, 1])
+            if not isinstance(axes, list) or len(axes) != 3 or any(
+                    a not in (1, -1) or isinstance(a, bool) for a in axes):
+                raise ConfigError(f'joint {name!r} foot axes must be three signs (1 or -1) '
+                                  f'for thigh, knee, ankle; got {axes!r}')
+            foot.append((j, refs[0], refs[1], angle, tuple(float(a) for a in axes)))
+        kind.append(kinds[0])
+        coefficients.append(row)
+        offset.append(value * factor)
+        lower.append(low * factor)
+        upper.append(high * factor)
+        velocity_limit.append(vmax * factor)
+    return RobotMap(map_name, oscillators, names, kind, coefficients, offset, lower, upper,
+                    velocity_limit, foot, leg_model)
+
+
+def robot_map_path(name_or_path):
+    """
+    Return the file of a robot map.
+
+    A bare name (no ``/``, not ending in ``.yaml``) is the package's
+    ``config/robots/<name>.yaml``; anything else is a path.
+    """
+    if not isinstance(name_or_path, (str, Path)) or not str(name_or_path).strip():
+        raise ConfigError(f'a robot map is a name or a path, got {name_or_path!r}')
+    text = str(name_or_path)
+    if '/' not in text and not text.endswith('.yaml'):
+        return config_dir() / 'robots' / f'{text}.yaml'
+    return Path(text)
+
+
+def available_robot_maps():
+    """Return the names of the package's robot maps (``config/robots/*.yaml``)."""
+    return sorted(p.stem for p in (config_dir() / 'robots').glob('*.yaml'))
+
+
+def load_robot_map(name_or_path, oscillators=OSCILLATORS):
+    """
+    Read a robot map: a bare name (``'walker'``) or a path to a YAML file.
+
+    ``oscillators`` are the network's oscillator names in order. Raises ConfigError naming
+    the file and the bad value (unreadable, larger than ``MAX_FILE_BYTES``, not YAML,
+    unknown oscillators or joints, non-finite numbers, inconsistent limits).
+    """
+    path = robot_map_path(name_or_path)
+    bare = str(name_or_path) != str(path)
+    try:
+        with open(path, 'rb') as stream:
+            raw = stream.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        if bare:
+            raise ConfigError(f'no robot map {str(name_or_path)!r} in {path.parent} '
+                              f'(available: {available_robot_maps()})') from None
+        raise ConfigError(f'cannot read robot map {str(path)!r}: {err.strerror}') from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f'robot map {str(path)!r} is larger than {MAX_FILE_BYTES} bytes')
+    try:
+        data = yaml.safe_load(raw.decode('utf-8'))
+    except UnicodeDecodeError:
+        raise ConfigError(f'robot map {str(path)!r} is not UTF-8 text') from None
+    except yaml.YAMLError as err:
+        where = getattr(err, 'problem_mark', None)
+        at = f' at line {where.line + 1}, column {where.column + 1}' if where else ''
+        reason = getattr(err, 'problem', None) or type(err).__name__
+        raise ConfigError(f'robot map {str(path)!r} is not valid YAML{at}: {reason}') \
+            from None
+    try:
+        return robot_map_from_dict(data, tuple(oscillators), name=str(path))
+    except ConfigError as err:
+        raise ConfigError(f'robot map {str(path)!r}: {err}') from None
