@@ -33,3 +33,19 @@
     # perturbation message; a message beyond either is refused whole, not clamped.
     max_perturbation_position: 0.35
     max_perturbation_velocity: 2.0
+    # Robot map YAML: the robot's joints as functions of the oscillators, with their limits;
+    # a bare name (no '/', no .yaml) is the package's config/robots/<name>.yaml (e.g.
+    # walker). '' = no map: joint_references only; with a map also joint_commands. Read-only.
+    robot_file: ''
+    # Topic of std_msgs/Float64MultiArray joint positions in the map's order, e.g.
+    # /forward_position_controller/commands; '' = off. Needs robot_file. Read-only.
+    forward_commands_topic: ''
+    # Topic of trajectory_msgs/JointTrajectory look-aheads of the gait, e.g.
+    # /joint_trajectory_controller/joint_trajectory; '' = off. Needs robot_file. Read-only.
+    trajectory_topic: ''
+    # Points per trajectory (2 ... 1000), time_from_start evenly from 0 to the horizon [s]
+    # (0.001 ... 2), sent at trajectory_rate [Hz] (0.1 ... 2000, at most publish_rate).
+    # Read-only.
+    trajectory_points: 10
+    trajectory_horizon: 0.1
+    trajectory_rate: 50.0

@@ -33,15 +33,16 @@ class ParameterSpec:
     name : str
         Parameter name.
     kind : str
-        ``'double'``, ``'bool'``, ``'string'`` or ``'string_array'``.
+        ``'double'``, ``'integer'``, ``'bool'``, ``'string'`` or ``'string_array'``.
     default : object
-        Default value (a float for ``'double'``, a list for ``'string_array'``).
+        Default value (a float for ``'double'``, an int for ``'integer'``, a list for
+        ``'string_array'``).
     unit : str
         Unit of the value ('' when it has none).
     description : str
         One sentence for the ``ParameterDescriptor``.
     low, high : float or None
-        Inclusive bounds of a ``'double'``.
+        Inclusive bounds of a ``'double'`` or an ``'integer'``.
     positive : bool
         The value must be > 0 (reported as 'zero' or 'negative' before the range).
     read_only : bool
@@ -106,6 +107,36 @@ PARAMETERS = (
         'Largest |velocity| [rad/s] of a perturbation message; a message with a larger value '
         'is refused whole, not clamped.',
         low=0.0, high=10.0),
+    ParameterSpec(
+        'robot_file', 'string', '', '',
+        "Robot map YAML: the robot's joints from the oscillators, with their limits; a bare "
+        "name (no '/', no .yaml) is the package's config/robots/<name>.yaml. '' = no map, "
+        'joint_references only; with a map, joint_commands too.',
+        read_only=True),
+    ParameterSpec(
+        'forward_commands_topic', 'string', '', '',
+        'Topic of std_msgs/Float64MultiArray joint positions in the map order, e.g. '
+        "/<forward_command_controller>/commands; '' = off. Needs robot_file.",
+        read_only=True),
+    ParameterSpec(
+        'trajectory_topic', 'string', '', '',
+        'Topic of trajectory_msgs/JointTrajectory look-aheads of the gait, e.g. '
+        "/<joint_trajectory_controller>/joint_trajectory; '' = off. Needs robot_file.",
+        read_only=True),
+    ParameterSpec(
+        'trajectory_points', 'integer', 10, '',
+        'Points per JointTrajectory, time_from_start evenly from 0 to trajectory_horizon.',
+        low=2, high=1000, read_only=True),
+    ParameterSpec(
+        'trajectory_horizon', 'double', 0.1, 's',
+        'Time [s] of the last JointTrajectory point after the stamp; the gait is integrated '
+        'this far ahead for each message (about 7 us of CPU per ms of horizon).',
+        low=0.001, high=2.0, positive=True, read_only=True),
+    ParameterSpec(
+        'trajectory_rate', 'double', 50.0, 'Hz',
+        'Rate [Hz] of JointTrajectory messages, each sent in a publish tick (so at most '
+        'publish_rate).',
+        low=0.1, high=2000.0, positive=True, read_only=True),
 )
 
 #: The specs by name.
@@ -113,6 +144,7 @@ SPECS = {spec.name: spec for spec in PARAMETERS}
 
 _KIND_WORDS = {
     'double': 'a floating-point number',
+    'integer': 'an integer',
     'bool': 'a boolean',
     'string': 'a string',
     'string_array': 'an array of strings',
@@ -158,6 +190,14 @@ def check_double(name, value, low, high, positive=False, unit=''):
                          f'[{low!r}, {high!r}]{suffix}')
 
 
+def check_integer(name, value, low, high):
+    """Raise InputError unless ``value`` is an int (not a bool, not a float) in ``[low, high]``."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(f'{name} must be an integer, got the {_type_name(value)} {value!r}')
+    if not low <= value <= high:
+        raise InputError(f'{name} = {value!r} is out of range [{low!r}, {high!r}]')
+
+
 def check_joint_names(value, name='joint_names'):
     """Raise InputError unless ``value`` is exactly 3 unique, non-empty strings."""
     if value is None:
@@ -191,6 +231,8 @@ def check_parameter(name, value):
         raise InputError(f'unknown parameter {name!r}')
     if spec.kind == 'double':
         check_double(name, value, spec.low, spec.high, spec.positive, spec.unit)
+    elif spec.kind == 'integer':
+        check_integer(name, value, spec.low, spec.high)
     elif spec.kind == 'string_array':
         check_joint_names(value, name)
     elif spec.kind == 'bool':

@@ -21,35 +21,45 @@ import sys
 import threading
 import time
 
+from builtin_interfaces.msg import Duration
 from cpg_gait.inputs import check_parameter
 from cpg_gait.inputs import InputError
 from cpg_gait.inputs import JOINT_COUNT
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
 from cpg_gait.inputs import SPECS
+from cpg_gait.kinematics import DEFAULT_MODEL
 from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
 from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.robot_map import load_robot_map
 from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 PERTURBATION_TOPIC = 'perturbation'
+#: The robot's joints (with a robot map), published in the same tick as OUTPUT_TOPIC.
+COMMANDS_TOPIC = 'joint_commands'
 QUEUE_DEPTH = 10
 #: Minimum interval [s] between two log lines of the same kind of refusal.
 THROTTLE_S = 1.0
@@ -57,6 +67,7 @@ EXECUTORS = ('single', 'events')
 
 _TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
+    'integer': ParameterType.PARAMETER_INTEGER,
     'bool': ParameterType.PARAMETER_BOOL,
     'string': ParameterType.PARAMETER_STRING,
     'string_array': ParameterType.PARAMETER_STRING_ARRAY,
@@ -78,6 +89,9 @@ def descriptor(spec):
             FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)]
         result.additional_constraints = (
             f'finite, {spec.low!r} <= value <= {spec.high!r} {spec.unit}'.rstrip())
+    elif spec.kind == 'integer':
+        result.integer_range = [IntegerRange(from_value=spec.low, to_value=spec.high, step=1)]
+        result.additional_constraints = f'{spec.low} <= value <= {spec.high}'
     elif spec.kind == 'string_array':
         result.additional_constraints = f'exactly {JOINT_COUNT} unique non-empty names'
     return result
@@ -117,6 +131,8 @@ class CpgNode(Node):
 
     def _setup(self):
         self._gen = None
+        self._robot = None
+        self._leg_model = DEFAULT_MODEL
         self._timer = None
         self._t0_ns = None
         self._recoveries = 0
@@ -163,6 +179,7 @@ class CpgNode(Node):
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
         self._rate = value['publish_rate']
+        self._robot = RobotOutputs.from_parameters(self, value)
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         self._subscription = self.create_subscription(
@@ -178,7 +195,7 @@ class CpgNode(Node):
         amplitude = (self.get_parameter('hip_amplitude').value if hip_amplitude_rad is None
                      else hip_amplitude_rad)
         return (f'hip amplitude {_degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
-                f'step length {step_length(amplitude):.3f} m')
+                f'step length {step_length(amplitude, model=self._leg_model):.3f} m')
 
     def start(self):
         """Create the publishing timer (call after the node was added to its executor)."""
@@ -228,6 +245,11 @@ class CpgNode(Node):
                                        hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
+                self.get_logger().warning(f'parameter change refused: {reason}')
+                return SetParametersResult(successful=False, reason=reason)
+            reason = None if self._robot is None else self._robot.refusal(
+                own.get('omega'), own.get('hip_amplitude'))
+            if reason:
                 self.get_logger().warning(f'parameter change refused: {reason}')
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -313,6 +335,8 @@ class CpgNode(Node):
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)
+        if self._robot is not None:
+            self._robot.publish(msg.header.stamp, now_ns, theta, dtheta)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -358,6 +382,124 @@ class CpgNode(Node):
                               for i, p, v in kicks)
             self.get_logger().info(
                 f'perturbation applied at t = {self._gen.t:.3f} s: {words}{suffix}')
+
+
+class RobotOutputs:
+    """
+    The robot's joints on ``joint_commands`` and in ros2_control's formats, for a CpgNode.
+
+    Built from the start-up parameters by :meth:`from_parameters` (None without a robot
+    map). Each tick, :meth:`publish` maps the network's state through the robot map
+    (:mod:`cpg_gait.robot_map`) and sends ``joint_commands`` (JointState), the positions on
+    ``forward_commands_topic`` (Float64MultiArray) and, at ``trajectory_rate``, the gait's own
+    future on ``trajectory_topic`` (JointTrajectory), all stamped with the tick's time.
+    Nothing is published beyond a joint's limits: a saturated joint is logged (throttled
+    WARN). The mathematics (map, saturation, limit-cycle check, look-ahead) is the core's.
+    """
+
+    def __init__(self, node, value):
+        self._node = node
+        try:
+            self.robot = load_robot_map(value['robot_file'], node._network.names)
+        except ConfigError as err:
+            raise StartupError(f'cannot load the robot map: {err}') from None
+        try:
+            self.robot.check_gait(node._gen)
+        except ConfigError as err:
+            raise StartupError(f'the robot map refuses the start-up gait: {err}') from None
+        self._names = list(self.robot.joint_names)
+        self._commands = node.create_publisher(JointState, COMMANDS_TOPIC, QUEUE_DEPTH)
+        self._forward = self._trajectory = None
+        for name, msg_type in (('forward_commands_topic', Float64MultiArray),
+                               ('trajectory_topic', JointTrajectory)):
+            if not value[name]:
+                continue
+            try:
+                publisher = node.create_publisher(msg_type, value[name], QUEUE_DEPTH)
+            except InvalidTopicNameException as err:  # rclpy's reason without its caret
+                reason = str(err).splitlines()[0].rstrip(':')
+                raise StartupError(f'{name} {value[name]!r}: {reason}') from None
+            if name == 'trajectory_topic':
+                self._trajectory = publisher
+            else:
+                self._forward = publisher
+        points = value['trajectory_points']
+        horizon_ns = round(value['trajectory_horizon'] * 1e9)
+        offsets_ns = [round(k * horizon_ns / (points - 1)) for k in range(points)]
+        self._offsets = [ns * 1e-9 for ns in offsets_ns]
+        self._durations = [Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                           for ns in offsets_ns]
+        self._period_ns = round(1e9 / value['trajectory_rate'])
+        self._slot = None
+        node._leg_model = self.robot.leg_model
+        words = [f'{len(self._names)} joints {self._names} on {self._commands.topic_name}']
+        if self._forward is not None:
+            words.append(f'positions on {self._forward.topic_name}')
+        if self._trajectory is not None:
+            words.append(f'{points}-point trajectories over {horizon_ns * 1e-9:g} s at '
+                         f'{value["trajectory_rate"]:g} Hz on {self._trajectory.topic_name}')
+        node.get_logger().info(f'robot map {self.robot.name}: ' + ', '.join(words))
+
+    @classmethod
+    def from_parameters(cls, node, value):
+        """Return the outputs the start-up parameters ask for, or None without a map."""
+        if value['robot_file']:
+            return cls(node, value)
+        for name in ('forward_commands_topic', 'trajectory_topic'):
+            if value[name]:
+                raise StartupError(f'{name} {value[name]!r} needs a robot map (robot_file)')
+        return None
+
+    def refusal(self, omega=None, hip_amplitude=None):
+        """Return why the robot map refuses the gait (ω [rad/s], A_h [rad]), or None."""
+        try:
+            self.robot.check_gait(self._node._gen, omega, hip_amplitude)
+        except ConfigError as err:
+            return f'the robot map refuses this gait: {err}'
+        return None
+
+    def _saturated(self, names):
+        suffix = self._node._throttled('saturated')
+        if suffix is not None:
+            self._node.get_logger().warning(
+                f'joint commands saturated at the robot map\'s limits: {", ".join(names)} '
+                f'(a transient, e.g. after a perturbation){suffix}')
+
+    def publish(self, stamp, now_ns, theta, dtheta):
+        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s])."""
+        position, velocity, saturated = self.robot.map_checked(theta, dtheta)
+        if saturated:
+            self._saturated(saturated)
+        position = position.tolist()
+        msg = JointState()
+        msg.header.stamp = stamp
+        msg.name = self._names
+        msg.position = position
+        msg.velocity = velocity.tolist()
+        self._commands.publish(msg)
+        if self._forward is not None:
+            self._forward.publish(Float64MultiArray(data=position))
+        if self._trajectory is not None:
+            # the first tick in each period of the clock: trajectory_rate on average, without
+            # drift, through stalls and jumps of the clock
+            slot = now_ns // self._period_ns
+            if slot != self._slot:
+                self._slot = slot
+                self._publish_trajectory(stamp)
+
+    def _publish_trajectory(self, stamp):
+        theta, dtheta = self._node._gen.predict(self._offsets, unit='rad')
+        msg = JointTrajectory()
+        msg.header.stamp = stamp
+        msg.joint_names = self._names
+        points = []
+        for th, dth, duration in zip(theta, dtheta, self._durations):
+            position, velocity, _ = self.robot.map_checked(th, dth)
+            points.append(JointTrajectoryPoint(positions=position.tolist(),
+                                               velocities=velocity.tolist(),
+                                               time_from_start=duration))
+        msg.points = points
+        self._trajectory.publish(msg)
 
 
 def _parse_options(argv):

@@ -114,14 +114,14 @@ class LimitViolation:
         """Return the violation in words, in rad and degrees."""
         if self.kind == 'velocity':
             text = (f'{self.joint} would reach {self.value:.4g} rad/s '
-                    f'({math.degrees(self.value):.1f} deg/s), beyond its velocity limit '
+                    f'({math.degrees(self.value):.1f} deg/s); its velocity limit is '
                     f'{self.limit:.4g} rad/s')
-            return text + (f' less a margin of {100 * self.margin:g} %' if self.margin else '')
-        where = 'below its lower' if self.kind == 'lower' else 'above its upper'
-        text = (f'{self.joint} would reach {self.value:.4f} rad '
-                f'({math.degrees(self.value):.2f} deg), {where} limit {self.limit:.4f} rad '
-                f'({math.degrees(self.limit):.2f} deg)')
-        return text + (f' within a margin of {math.degrees(self.margin):g} deg'
+            return text + (f' and the gait must stay {100 * self.margin:g} % below it'
+                           if self.margin else '')
+        text = (f'{self.joint} would reach {math.degrees(self.value):.2f} deg '
+                f'({self.value:.4f} rad); its {self.kind} limit is '
+                f'{math.degrees(self.limit):.2f} deg ({self.limit:.4f} rad)')
+        return text + (f' and the gait must stay {math.degrees(self.margin):g} deg inside it'
                        if self.margin else '')
 
 

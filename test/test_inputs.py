@@ -30,7 +30,9 @@ def test_every_default_passes_its_own_check():
     assert [spec.name for spec in PARAMETERS] == [
         'omega', 'hip_amplitude', 'publish_rate', 'joint_names', 'network_file',
         'integration_step', 'transition_time', 'perturbation_enabled',
-        'max_perturbation_position', 'max_perturbation_velocity']
+        'max_perturbation_position', 'max_perturbation_velocity', 'robot_file',
+        'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
+        'trajectory_horizon', 'trajectory_rate']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -104,6 +106,33 @@ def test_zero_is_allowed_where_the_range_starts_at_zero():
 def test_joint_names_refusals(value, words):
     with pytest.raises(InputError, match=words):
         check_parameter('joint_names', value)
+
+
+def test_robot_output_parameters():
+    for name in ('robot_file', 'forward_commands_topic', 'trajectory_topic',
+                 'trajectory_points', 'trajectory_horizon', 'trajectory_rate'):
+        assert SPECS[name].read_only, name
+    assert SPECS['robot_file'].default == ''
+    assert (SPECS['trajectory_horizon'].default, SPECS['trajectory_rate'].default) == (0.1, 50.0)
+    points = SPECS['trajectory_points']
+    assert (points.kind, points.default, points.low, points.high) == ('integer', 10, 2, 1000)
+    check_parameter('trajectory_points', 2)
+    check_parameter('trajectory_points', 1000)
+
+
+@pytest.mark.parametrize('value, words', [
+    (1, 'out of range'),
+    (1001, 'out of range'),
+    (-5, 'out of range'),
+    (10.0, 'must be an integer, got the float'),
+    (True, 'must be an integer, got the bool'),
+    ('10', 'must be an integer'),
+    (None, 'must be an integer'),
+])
+def test_integer_refusals(value, words):
+    with pytest.raises(InputError, match=words) as err:
+        check_parameter('trajectory_points', value)
+    assert 'trajectory_points' in str(err.value)
 
 
 def test_other_kinds_and_unknown_names():

@@ -1,0 +1,260 @@
+"""
+``cpg_node`` with a robot map, over real DDS: joint_commands and the ros2_control formats.
+
+The node runs with ``robot_file:=walker`` and both controller topics set. The messages are
+checked against the walker's map equations written out here (not through the module), the
+trajectory's look-ahead against what ``joint_commands`` later publishes at those times (in
+lock-step simulated time, so that the node ticks exactly at the trajectory's points), the
+limits as refusals of gaits at start-up and at runtime and as saturation of a transient.
+"""
+
+import math
+import time
+
+from conftest import report
+from conftest import TIMEOUT
+from conftest import wait_until
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+NAMES = ['right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle']
+LEAN = math.radians(10.0)
+ANKLE = math.radians(45.0)
+LOWER = np.radians([-20.0, -150.0, -45.0] * 2)
+UPPER = np.radians([100.0, 0.0, 45.0] * 2)
+VELOCITY_LIMIT = math.radians(573.0)
+FORWARD = 'forward_position_controller/commands'
+TRAJECTORY = 'joint_trajectory_controller/joint_trajectory'
+POINTS = 10
+HORIZON_NS = 100_000_000
+RATE_HZ = 50.0
+
+
+def ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def by_stamp(messages):
+    return {ns(m.header.stamp): m for m in messages}
+
+
+def walker_equations(theta, dtheta):
+    """Return the walker's (positions, velocities) for θ3, θ9, θ12 [rad, rad/s], written out."""
+    theta3, theta9, theta12 = theta
+    dtheta3, dtheta9, dtheta12 = dtheta
+    right_hip, left_hip = theta9 / 2 + LEAN, -theta9 / 2 + LEAN
+    right_knee, left_knee = theta12, -theta3
+    position = [right_hip, right_knee, None, left_hip, left_knee, None]
+    velocity = [dtheta9 / 2, dtheta12, None, -dtheta9 / 2, -dtheta3, None]
+    for ankle, hip, knee in ((2, 0, 1), (5, 3, 4)):
+        level = -(position[hip] + position[knee])  # the foot level with the ground
+        position[ankle] = min(max(level, -ANKLE), ANKLE)
+        velocity[ankle] = -(velocity[hip] + velocity[knee]) if abs(level) <= ANKLE else 0.0
+    return np.array(position), np.array(velocity)
+
+
+def launch_walker(ros, launch, namespace, *args, label=None):
+    """Start cpg_node with the walker map and both controller topics in ``namespace``."""
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+    recorders = {
+        'references': ros.recorder(f'{namespace}/joint_references'),
+        'commands': ros.recorder(f'{namespace}/joint_commands'),
+        'forward': ros.recorder(f'{namespace}/{FORWARD}', Float64MultiArray),
+        'trajectory': ros.recorder(f'{namespace}/{TRAJECTORY}', JointTrajectory),
+    }
+    process = launch('--ros-args', '-r', f'__ns:={namespace}', '-p', 'robot_file:=walker',
+                     '-p', f'forward_commands_topic:={FORWARD}',
+                     '-p', f'trajectory_topic:={TRAJECTORY}', *args,
+                     label=label or namespace.strip('/'))
+    return process, recorders
+
+
+@pytest.fixture(scope='class')
+def walker(ros, launch_node_class):
+    process, recorders = launch_walker(ros, launch_node_class, '/walker', '-p', 'omega:=4.0',
+                                       '-p', 'publish_rate:=200.0')
+    for recorder in recorders.values():
+        recorder.wait_for(1)
+    # two seconds at 200 Hz: more than a hip cycle (1.6 s at omega 4 rad/s)
+    wait_until(lambda: recorders['commands'].count() >= 400, TIMEOUT, '400 joint_commands')
+    return {'process': process, **recorders}
+
+
+class TestWalker:
+    """The walker map at omega 4 rad/s, 200 Hz: names, equations, the three outputs."""
+
+    def test_names_and_order(self, walker):
+        commands = walker['commands'].messages()
+        assert all(list(m.name) == NAMES for m in commands)
+        assert all(len(m.position) == len(m.velocity) == 6 for m in commands)
+        assert all(list(m.joint_names) == NAMES for m in walker['trajectory'].messages())
+        assert all(len(m.data) == 6 for m in walker['forward'].messages())
+        assert 'robot map' in walker['process'].stderr
+
+    def test_map_equations_in_the_same_tick(self, walker):
+        references = by_stamp(walker['references'].messages())
+        commands = walker['commands'].messages()
+        paired = [(references[ns(c.header.stamp)], c) for c in commands
+                  if ns(c.header.stamp) in references]
+        assert len(paired) > 0.9 * len(commands) > 300
+        clipped = 0
+        for reference, command in paired:
+            position, velocity = walker_equations(reference.position, reference.velocity)
+            np.testing.assert_allclose(command.position, position, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(command.velocity, velocity, rtol=0, atol=1e-12)
+            clipped += abs(command.position[2]) == ANKLE
+        assert 0 < clipped < len(paired)  # level feet, clipped at mid-swing by design
+        positions = np.array([c.position for _, c in paired])
+        velocities = np.array([c.velocity for _, c in paired])
+        assert np.all(positions >= LOWER) and np.all(positions <= UPPER)
+        assert np.all(np.abs(velocities) <= VELOCITY_LIMIT)
+
+    def test_forward_commands_are_the_positions_of_each_tick(self, walker):
+        commands = walker['commands'].messages()
+        index = {tuple(c.position): k for k, c in enumerate(commands)}
+        forward = walker['forward'].messages()
+        found = [index.get(tuple(f.data)) for f in forward if tuple(f.data) in index]
+        assert len(found) > 0.9 * len(forward)
+        assert np.all(np.diff(found) == 1)  # one per tick, in order
+
+    def test_trajectories(self, walker):
+        commands = by_stamp(walker['commands'].messages())
+        stamps = sorted(commands)
+        trajectories = walker['trajectory'].messages()
+        for trajectory in trajectories:
+            stamp = ns(trajectory.header.stamp)
+            if stamp not in commands:
+                continue
+            # sent in a tick, stamped like its commands; point 0 is that tick's command
+            first = trajectory.points[0]
+            assert list(first.positions) == list(commands[stamp].position)
+            assert list(first.velocities) == list(commands[stamp].velocity)
+            times = [ns(p.time_from_start) for p in trajectory.points]
+            assert len(times) == POINTS and times[0] == 0 and times[-1] == HORIZON_NS
+            assert np.all(np.diff(times) > 0)
+            for point in trajectory.points:
+                assert np.all(np.array(point.positions) >= LOWER)
+                assert np.all(np.array(point.positions) <= UPPER)
+                assert len(point.velocities) == 6
+        # streamed at trajectory_rate: in the first tick of each 1 / rate period of the clock
+        sent = {ns(t.header.stamp) for t in trajectories}
+        period = round(1e9 / RATE_HZ)
+        last = max(sent)
+        checked = 0
+        for before, stamp in zip(stamps[:-1], stamps[1:]):
+            if min(sent) < before and stamp <= last:
+                assert (stamp in sent) == (stamp // period != before // period), stamp
+                checked += stamp in sent
+        assert checked > 40
+
+    def test_refused_gaits_name_the_joint(self, ros, walker):
+        client = ros.parameter_client('/walker/cpg_node')
+        for values, words in (({'hip_amplitude': 1.2}, 'right_hip'),
+                              ({'omega': 9.0}, 'right_ankle'),
+                              ({'omega': 7.0, 'hip_amplitude': 1.03}, 'right_hip')):
+            results = ros.set_parameters(client, values, atomic=True)
+            assert not results[0].successful, values
+            assert 'robot map refuses' in results[0].reason and words in results[0].reason
+        assert ros.get_parameters(client, ['omega', 'hip_amplitude']) == {
+            'omega': 4.0, 'hip_amplitude': 0.8727}
+        assert 'right_ankle would reach' in walker['process'].stderr
+        # a gait inside the limits is taken
+        assert ros.set_parameters(client, {'omega': 5.0})[0].successful
+
+
+# -- the look-ahead: the trajectory is the gait's own future -----------------------------------
+
+def test_trajectory_points_are_what_joint_commands_publishes_then(ros, launch_node):
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    clock = ros.publisher('/clock', Clock, wait=False)
+    process, recorders = launch_walker(ros, launch_node, '/ahead', '-p', 'use_sim_time:=true',
+                                       '-p', 'omega:=4.0', '-p', 'publish_rate:=1000.0')
+    wait_until(lambda: clock.get_subscription_count() > 0, TIMEOUT, 'cpg_node on /clock')
+    for name in ('commands', 'trajectory'):
+        recorders[name].wait_for_publisher()
+    commands = recorders['commands']
+
+    def tick_at(stamp_ns):
+        """Set the simulated clock to ``stamp_ns``; return the commands of that tick."""
+        message = Clock(clock=Time(sec=stamp_ns // 1_000_000_000,
+                                   nanosec=stamp_ns % 1_000_000_000))
+        sent = []
+
+        def ticked():
+            # the same time again is harmless (no tick, or one that integrates nothing);
+            # resent in case the first one reached the node before it listened
+            if not sent or time.monotonic() - sent[-1] > 0.5:
+                clock.publish(message)
+                sent.append(time.monotonic())
+            return by_stamp(commands.messages()).get(stamp_ns)
+        return wait_until(ticked, TIMEOUT, f'joint_commands at {stamp_ns} ns')
+
+    worst = 0.0
+    start_ns = 100 * 1_000_000_000
+    for lap in range(3):  # three look-aheads, 1.3 s apart: other phases of the gait
+        t0 = start_ns + lap * 1_300_000_000
+        tick_at(t0)
+        trajectory = wait_until(
+            lambda: by_stamp(recorders['trajectory'].messages()).get(t0), TIMEOUT,
+            'the trajectory of the first tick')
+        for point in trajectory.points:
+            command = tick_at(t0 + ns(point.time_from_start))
+            error = max(np.abs(np.subtract(point.positions, command.position)).max(),
+                        np.abs(np.subtract(point.velocities, command.velocity)).max())
+            worst = max(worst, error)
+    report('trajectory point vs joint_commands at its time (max)', f'{worst:.2e} rad')
+    assert worst < 1e-6
+    assert process.popen.poll() is None
+
+
+# -- the limits: saturation of a transient, refusal at start-up --------------------------------
+
+def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_node):
+    process, recorders = launch_walker(ros, launch_node, '/kicked', '-p', 'omega:=2.0',
+                                       '-p', 'publish_rate:=200.0')
+    references, commands = recorders['references'], recorders['commands']
+    references.wait_for(1)
+    kick = ros.publisher('/kicked/perturbation')
+    from sensor_msgs.msg import JointState
+    # θ3 (knee of leg A, the left leg) is below 0.15 rad in the second half of the hip
+    # cycle: kicked by -0.35 rad, left_knee = -θ3 would be positive, beyond its 0 limit
+    wait_until(lambda: references.messages()[-1].position[0] < 0.15, TIMEOUT,
+               'theta3 below 0.15 rad')
+    kick.publish(JointState(name=['knee_a'], position=[-0.35]))
+    wait_until(lambda: 'saturated' in process.stderr, TIMEOUT, 'the saturation warning')
+    commands.wait_for(commands.count() + 20)
+    by_ref = by_stamp(references.messages())
+    saturated = 0
+    for command in commands.messages():
+        position = np.array(command.position)
+        assert np.all(position >= LOWER) and np.all(position <= UPPER)
+        assert np.all(np.abs(command.velocity) <= VELOCITY_LIMIT)
+        reference = by_ref.get(ns(command.header.stamp))
+        if reference is not None and -reference.position[0] > 0.0:
+            assert position[4] == 0.0 and command.velocity[4] == 0.0
+            saturated += 1
+    assert saturated > 0
+    warnings = [line for line in process.stderr.splitlines() if 'saturated' in line]
+    assert 'left_knee' in warnings[0] and 'WARN' in warnings[0]
+    assert len(warnings) <= 3  # throttled
+
+
+@pytest.mark.parametrize('args, words', [
+    (['-p', 'robot_file:=walker', '-p', 'hip_amplitude:=1.2'], 'right_hip'),
+    (['-p', 'robot_file:=android'], "no robot map 'android'"),
+    (['-p', 'trajectory_topic:=x'], 'needs a robot map'),
+    (['-p', 'robot_file:=walker', '-p', 'forward_commands_topic:=a b'], "'a b'"),
+    (['-p', 'robot_file:=walker', '-p', 'trajectory_points:=1'], 'trajectory_points'),
+    (['-p', 'robot_file:=walker', '-p', 'trajectory_points:=10.0'], 'trajectory_points'),
+])
+def test_bad_startups_exit_with_one_error_line(launch_node, args, words):
+    process = launch_node('--ros-args', *args, label='bad')
+    assert process.wait() == 1, process.output
+    errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1 and words in errors[0], process.stderr
+    assert 'Traceback' not in process.stderr
