@@ -336,7 +336,7 @@ class CpgNode(Node):
         msg.velocity = velocity
         self._publisher.publish(msg)
         if self._robot is not None:
-            self._robot.publish(msg.header.stamp, now_ns, theta, dtheta)
+            self._robot.publish(msg.header.stamp, now_ns, position, velocity)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -431,6 +431,11 @@ class RobotOutputs:
                            for ns in offsets_ns]
         self._period_ns = round(1e9 / value['trajectory_rate'])
         self._slot = None
+        self._command_msg = JointState(name=self._names)
+        self._forward_msg = Float64MultiArray()
+        self._trajectory_msg = JointTrajectory(
+            joint_names=self._names,
+            points=[JointTrajectoryPoint(time_from_start=d) for d in self._durations])
         node._leg_model = self.robot.leg_model
         words = [f'{len(self._names)} joints {self._names} on {self._commands.topic_name}']
         if self._forward is not None:
@@ -466,19 +471,20 @@ class RobotOutputs:
                 f'(a transient, e.g. after a perturbation){suffix}')
 
     def publish(self, stamp, now_ns, theta, dtheta):
-        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s])."""
-        position, velocity, saturated = self.robot.map_checked(theta, dtheta)
+        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s] lists)."""
+        position, velocity, saturated = self.robot.map_lists(theta, dtheta)
         if saturated:
             self._saturated(saturated)
-        position = position.tolist()
-        msg = JointState()
+        # the messages are reused: publish serialises them at once, and the names are set
+        # (and checked by rclpy) only once
+        msg = self._command_msg
         msg.header.stamp = stamp
-        msg.name = self._names
         msg.position = position
-        msg.velocity = velocity.tolist()
+        msg.velocity = velocity
         self._commands.publish(msg)
         if self._forward is not None:
-            self._forward.publish(Float64MultiArray(data=position))
+            self._forward_msg.data = position
+            self._forward.publish(self._forward_msg)
         if self._trajectory is not None:
             # the first tick in each period of the clock: trajectory_rate on average, without
             # drift, through stalls and jumps of the clock
@@ -489,16 +495,10 @@ class RobotOutputs:
 
     def _publish_trajectory(self, stamp):
         theta, dtheta = self._node._gen.predict(self._offsets, unit='rad')
-        msg = JointTrajectory()
+        msg = self._trajectory_msg
         msg.header.stamp = stamp
-        msg.joint_names = self._names
-        points = []
-        for th, dth, duration in zip(theta, dtheta, self._durations):
-            position, velocity, _ = self.robot.map_checked(th, dth)
-            points.append(JointTrajectoryPoint(positions=position.tolist(),
-                                               velocities=velocity.tolist(),
-                                               time_from_start=duration))
-        msg.points = points
+        for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
+            point.positions, point.velocities, _ = self.robot.map_lists(th, dth)
         self._trajectory.publish(msg)
 
 

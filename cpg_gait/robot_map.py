@@ -173,6 +173,15 @@ class RobotMap:
         self._foot_angle = np.array([f[3] for f in foot], float)
         self._foot_axes = np.array([f[4] for f in foot], float).reshape(-1, 3)
         self._driven = np.array([k != 'foot' for k in self.kind])
+        # the same map as plain floats, for map_lists (foot rows first act as fixed at 0)
+        self._lists = (self.lower.tolist(), self.upper.tolist(), self.velocity_limit.tolist())
+        self._rows = [
+            (name, tuple((i, float(c)) for i, c in enumerate(row) if c != 0.0),
+             float(offset), low, high, limit)
+            for name, row, offset, low, high, limit in zip(
+                self.joint_names, self.coefficients, self.offset, *self._lists)]
+        self._feet_rows = [(j, t, k, float(a), *map(float, axes))
+                           for j, t, k, a, axes in foot]
         for array in (self.coefficients, self.offset, self.lower, self.upper,
                       self.velocity_limit):
             array.setflags(write=False)
@@ -215,6 +224,42 @@ class RobotMap:
         self._feet(position, velocity)
         return position, velocity
 
+    def map_lists(self, theta, dtheta):
+        """
+        Return (positions, velocities, saturated) as lists: :meth:`map_checked` without numpy.
+
+        ``theta`` [rad] and ``dtheta`` [rad/s] are sequences of floats in the network's
+        order. Plain float arithmetic: at n = 3 numpy's per-call overhead would cost ten
+        times more (the node calls this every tick, and for every trajectory point).
+        """
+        position, velocity, saturated = [], [], []
+        for name, terms, offset, low, high, limit in self._rows:
+            p, v = offset, 0.0
+            for i, c in terms:
+                p += c * theta[i]
+                v += c * dtheta[i]
+            if not low <= p <= high:  # also NaN: never published beyond a limit
+                if terms:
+                    saturated.append(name)
+                p, v = (low if not p >= low else high), 0.0
+            elif not -limit <= v <= limit:
+                saturated.append(name)
+                v = limit if v > 0 else -limit
+            position.append(p)
+            velocity.append(v)
+        for j, thigh, knee, angle, s_t, s_k, s_a in self._feet_rows:
+            p = s_a * (angle - s_t * position[thigh] - s_k * position[knee])
+            v = -s_a * (s_t * velocity[thigh] + s_k * velocity[knee])
+            low, high, limit = self._lists[0][j], self._lists[1][j], self._lists[2][j]
+            if not low <= p <= high:  # clipped by design: at rest at the limit
+                p, v = (low if not p >= low else high), 0.0
+            elif not -limit <= v <= limit:
+                saturated.append(self.joint_names[j])
+                v = limit if v > 0 else -limit
+            position[j] = p
+            velocity[j] = v
+        return position, velocity, tuple(saturated)
+
     def map_checked(self, theta, dtheta):
         """
         Return (positions, velocities, saturated): the robot's commands, never beyond limits.
@@ -224,28 +269,9 @@ class RobotMap:
         range is held at the limit with velocity 0, a velocity beyond its limit is clipped.
         Foot joints then follow the saturated thigh and knee. Single samples only.
         """
-        theta = np.asarray(theta, float)
-        dtheta = np.asarray(dtheta, float)
-        position = self.coefficients @ theta + self.offset
-        velocity = self.coefficients @ dtheta
-        beyond = (position < self.lower) | (position > self.upper)
-        fast = np.abs(velocity) > self.velocity_limit
-        saturated = ()
-        if beyond.any() or fast.any():
-            bad = (beyond | fast) & self._driven
-            saturated = tuple(n for n, b in zip(self.joint_names, bad) if b)
-            position = np.clip(position, self.lower, self.upper)
-            velocity = np.clip(velocity, -self.velocity_limit, self.velocity_limit)
-            velocity[beyond] = 0.0
-        self._feet(position, velocity)
-        if self._foot.size:
-            feet = self._foot
-            fast = np.abs(velocity[feet]) > self.velocity_limit[feet]
-            if fast.any():
-                saturated += tuple(self.joint_names[i] for i in feet[fast])
-                velocity[feet] = np.clip(velocity[feet], -self.velocity_limit[feet],
-                                         self.velocity_limit[feet])
-        return position, velocity, saturated
+        position, velocity, saturated = self.map_lists(
+            np.asarray(theta, float).tolist(), np.asarray(dtheta, float).tolist())
+        return np.array(position), np.array(velocity), saturated
 
     def map(self, theta, dtheta):  # noqa: A003 - a method, always called as robot.map
         """

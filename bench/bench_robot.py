@@ -1,0 +1,214 @@
+"""
+CPU cost of the robot outputs of ``cpg_node`` at 1 kHz against the node without them.
+
+Two configurations of ``cpg_node`` at ``publish_rate`` 1000 Hz, each executor: ``plain``
+(``joint_references`` only) and ``robot`` (``robot_file:=walker`` with ``joint_commands``,
+``forward_commands_topic`` and ``trajectory_topic``: 10-point, 0.1 s look-aheads at 50 Hz).
+Each run has ``subscriber.py`` on ``joint_references`` (rate, intervals, and the node's CPU:
+utime + stime of ``/proc/PID/stat`` over the window, % of one core) and ``sink.py`` on the
+three robot topics (so that they have a reader, as a controller would be), both in other
+processes. The configurations alternate, ``--rounds`` times (3; 1 with ``--quick``), and the
+medians are compared. Target: robot / plain CPU <= 1.3 (same executor).
+
+Then in process: the cost of one tick's robot outputs (map, saturation check, JointState and
+Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped points).
+"""
+
+import argparse
+import json
+import os
+from pathlib import Path
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import bench_node
+import benchlib
+
+RATE = 1000.0
+TARGET_CPU_RATIO = 1.3
+CONFIGS = {
+    'plain': [],
+    'robot': ['-p', 'robot_file:=walker', '-p', 'forward_commands_topic:=fwd/commands',
+              '-p', 'trajectory_topic:=jtc/joint_trajectory'],
+}
+SINK = benchlib.BENCH_DIR / 'sink.py'
+
+
+def run(config, executor, domain, tmp, warmup, duration):
+    """Run one node configuration with its subscribers; return the figures."""
+    env = bench_node.ros_env(domain)
+    tag = f'{config}-{executor}-{domain}'
+    out, counts = Path(tmp) / f'{tag}.json', Path(tmp) / f'{tag}.counts.json'
+    command = [str(Path(sys.executable).parent / 'cpg_node'), '--executor', executor,
+               '--ros-args', '-p', f'publish_rate:={RATE:.1f}', *CONFIGS[config]]
+    loadavg = os.getloadavg()[0]
+    node = bench_node.Process(command, env, Path(tmp) / f'{tag}.node.log')
+    sink = bench_node.Process([sys.executable, str(SINK), '--output', str(counts)], env,
+                              Path(tmp) / f'{tag}.sink.log')
+    sub = None
+    try:
+        sub = bench_node.Process(
+            [sys.executable, str(bench_node.SUBSCRIBER), '--output', str(out),
+             '--duration', str(duration), '--warmup', str(warmup), '--cpu-pid', str(node.pid),
+             '--first-timeout', '20', '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
+        try:
+            sub_code = sub.popen.wait(20 + warmup + duration + 20)
+        except subprocess.TimeoutExpired:
+            sub_code = 'timeout'
+    finally:
+        if sub is not None:
+            sub.stop()
+        sink_code = sink.stop()
+        node_code = node.stop()
+    result = {'config': config, 'executor': executor, 'domain': domain,
+              'loadavg_1min': round(loadavg, 2), 'node_exit': node_code,
+              'sink_exit': sink_code, 'subscriber_exit': sub_code}
+    try:
+        record = json.loads(out.read_text())
+    except (OSError, ValueError):
+        record = {'error': 'no subscriber output'}
+    if 'error' in record or sub_code != 0:
+        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+        result['node_log'] = node.tail()
+        return result
+    result.update(bench_node.analyse(record, RATE, node.pid))
+    try:
+        result['sink_counts'] = json.loads(counts.read_text())
+    except (OSError, ValueError):
+        result['sink_counts'] = None
+    return result
+
+
+def in_process(domain, quick):
+    """Return µs per call of one tick's robot outputs and of one trajectory, in process."""
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    from rclpy.parameter import Parameter
+    from cpg_gait.node import CpgNode
+    number = 2000 if quick else 20000
+    rclpy.init()
+    try:
+        overrides = [Parameter('robot_file', value='walker'),
+                     Parameter('forward_commands_topic', value='fwd/commands'),
+                     Parameter('trajectory_topic', value='jtc/joint_trajectory')]
+        node = CpgNode(parameter_overrides=overrides)
+        try:
+            outputs, gen = node._robot, node._gen
+            gen.advance_to(1.0)
+            theta, dtheta = gen.state_in('rad')
+            stamp = node.get_clock().now().to_msg()
+            outputs._trajectory, trajectory = None, outputs._trajectory  # the tick part only
+            tick = benchlib.per_call_us(
+                lambda: outputs.publish(stamp, 0, theta, dtheta), number, 5)
+            outputs._trajectory = trajectory
+            look = benchlib.per_call_us(lambda: outputs._publish_trajectory(stamp),
+                                        max(number // 20, 100), 5)
+            predict = benchlib.per_call_us(lambda: gen.predict(outputs._offsets, unit='rad'),
+                                           max(number // 20, 100), 5)
+            mapped = benchlib.per_call_us(lambda: outputs.robot.map_checked(theta, dtheta),
+                                          number, 5)
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return {'tick_outputs_us': tick[0], 'trajectory_us': look[0], 'predict_us': predict[0],
+            'map_checked_us': mapped[0],
+            'per_second_at_1khz_us': tick[0] * RATE + look[0] * 50.0}
+
+
+def main(argv=None):
+    """Run the benchmark, print it and merge it into the results."""
+    parser = argparse.ArgumentParser(prog='bench_robot', description=__doc__.split('\n')[1])
+    benchlib.add_common_options(parser)
+    parser.add_argument('--rounds', type=int, default=None)
+    parser.add_argument('--domain', type=int, default=None)
+    parser.add_argument('--executor', action='append', choices=bench_node.EXECUTORS,
+                        help='run only this executor (repeatable; default both)')
+    options = parser.parse_args(argv)
+    started = time.time()
+    domains = bench_node.Domains(options.domain if options.domain is not None
+                                 else 40 + os.getpid() % 80)
+    warmup, duration = (0.5, 3.0) if options.quick else (1.0, 8.0)
+    rounds = options.rounds or (1 if options.quick else 3)
+    runs = []
+    executors = options.executor or bench_node.EXECUTORS
+    with tempfile.TemporaryDirectory(prefix='cpg_bench_robot_') as tmp:
+        for executor in executors:
+            for _ in range(rounds):
+                for config in CONFIGS:
+                    r = run(config, executor, domains.take(), tmp, warmup, duration)
+                    runs.append(r)
+                    if 'error' in r:
+                        print(f'  {executor:6s} {config:5s} ERROR {r["error"]}\n'
+                              f'{r.get("node_log", "")}', flush=True)
+                    else:
+                        print(f'  {executor:6s} {config:5s} {r["rate_hz"]:7.1f} Hz'
+                              f'  CPU {r["cpu_share"] * 100:5.1f} %'
+                              f'  p99 {r["interval_ms"]["p99"]:5.2f} ms'
+                              f'  sink {r["sink_counts"]}'
+                              f'  (load average {r["loadavg_1min"]:.2f})', flush=True)
+    parts = in_process(domains.take(), options.quick)
+    rows, verdicts = [], {}
+    for executor in executors:
+        cpu = {c: [r['cpu_share'] for r in runs if r['executor'] == executor
+                   and r['config'] == c and 'error' not in r] for c in CONFIGS}
+        rate = {c: [r['rate_hz'] for r in runs if r['executor'] == executor
+                    and r['config'] == c and 'error' not in r] for c in CONFIGS}
+        if not cpu['plain'] or not cpu['robot']:
+            rows.append([executor, 'n/a', 'n/a', 'n/a', '', 'MISS'])
+            verdicts[executor] = {'verdict': 'MISS', 'reason': 'a run failed'}
+            continue
+        plain, robot = statistics.median(cpu['plain']), statistics.median(cpu['robot'])
+        ratio = robot / plain
+        ok = ratio <= TARGET_CPU_RATIO
+        verdicts[executor] = {'cpu_plain': plain, 'cpu_robot': robot, 'ratio': ratio,
+                              'verdict': benchlib.verdict(ok)}
+        rows.append([executor,
+                     f'{plain * 100:.1f} % ({", ".join(f"{v * 100:.1f}" for v in cpu["plain"])})',
+                     f'{robot * 100:.1f} % ({", ".join(f"{v * 100:.1f}" for v in cpu["robot"])})',
+                     f'{statistics.median(rate["plain"]):.1f} / '
+                     f'{statistics.median(rate["robot"]):.1f} Hz',
+                     f'{ratio:.2f}x', benchlib.verdict(ok)])
+    table = {'title': f'cpg_node at {RATE:g} Hz: CPU with all robot outputs against without '
+                      f'(median of {rounds} alternating runs), target <= {TARGET_CPU_RATIO:g}x',
+             'columns': ['executor', 'CPU plain (runs)', 'CPU robot outputs (runs)',
+                         'rate plain / robot', 'ratio', 'verdict'],
+             'rows': rows}
+    part_table = {'title': 'Robot outputs in process (best of 5 rounds)',
+                  'columns': ['part', 'cost'],
+                  'rows': [['one tick: map + joint_commands + forward commands',
+                            f"{parts['tick_outputs_us']:.1f} µs"],
+                           ['  of which RobotMap.map_checked',
+                            f"{parts['map_checked_us']:.1f} µs"],
+                           ['one trajectory: look-ahead + 10 points + publish',
+                            f"{parts['trajectory_us']:.0f} µs"],
+                           ['  of which PatternGenerator.predict (0.1 s)',
+                            f"{parts['predict_us']:.0f} µs"],
+                           ['per second at 1 kHz with trajectories at 50 Hz',
+                            f"{parts['per_second_at_1khz_us'] / 1e4:.1f} % of a core"]]}
+    for t in (table, part_table):
+        benchlib.print_table(t)
+    summary = [[f'robot outputs at {RATE:g} Hz, {row[0]} executor: CPU vs without',
+                f'{row[4]} ({row[1].split(" (")[0]} -> {row[2].split(" (")[0]})',
+                f'<= {TARGET_CPU_RATIO:g}x', row[5]] for row in rows]
+    loads = [r['loadavg_1min'] for r in runs]
+    notes = ['CPU is utime + stime of the node process over the window, % of one core; '
+             'sink.py reads the three robot topics in another process',
+             f'1-minute load average at the start of the runs: {min(loads):.2f} to '
+             f'{max(loads):.2f} (other sessions share this {os.cpu_count()}-CPU machine)']
+    benchlib.update_results('robot', {
+        'summary': summary, 'title': 'Robot outputs of cpg_node (bench_robot.py)',
+        'window_s': duration, 'warmup_s': warmup, 'rounds': rounds, 'runs': runs,
+        'in_process': parts, 'verdicts_1khz': verdicts,
+        'targets': {'cpu_ratio': TARGET_CPU_RATIO}, 'tables': [table, part_table],
+        'notes': notes,
+    }, options, started)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
