@@ -296,10 +296,14 @@ def test_oscillator_names_come_from_the_network():
 # -- the signs, on the model itself ------------------------------------------------------------
 
 def walker_model():
+    """Return mujoco and dm_control's walker model (the test skips without them)."""
     mujoco = pytest.importorskip('mujoco')
-    suite = pytest.importorskip('dm_control.suite')
+    import importlib.util
     from pathlib import Path
-    path = Path(suite.__file__).parent / 'walker.xml'
+    spec = importlib.util.find_spec('dm_control')  # its files only: no rendering set-up
+    if spec is None:
+        pytest.skip('dm_control is not installed')
+    path = Path(spec.origin).parent / 'suite' / 'walker.xml'
     return mujoco, mujoco.MjModel.from_xml_path(str(path))
 
 
@@ -316,7 +320,7 @@ def pose(mujoco, model, theta):
 def test_signs_on_the_mujoco_walker():
     mujoco, model = walker_model()
     # hip at +40 deg (leg B, the right leg, ahead), knees flexed as in mid-gait
-    theta = np.radians([30.0, 40.0, -30.0])
+    theta = np.radians([30.0, 40.0, -20.0])  # ankles at -10 and +40 deg: both in use
     data, position = pose(mujoco, model, theta)
     right_foot = data.body('right_foot').xpos
     left_foot = data.body('left_foot').xpos

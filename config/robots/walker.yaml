@@ -14,9 +14,9 @@
 # Velocity limits: the model's actuators are torque motors (gear 100/50/20 N m, control +-1)
 # without a speed limit, and the joints have none either. 573 deg/s = 10.0 rad/s for every
 # joint is a chosen contract, of the order of the no-load speed of geared humanoid joints; it
-# admits omega up to about 6 rad/s at A_h = 50 deg (the dynamic walking range of
-# docs/walker-notes) and refuses faster gaits (the ankle, following hip and knee, is the first
-# to reach it).
+# admits omega up to about 7.3 rad/s at A_h = 50 deg (beyond the 4-6 rad/s of dynamic walking
+# on this model) and refuses faster gaits: the ankle, following hip and knee, is the first
+# to reach it.
 description: dm_control suite walker (planar biped), level feet
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)
