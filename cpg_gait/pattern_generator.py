@@ -27,6 +27,7 @@ import numpy as np
 from .dynamics import Dynamics, UnitMismatch  # noqa: F401 - re-exported
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
+from .phase_reset import check_gain, check_max_step
 
 STARTS = ('limit-cycle', 'rest', 'table2')
 
@@ -289,6 +290,102 @@ class PatternGenerator:
         self.y = self.dynamics.state(y[:self._n], y[self._n:])
         self._update_half()
 
+    # -- phase shift -----------------------------------------------------------------------
+
+    SHIFT_STEPS_PER_CYCLE = 1024  # RK4 steps per hip cycle when moving along the orbit
+
+    def shift_phase(self, delta):
+        """
+        Move the whole network by ``delta`` rad of hip phase along its own flow; return it.
+
+        The state is integrated (forward for ``delta > 0``, backward otherwise, |delta| ≤ π)
+        with the current coefficients, switching halves at θ̇9 = 0 as the run does, for the
+        time that changes the hip's phase by ``delta``: a time shift of about delta/ω, so the
+        hip moves by delta and the 2ω knees by 2·delta, and the coupling's relative phases
+        and the amplitudes stay those of the trajectory. ``t`` does not change. Returns the
+        applied shift [rad] (0.0 when the shifted state would leave the bounds).
+        """
+        delta = float(delta)
+        if not math.isfinite(delta) or abs(delta) > math.pi:
+            raise ValueError(f'a phase shift must be finite and within ±π rad, got {delta!r}')
+        if delta == 0.0 or self._hip is None:
+            return 0.0
+        frequency = self.network.multiple[self._hip] * self.omega
+        start = self.phase
+        y, half, remaining = self.y, self.half, delta
+        for _ in range(4):  # the phase's speed varies along the orbit: correct the residual
+            y, half = self._flow(y, half, remaining / frequency)
+            moved = _wrap(self._phase_of(y, half) - start)
+            remaining = delta - moved
+            if abs(remaining) < 1e-9:
+                break
+        previous = self.y, self.half
+        self.y, self.half = y, half
+        if not self._state_ok():
+            self.y, self.half = previous
+            return 0.0
+        self._good = (self.y, self.half)
+        return delta
+
+    def reset_phase(self, target_phase, gain=1.0, max_step=1.0):
+        """
+        Move the phase toward ``target_phase`` by ``gain`` × the wrapped error; return the shift.
+
+        The error target − φ9 is wrapped to [−π, π); the shift is gain × error clipped to
+        ±``max_step`` rad and applied by :meth:`shift_phase` (phase resetting at a touchdown:
+        leg B's at 0, leg A's at π).
+        """
+        gain, max_step = check_gain(gain), check_max_step(max_step)
+        if isinstance(target_phase, bool) or not isinstance(target_phase, (int, float)) \
+                or not math.isfinite(target_phase):
+            raise ValueError(f'target_phase must be a finite number, got {target_phase!r}')
+        step = gain * _wrap(target_phase - self.phase)
+        step = min(max(step, -max_step), max_step)
+        return self.shift_phase(step)
+
+    def _phase_of(self, y, half):
+        hip = self._hip
+        return hip_phase(y[hip] - self.parameters[half].offset[hip], y[self._n + hip],
+                         self.network.multiple[hip] * self.omega)
+
+    def _flow(self, y, half, duration):
+        """Integrate (y, half) for ``duration`` s (negative: backward), current coefficients."""
+        period = 2.0 * math.pi / (self.network.multiple[self._hip] * self.omega)
+        steps = max(1, math.ceil(abs(duration) / period * self.SHIFT_STEPS_PER_CYCLE))
+        h = duration / steps
+        step = self.dynamics.step
+        iv = self._n + self._hip
+        for _ in range(steps):
+            y_new = step(y, h, self._coefficients[half])
+            v = y_new[iv]
+            if self._switching and ((v > 0.0) if half == 0 else (v < 0.0)):
+                y_new, half = self._through_switch(y, half, h)
+            y = y_new
+        return y, half
+
+    def _through_switch(self, y, half, h):
+        """Step ``h`` (either sign) from y, switching the half where θ̇9 = 0; return (y, half)."""
+        step = self.dynamics.step
+        iv = self._n + self._hip
+        coefficients = self._coefficients[half]
+        lo, hi, v_lo, v_hi = 0.0, 1.0, y[iv], step(y, h, coefficients)[iv]
+        u = v_lo / (v_lo - v_hi)
+        for _ in range(4):  # regula falsi on the fraction u of the step
+            y_s = step(y, u * h, coefficients)
+            v_s = y_s[iv]
+            if abs(v_s) <= 1e-12 * (abs(y[iv]) + 1.0):
+                break
+            if (v_s < 0.0) == (v_lo < 0.0):
+                lo, v_lo = u, v_s
+            else:
+                hi, v_hi = u, v_s
+            u = lo + (hi - lo) * v_lo / (v_lo - v_hi)
+        else:
+            y_s = step(y, u * h, coefficients)
+        half = 1 - half
+        rest = (1.0 - u) * h
+        return (step(y_s, rest, self._coefficients[half]) if rest != 0.0 else y_s), half
+
     # -- integration -----------------------------------------------------------------------
 
     def advance_to(self, t_target):
@@ -397,6 +494,11 @@ class PatternGenerator:
         self.y, self.half = self._good
         theta, dtheta = self.limit_cycle_state(self.phase)
         self.set_state(theta, dtheta)
+
+
+def _wrap(angle):
+    """Return ``angle`` wrapped to [−π, π)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def reference_trajectory(network, y0, t_span, omega=None, hip_amplitude=None, t_eval=None,

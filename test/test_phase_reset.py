@@ -1,0 +1,145 @@
+"""Phase resetting: the whole network moves along its own orbit; touchdown edges drive it."""
+
+import math
+
+from cpg_gait.analysis import cycle_table
+from cpg_gait.network import load_network
+from cpg_gait.pattern_generator import half_of, PatternGenerator
+from cpg_gait.phase_reset import PhaseReset, touchdown_phase
+from cpg_gait.simulation import simulate
+import numpy as np
+import pytest
+
+NET = load_network()
+TWO_PI = 2 * math.pi
+OMEGA = 4.0
+DT = 1e-3
+
+
+def wrap(angle):
+    """Return ``angle`` wrapped to [−π, π)."""
+    return (angle + math.pi) % TWO_PI - math.pi
+
+
+def settled(phase, omega=OMEGA):
+    """Return a generator on its limit cycle after a few cycles, at about hip phase ``phase``."""
+    gen = PatternGenerator(NET, omega=omega, dt=DT)
+    end = (3 + phase / TWO_PI) * TWO_PI / omega
+    while gen.t < end:   # in pieces: one advance_to integrates at most max_substeps steps
+        gen.advance_to(min(gen.t + 1.0, end))
+    return gen
+
+
+def orbit(omega=OMEGA, samples=20000):
+    """Return (hip phase, half, positions) sampled over one settled hip cycle."""
+    gen = settled(0.0, omega)
+    t0 = gen.t
+    phases, halves, positions = [], [], []
+    for k in range(1, samples + 1):
+        gen.advance_to(t0 + k * TWO_PI / omega / samples)
+        phases.append(gen.phase)
+        halves.append(gen.half)
+        positions.append(gen.positions)
+    return np.array(phases), np.array(halves), np.array(positions)
+
+
+def table(traj):
+    """Return the cycle table of a trajectory."""
+    return cycle_table(traj.t, traj.theta, traj.dtheta)
+
+
+@pytest.fixture(scope='module')
+def cycle():
+    """One sampled limit cycle at OMEGA."""
+    return orbit()
+
+
+@pytest.mark.parametrize('leg', ['leg_a', 'leg_b'])
+def test_a_touchdown_03_rad_early_puts_the_next_phase_on_the_expected_value(leg):
+    expected = touchdown_phase(leg)
+    gen = settled(expected - 0.3)   # the foot lands while the phase is still 0.3 rad short
+    error = wrap(expected - gen.phase)
+    assert 0.28 < error < 0.32
+    applied = gen.reset_phase(expected, gain=1.0, max_step=1.0)
+    assert applied == pytest.approx(error)
+    assert abs(wrap(gen.phase - expected)) < 1e-6
+    gen.advance_to(gen.t + DT)   # the next message, one tick later
+    assert abs(wrap(gen.phase - (expected + OMEGA * DT))) < 0.02
+
+
+@pytest.mark.parametrize('delta', [0.3, -0.3, 1.0, -1.0, 2.5, -2.5])
+def test_the_whole_network_moves_along_its_orbit(cycle, delta):
+    phases, halves, positions = cycle
+    gen = settled(1.1)
+    before = gen.phase
+    assert gen.shift_phase(delta) == delta
+    assert abs(wrap(gen.phase - before - delta)) < 1e-5
+    assert gen.half == half_of(gen.positions[1], gen.velocities[1])
+    # the knees went with the hip: the state is the orbit's point at the new hip phase
+    nearest = np.argmin(np.abs(np.vectorize(wrap)(phases - gen.phase)))
+    assert halves[nearest] == gen.half
+    np.testing.assert_allclose(gen.positions, positions[nearest], atol=0.1)
+
+
+@pytest.mark.parametrize('delta', [0.3, -1.0])
+def test_the_next_cycle_keeps_every_half_cycle_amplitude(delta):
+    shifted, ref = settled(2.0), settled(2.0)
+    shifted.shift_phase(delta)
+    duration = 2.5 * TWO_PI / OMEGA
+    a = table(simulate(shifted, duration, sample=DT))['amplitude'][0]
+    b = table(simulate(ref, duration, sample=DT))['amplitude'][0]
+    np.testing.assert_array_less(np.abs(a / b - 1), 0.01)
+
+
+def test_gain_and_max_step_scale_and_clip_the_shift():
+    gen = settled(math.pi - 0.8)
+    error = wrap(math.pi - gen.phase)
+    assert gen.reset_phase(math.pi, gain=0.5, max_step=1.0) == pytest.approx(0.5 * error)
+    gen = settled(math.pi - 2.0)
+    assert gen.reset_phase(math.pi, gain=1.0, max_step=1.0) == pytest.approx(1.0)
+    gen = settled(math.pi + 2.0)   # late: the shift goes backward
+    assert gen.reset_phase(math.pi, gain=1.0, max_step=0.5) == pytest.approx(-0.5)
+
+
+@pytest.mark.parametrize('bad', [{'gain': -0.1}, {'gain': 1.5}, {'gain': math.nan},
+                                 {'max_step': 0.0}, {'max_step': 4.0}, {'max_step': True},
+                                 {'target_phase': math.inf}])
+def test_bad_reset_arguments_are_refused_by_name(bad):
+    gen = settled(0.5)
+    y = gen.y
+    kwargs = {'target_phase': 0.0, 'gain': 1.0, 'max_step': 1.0, **bad}
+    with pytest.raises(ValueError, match=list(bad)[0].replace('gain', 'phase_reset_gain')
+                       .replace('max_step', 'max_phase_reset')):
+        gen.reset_phase(**kwargs)
+    assert gen.y == y
+
+
+def test_touchdown_edges_reset_the_phase_and_bounces_are_ignored():
+    gen = settled(-0.3)   # leg B lands 0.3 rad early
+    reset = PhaseReset(gain=1.0, max_step=1.0)
+    assert reset.contact(gen, 'leg_b', False) is None
+    assert reset.contact(gen, 'leg_b', True) == pytest.approx(0.3, abs=0.02)
+    assert abs(wrap(gen.phase)) < 1e-6
+    assert reset.contact(gen, 'leg_b', True) is None   # still loaded: no edge
+    gen.advance_to(gen.t + 0.02)
+    reset.contact(gen, 'leg_b', False)
+    y = gen.y
+    assert reset.contact(gen, 'leg_b', True) is None   # a bounce 0.02 s later
+    assert gen.y == y and reset.ignored == 1 and reset.used == 1
+    gen.advance_to(gen.t + 0.5 * TWO_PI / OMEGA - 0.1)   # leg A lands 0.08 s = 0.32 rad early
+    reset.contact(gen, 'leg_a', False)
+    assert reset.contact(gen, 'leg_a', True) == pytest.approx(0.32, abs=0.02)
+    assert abs(wrap(gen.phase - math.pi)) < 1e-6 and reset.used == 2
+
+
+def test_gain_zero_is_off():
+    gen = settled(1.0)
+    reset = PhaseReset()
+    y = gen.y
+    assert reset.touchdown(gen, 'leg_a') is None
+    assert gen.y == y and reset.used == 0
+
+
+def test_unknown_leg_is_refused_by_name():
+    with pytest.raises(ValueError, match='leg_c'):
+        PhaseReset(gain=1.0).touchdown(settled(0.0), 'leg_c')
