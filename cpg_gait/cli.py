@@ -16,7 +16,9 @@ import numpy as np
 
 from .network import ConfigError, load_network
 from .pattern_generator import PatternGenerator, STARTS
+from .phase_reset import check_gain, check_max_step, PhaseReset, TOUCHDOWN_PHASE
 from .simulation import perturbation, retarget, simulate
+from .skill import GaitSkill, SpeedRefused
 
 MAX_HIP_AMPLITUDE_DEG = 80.0
 MAX_OMEGA = 20.0
@@ -70,18 +72,60 @@ def parse_perturb(text, network):
     return t, perturbation(joint, dtheta, ddtheta, unit='rad')
 
 
+AT_SETTINGS = 'omega=W, hip_amplitude_deg=A, walk=true|false or speed=V'
+
+
 def parse_at(text):
-    """Parse ``T:omega=W`` or ``T:hip_amplitude_deg=A`` into an event."""
+    """Parse ``T:omega=W``, ``T:hip_amplitude_deg=A``, ``T:walk=B`` or ``T:speed=V``."""
     time_text, sep, assignment = text.partition(':')
     key, eq, value = assignment.partition('=')
     if not sep or not eq:
-        raise UsageError(f'--at {text!r}: expected T:omega=W or T:hip_amplitude_deg=A')
+        raise UsageError(f'--at {text!r}: expected T:SETTING=VALUE ({AT_SETTINGS})')
     t = _number(time_text, f'--at {text!r}: time', 0.0)
     if key == 'omega':
         return t, retarget(omega=_omega(value))
     if key == 'hip_amplitude_deg':
         return t, retarget(hip_amplitude=_hip_amplitude(value), unit='deg')
-    raise UsageError(f'--at {text!r}: unknown setting {key!r} (omega or hip_amplitude_deg)')
+    if key == 'walk':
+        if value.lower() not in ('true', 'false'):
+            raise UsageError(f'--at {text!r}: walk must be true or false, got {value!r}')
+        return t, walk_action(value.lower() == 'true')
+    if key == 'speed':
+        return t, speed_action(_number(value, f'--at {text!r}: speed [m/s]', 0.0))
+    raise UsageError(f'--at {text!r}: unknown setting {key!r} ({AT_SETTINGS})')
+
+
+def walk_action(walking):
+    """Return an event action asking a :class:`~cpg_gait.skill.GaitSkill` to walk or stand."""
+    def action(skill):
+        skill.walk(walking)
+    return action
+
+
+def speed_action(v):
+    """Return an event action commanding the speed ``v`` [m/s] (0 stands)."""
+    def action(skill):
+        used, _ = skill.command_speed(v)
+        if used != v:
+            print(f'cpg_sim: warning: speed {v:g} m/s is beyond the reachable range '
+                  f'{skill.speed_policy.reachable[0]:.4g} .. '
+                  f'{skill.speed_policy.reachable[1]:.4g} m/s: clamped to {used:.4g}',
+                  file=sys.stderr)
+    action.speed = v
+    return action
+
+
+def parse_touchdown(text):
+    """Parse ``T:LEG`` (s; a, b, leg_a or leg_b) into a touchdown event."""
+    time_text, sep, leg = text.partition(':')
+    leg = {'a': 'leg_a', 'b': 'leg_b'}.get(leg, leg)
+    if not sep or leg not in TOUCHDOWN_PHASE:
+        raise UsageError(f'--touchdown {text!r}: expected T:LEG with LEG a or b')
+    t = _number(time_text, f'--touchdown {text!r}: time', 0.0)
+
+    def action(skill):
+        skill.touchdown(leg)
+    return t, action
 
 
 def _build_parser():
@@ -97,8 +141,15 @@ def _build_parser():
     run.add_argument('--coupling-scale', default='1', help='factor on every coupling c')
     run.add_argument('--perturb', action='append', default=[], metavar='T:J:DTHETA:DTHETADOT',
                      help='add DTHETA [rad] and DTHETADOT [rad/s] to joint J (3, 9, 12) at T')
-    run.add_argument('--at', action='append', default=[], metavar='T:omega=W',
-                     help='change omega [rad/s] or hip_amplitude_deg at time T [s]')
+    run.add_argument('--at', action='append', default=[], metavar='T:SETTING=VALUE',
+                     help='at time T [s]: omega=W [rad/s], hip_amplitude_deg=A, walk=false '
+                     '(stand) or walk=true, speed=V [m/s] (0 stands)')
+    run.add_argument('--touchdown', action='append', default=[], metavar='T:LEG',
+                     help='a touchdown of leg a or b at time T [s] (phase reset)')
+    run.add_argument('--phase-reset-gain', default='1',
+                     help='fraction of the phase error a touchdown corrects, 0..1')
+    run.add_argument('--max-phase-reset', default='1',
+                     help='largest phase shift of one touchdown [rad]')
     run.add_argument('--config', default=None, help='network YAML (default: hip_knee.yaml)')
     run.add_argument('--csv', required=True, help='output CSV (rad, rad/s)')
     run.add_argument('--plot', default=None, help='also write a PNG plot of the angles')
@@ -126,12 +177,25 @@ def _simulate(args):
         raise UsageError(f'--start must be one of {", ".join(STARTS)}, got {args.start!r}')
     events = [parse_perturb(p, network) for p in args.perturb]
     events += [parse_at(a) for a in args.at]
+    events += [parse_touchdown(a) for a in args.touchdown]
+    try:
+        reset = PhaseReset(check_gain(_number(args.phase_reset_gain, 'phase-reset-gain')),
+                           check_max_step(_number(args.max_phase_reset, 'max-phase-reset')))
+    except ValueError as err:
+        raise UsageError(str(err)) from None
     gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, dt=dt,
                            start=args.start, max_substeps=10 ** 9)
+    skill = GaitSkill(gen, phase_reset=reset)
     for _, action in events:  # refuse an unreachable target before running, not midway
         if hasattr(action, 'target'):
             gen.check_target(*action.target)
-    traj = simulate(gen, duration, sample=sample, events=events).in_unit('rad')
+        if getattr(action, 'speed', 0.0) > 0.0:
+            omega_v, amplitude_v, _ = skill.speed_policy.split(action.speed)
+            try:
+                gen.check_target(omega_v, amplitude_v, unit='rad')
+            except ConfigError as err:
+                raise SpeedRefused(f'speed {action.speed:g} m/s: {err}') from None
+    traj = simulate(skill, duration, sample=sample, events=events).in_unit('rad')
     header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
     data = np.column_stack([traj.t, traj.theta, traj.dtheta])
     try:
@@ -204,7 +268,7 @@ def main(argv=None):
         command = {'simulate': _simulate, 'step-length': _step_length,
                    'figures': _figures}[args.command]
         return command(args)
-    except (UsageError, ConfigError) as err:
+    except (UsageError, ConfigError, SpeedRefused) as err:
         print(f'cpg_sim: error: {err}', file=sys.stderr)
         return 2
 

@@ -59,6 +59,8 @@ class Network:
     omega: default hip frequency ω [rad/s].
     hip: index of the oscillator whose amplitude is A_h and whose phase picks the half,
         or None for a network without halves.
+    stand: standing angle of each oscillator in ``unit``, shape (n,), or None for the
+        default posture (:func:`cpg_gait.posture.stand_posture`).
 
     """
 
@@ -74,6 +76,7 @@ class Network:
     unit: str = 'deg'
     omega: float = 1.0
     hip: int = None
+    stand: np.ndarray = None
 
     def __post_init__(self):
         n = len(self.names)
@@ -110,9 +113,13 @@ class Network:
             raise ConfigError(f'hip index {self.hip} out of range')
         if self.halves == 2 and self.hip is None:
             raise ConfigError('two halves need a hip oscillator whose phase selects them')
+        if self.stand is not None and (np.shape(self.stand) != (n,)
+                                       or not np.all(np.isfinite(self.stand))):
+            raise ConfigError(f'stand must be {n} finite angles, got {self.stand!r}')
         for array in (self.multiple, self.delta, self.amplitude, self.offset, self.phase,
-                      self.same, self.cross):
-            array.setflags(write=False)
+                      self.same, self.cross, self.stand):
+            if array is not None:
+                array.setflags(write=False)
 
     @property
     def size(self):
@@ -159,8 +166,9 @@ class Network:
         the cross-frequency term is quadratic in the angle (see README, units).
         """
         factor = unit_factor(self.unit, unit)
+        stand = None if self.stand is None else self.stand * factor
         return replace(self, unit=unit, amplitude=self.amplitude * factor,
-                       offset=self.offset * factor)
+                       offset=self.offset * factor, stand=stand)
 
     def structure_key(self):
         """Return a hashable description of which couplings exist (for compiled code)."""
@@ -220,6 +228,7 @@ def network_from_dict(data):
     if not isinstance(oscillators, list) or not oscillators:
         raise ConfigError("a network file needs a non-empty list 'oscillators'")
     names, joints, multiple, delta, amplitude, offset, phase = [], [], [], [], [], [], []
+    stand = []
     for k, osc in enumerate(oscillators):
         if not isinstance(osc, dict):
             raise ConfigError(f'oscillator #{k} must be a mapping')
@@ -238,6 +247,15 @@ def network_from_dict(data):
             raise ConfigError(f"oscillator {name!r} lacks 'amplitude'")
         amplitude.append(_per_half(osc['amplitude'], 'amplitude', name))
         offset.append(_per_half(osc.get('offset', 0.0), 'offset', name))
+        if 'stand' in osc:
+            value = osc['stand']
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
+                raise ConfigError(f'oscillator {name!r}: stand must be a finite number, '
+                                  f'got {value!r}')
+            stand.append(float(value))
+    if stand and len(stand) != len(names):
+        raise ConfigError("give 'stand' for every oscillator or for none")
     halves = max(len(a) for a in amplitude + offset)
     amplitude = np.array([a * halves if len(a) == 1 else a for a in amplitude]).T
     offset = np.array([o * halves if len(o) == 1 else o for o in offset]).T
@@ -256,7 +274,8 @@ def network_from_dict(data):
         delta=np.array(delta), amplitude=amplitude, offset=offset, phase=np.array(phase),
         same=_matrix(data.get('same_frequency_coupling'), n, 'same_frequency_coupling'),
         cross=_matrix(data.get('cross_frequency_coupling'), n, 'cross_frequency_coupling'),
-        unit=str(data.get('unit', '')), omega=omega, hip=hip)
+        unit=str(data.get('unit', '')), omega=omega, hip=hip,
+        stand=np.array(stand) if stand else None)
 
 
 def load_network(path=None):

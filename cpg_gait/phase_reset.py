@@ -63,17 +63,17 @@ class PhaseReset:
         self._loaded = dict.fromkeys(TOUCHDOWN_PHASE, None)
         self._last_time = None
 
-    def contact(self, generator, leg, loaded, t=None):
+    def contact(self, generator, leg, loaded, t=None, act=True):
         """
         Feed a leg's contact state (True while loaded); act on a false → true edge.
 
         The first sample of a leg only records its state. ``t`` [s] is the time of the
-        sample (default ``generator.t``). Returns the applied shift [rad] of a used
-        touchdown, else None.
+        sample (default ``generator.t``); ``act=False`` only records it (e.g. while
+        standing). Returns the applied shift [rad] of a used touchdown, else None.
         """
         touchdown_phase(leg)
         previous, self._loaded[leg] = self._loaded[leg], bool(loaded)
-        if previous is False and loaded:
+        if act and previous is False and loaded:
             return self.touchdown(generator, leg, t)
         return None
 

@@ -89,8 +89,15 @@ BAD = [
     (['simulate', '--perturb', '1:3:0', '--csv', 'x.csv'], 'T:J:DTHETA:DTHETADOT'),
     (['simulate', '--perturb', '1:3:x:0', '--csv', 'x.csv'], 'DTHETA'),
     (['simulate', '--perturb', '1:3:0:nan', '--csv', 'x.csv'], 'DTHETADOT'),
-    (['simulate', '--at', '5:speed=3', '--csv', 'x.csv'], "unknown setting 'speed'"),
-    (['simulate', '--at', '5omega=3', '--csv', 'x.csv'], 'T:omega=W'),
+    (['simulate', '--at', '5:sped=3', '--csv', 'x.csv'], "unknown setting 'sped'"),
+    (['simulate', '--at', '5omega=3', '--csv', 'x.csv'], 'T:SETTING=VALUE'),
+    (['simulate', '--at', '5:walk=maybe', '--csv', 'x.csv'], "'maybe'"),
+    (['simulate', '--at', '5:speed=-1', '--csv', 'x.csv'], 'speed'),
+    (['simulate', '--at', '5:speed=nan', '--csv', 'x.csv'], 'speed'),
+    (['simulate', '--touchdown', '5:c', '--csv', 'x.csv'], 'T:LEG'),
+    (['simulate', '--touchdown', 'x:a', '--csv', 'x.csv'], 'time'),
+    (['simulate', '--phase-reset-gain', '2', '--csv', 'x.csv'], 'phase_reset_gain'),
+    (['simulate', '--max-phase-reset', '0', '--csv', 'x.csv'], 'max_phase_reset'),
     (['simulate', '--at', '5:omega=-3', '--csv', 'x.csv'], 'omega'),
     (['simulate', '--at', '5:hip_amplitude_deg=200', '--csv', 'x.csv'], 'hip amplitude'),
     (['simulate', '--config', '/nonexistent/net.yaml', '--csv', 'x.csv'], 'cannot read'),
@@ -131,3 +138,23 @@ def test_console_script_runs_as_a_process(tmp_path):
                          capture_output=True, text=True, env=dict(os.environ), timeout=60)
     assert bad.returncode == 2
     assert bad.stderr.strip() == "cpg_sim: error: omega must be > 0, got '-1'"
+
+
+def test_walk_speed_and_touchdown_events_replay_the_skill(tmp_path):
+    plain, replay = tmp_path / 'plain.csv', tmp_path / 'replay.csv'
+    common = ['simulate', '--omega', '4', '--duration', '9']
+    assert main(common + ['--csv', str(plain)]) == 0
+    assert main(common + ['--at', '1:walk=false', '--at', '3:walk=true',
+                          '--touchdown', '4.9:b', '--at', '6:speed=0.5',
+                          '--csv', str(replay)]) == 0
+    a, b = read_csv(plain), read_csv(replay)
+    standing = (b[:, 0] > 1 + 1.0 + 0.01) & (b[:, 0] < 3)   # transition_time 1 s
+    assert np.abs(b[standing, 1:4] - np.radians([3.0, 0.0, -3.0])).max() < 1e-9
+    np.testing.assert_array_equal(b[standing, 4:7], 0.0)
+    # the touchdown moved the phase: the hip's next maximum comes earlier than without it
+    assert not np.allclose(a[(a[:, 0] > 5) & (a[:, 0] < 6)], b[(b[:, 0] > 5) & (b[:, 0] < 6)])
+    late = b[:, 0] > 7.5
+    table = cycle_table(b[late, 0], b[late, 1:4], b[late, 4:7])
+    from cpg_gait.kinematics import step_length
+    np.testing.assert_allclose(step_length(table['hip_amplitude']) * 2 / table['period'], 0.5,
+                               rtol=0.03)

@@ -1,0 +1,188 @@
+"""
+The gait as a walking skill: walk and stand, speed commands, gait phase, touchdown feedback.
+
+:class:`GaitSkill` composes a :class:`~cpg_gait.pattern_generator.PatternGenerator` with the
+walk/stand blend (:mod:`cpg_gait.posture`), the speed policy (:mod:`cpg_gait.speed`) and
+phase resetting (:mod:`cpg_gait.phase_reset`); the node and ``cpg_sim simulate`` drive the
+same object, so a replay is what the node does. It has the generator's running interface
+(``t``, ``advance_to``, ``y``, ``perturb``, ``set_target``, ``check_target``), with ``y`` the
+*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs it
+as it runs a generator.
+
+Walking needs both a walk request (:meth:`walk`) and, once speed commands are in use, a speed
+above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
+"""
+
+import math
+
+from .network import ConfigError
+from .network import unit_factor
+from .phase_reset import PhaseReset
+from .posture import blend_duration
+from .posture import stand_posture
+from .posture import WalkStand
+from .speed import SpeedPolicy
+
+
+class SpeedRefused(ValueError):
+    """A speed command that is not used (non-finite, negative, or refused by the core)."""
+
+
+class GaitSkill:
+    """
+    A pattern generator with walk/stand, speed commands and touchdown phase resetting.
+
+    Parameters
+    ----------
+    generator: the :class:`~cpg_gait.pattern_generator.PatternGenerator` (running).
+    walking: start walking (True) or standing.
+    speed_policy: a :class:`~cpg_gait.speed.SpeedPolicy` (default: the paper's legs).
+    phase_reset: a :class:`~cpg_gait.phase_reset.PhaseReset` (default: gain 0, off).
+
+    """
+
+    def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None):
+        self.gen = generator
+        self.network = generator.network
+        self.unit = generator.unit
+        stand = stand_posture(self.network)
+        center, half_width, _ = generator.bounds()
+        for name, value, c, w in zip(self.network.names, stand, center, half_width):
+            if not abs(value - c) <= w:
+                raise ConfigError(f'stand angle of {name} ({value:g} {self.unit}) is outside '
+                                  f'the bounds {c - w:g} .. {c + w:g} {self.unit}')
+        self.posture = WalkStand(stand, walking)
+        self.speed_policy = speed_policy or SpeedPolicy()
+        self.phase_reset = phase_reset or PhaseReset()
+        self.requested = bool(walking)
+        self.speed_stands = False  # the last speed command was 0, or speed commands timed out
+        self.speed_command = None  # the last speed used [m/s]
+
+    # -- the generator's running interface ---------------------------------------------------
+
+    @property
+    def t(self):
+        """Return the time [s] of the generator."""
+        return self.gen.t
+
+    def advance_to(self, t):
+        """Integrate the generator to ``t`` [s]; return its step count."""
+        return self.gen.advance_to(t)
+
+    @property
+    def y(self):
+        """Return the output state (positions then velocities, network unit) as a tuple."""
+        positions, velocities = self.output()
+        return tuple(positions) + tuple(velocities)
+
+    def perturb(self, *args, **kwargs):
+        """Perturb the generator (see ``PatternGenerator.perturb``)."""
+        self.gen.perturb(*args, **kwargs)
+
+    def set_target(self, *args, **kwargs):
+        """Retarget the generator (see ``PatternGenerator.set_target``)."""
+        self.gen.set_target(*args, **kwargs)
+
+    def check_target(self, *args, **kwargs):
+        """Check a target with the generator (see ``PatternGenerator.check_target``)."""
+        self.gen.check_target(*args, **kwargs)
+
+    # -- output ----------------------------------------------------------------------------
+
+    def output(self):
+        """Return (positions, velocities) to publish now, network unit, as lists."""
+        y = self.gen.y
+        n = self.network.size
+        return self.posture.output(self.gen.t, list(y[:n]), list(y[n:]))
+
+    def output_in(self, unit):
+        """Return (positions, velocities) to publish now, converted to ``unit``."""
+        positions, velocities = self.output()
+        factor = unit_factor(self.unit, unit)
+        return [p * factor for p in positions], [v * factor for v in velocities]
+
+    @property
+    def phase(self):
+        """Return the gait phase φ9 ∈ [0, 2π) [rad]: the hip oscillator's own phase."""
+        return self.gen.phase
+
+    @property
+    def walking(self):
+        """Return True when the output is (or is blending into) the gait."""
+        return self.posture.walking
+
+    @property
+    def in_transition(self):
+        """Return True while the output blends between the gait and the posture."""
+        return self.posture.in_transition
+
+    # -- walk and stand --------------------------------------------------------------------
+
+    def walk(self, walking):
+        """Request walking (True) or standing (False); return what happened in words."""
+        self.requested = bool(walking)
+        words = self._apply()
+        if self.requested and self.speed_stands:
+            return words + ' (walk requested: standing until a speed > 0 is commanded)'
+        return words
+
+    def _apply(self):
+        walking = self.requested and not self.speed_stands
+        duration = blend_duration(self.gen.transition_time, self.gen.omega)
+        return self.posture.set_walking(walking, self.gen.t, duration)
+
+    # -- speed -----------------------------------------------------------------------------
+
+    def command_speed(self, v):
+        """
+        Walk at ``v`` [m/s] (0 stands); return (v_used, words).
+
+        ``v_used`` differs from ``v`` when ``v`` was clamped to the reachable range. Raises
+        :class:`SpeedRefused` (and changes nothing) for a non-finite or negative speed or a
+        gait the generator refuses.
+        """
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SpeedRefused(f'speed must be a finite number, got {v!r}')
+        if v < 0:
+            raise SpeedRefused(f'speed must be >= 0 m/s (the gait walks forward only), '
+                               f'got {v!r}')
+        if v == 0:
+            self.speed_stands = True
+            self.speed_command = 0.0
+            return 0.0, self._apply()
+        omega, hip_amplitude, used = self.speed_policy.split(float(v))
+        amplitude = hip_amplitude * unit_factor('rad', self.unit)
+        target = self.gen.target
+        if not (math.isclose(omega, target[0], rel_tol=1e-9)
+                and math.isclose(amplitude, target[1], rel_tol=1e-9)):
+            try:
+                self.gen.set_target(omega=omega, hip_amplitude=amplitude)
+            except ConfigError as err:
+                raise SpeedRefused(f'speed {v!r} m/s: {err}') from None
+        self.speed_stands = False
+        self.speed_command = used
+        return used, self._apply()
+
+    def speed_timeout(self):
+        """Stand because speed commands stopped; return what happened in words."""
+        self.speed_stands = True
+        return self._apply()
+
+    def speed_commands_off(self):
+        """Stop using speed commands: walking follows the walk request alone."""
+        self.speed_stands = False
+        self.speed_command = None
+        return self._apply()
+
+    # -- touchdowns ------------------------------------------------------------------------
+
+    def contact(self, leg, loaded, t=None):
+        """Feed a leg's contact state; return the phase shift of a used touchdown or None."""
+        act = self.walking and not self.in_transition
+        return self.phase_reset.contact(self.gen, leg, loaded, t, act=act)
+
+    def touchdown(self, leg, t=None):
+        """Apply a touchdown of ``leg`` ('leg_a', 'leg_b') while walking; shift or None."""
+        if not self.walking or self.in_transition:
+            return None
+        return self.phase_reset.touchdown(self.gen, leg, t)

@@ -1,0 +1,123 @@
+"""Walk and stand: the output blends into the posture and back, without a jump."""
+
+import math
+
+from cpg_gait.analysis import cycle_table
+from cpg_gait.network import ConfigError, load_network, network_from_dict
+from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.posture import blend_duration, stand_posture, WalkStand
+from cpg_gait.skill import GaitSkill
+import numpy as np
+import pytest
+import yaml
+
+NET = load_network()
+TWO_PI = 2 * math.pi
+TICK = 0.005   # a 200 Hz publisher
+
+
+def run(skill, duration, events=()):
+    """Tick ``skill`` for ``duration`` s; return (t, positions, velocities) of the output."""
+    pending = sorted(events)
+    t0, rows, times = skill.t, [], []
+    for k in range(1, int(round(duration / TICK)) + 1):
+        t = t0 + k * TICK
+        while pending and pending[0][0] <= t - t0:
+            pending.pop(0)[1](skill)
+        skill.advance_to(t)
+        times.append(t - t0)
+        rows.append(skill.y)
+    rows = np.array(rows)
+    return np.array(times), rows[:, :3], rows[:, 3:]
+
+
+def test_default_posture_is_hip_at_zero_and_the_knees_at_double_support():
+    np.testing.assert_allclose(stand_posture(NET), [3.0, 0.0, -3.0])
+
+
+def network_data():
+    """Return the preset network file as a mapping."""
+    with open(load_network.__globals__['default_network_path']()) as f:
+        return yaml.safe_load(f)
+
+
+def test_the_network_file_can_give_the_posture():
+    data = network_data()
+    for osc, value in zip(data['oscillators'], (10.0, 5.0, -10.0)):
+        osc['stand'] = value
+    np.testing.assert_allclose(stand_posture(network_from_dict(data)), [10.0, 5.0, -10.0])
+
+
+@pytest.mark.parametrize('values, match', [((1.0, None, None), 'every oscillator'),
+                                           ((1.0, float('nan'), 2.0), 'finite'),
+                                           ((1.0, 'x', 2.0), 'finite')])
+def test_a_bad_posture_in_the_file_is_refused(values, match):
+    data = network_data()
+    for osc, value in zip(data['oscillators'], values):
+        if value is not None:
+            osc['stand'] = value
+    with pytest.raises(ConfigError, match=match):
+        network_from_dict(data)
+
+
+def test_a_posture_outside_the_bounds_is_refused():
+    data = network_data()
+    for osc, value in zip(data['oscillators'], (3.0, 500.0, -3.0)):
+        osc['stand'] = value
+    with pytest.raises(ConfigError, match='stand angle of theta9'):
+        GaitSkill(PatternGenerator(network_from_dict(data)))
+
+
+@pytest.mark.parametrize('omega, transition_time', [(4.0, 0.0), (4.0, 1.0), (1.0, 0.5)])
+@pytest.mark.parametrize('stop_phase', [0.0, 1.3, 2.9, 4.4])
+def test_stop_and_start_are_smooth_and_in_time(omega, transition_time, stop_phase):
+    period = TWO_PI / omega
+    gen = PatternGenerator(NET, omega=omega, transition_time=transition_time)
+    skill = GaitSkill(gen)
+    t_stop = 2 * period + stop_phase / omega
+    t_start = t_stop + transition_time + 2 * period
+    t, pos, vel = run(skill, t_start + transition_time + 5 * period, [
+        (t_stop, lambda s: s.walk(False)), (t_start, lambda s: s.walk(True))])
+    step = np.abs(np.diff(pos, axis=0))
+    walking = t[1:] <= t_stop
+    limit = 1.5 * step[walking].max(axis=0)
+    assert np.all(step < limit), (step.max(axis=0), limit)   # no jump, joint by joint
+    accel = np.abs(np.diff(vel, axis=0))
+    assert accel.max() < 3 * accel[walking].max()       # velocities continuous
+    # velocities are the derivative of the published positions, also while blending
+    np.testing.assert_allclose(np.gradient(pos[:, 1], TICK)[2:-2], vel[2:-2, 1],
+                               atol=0.02 * np.abs(vel[:, 1]).max())
+    standing = (t >= t_stop + transition_time + period + TICK) & (t < t_start)
+    assert standing.any()
+    np.testing.assert_allclose(pos[standing], np.tile(stand_posture(NET), (standing.sum(), 1)))
+    np.testing.assert_array_equal(vel[standing], 0.0)
+    late = t >= t_start + transition_time + 2 * period
+    table = cycle_table(t[late], pos[late], vel[late])
+    assert table['hip_amplitude'].size >= 2
+    np.testing.assert_allclose(table['hip_amplitude'], 50.0, rtol=0.03)
+
+
+def test_a_reversal_mid_blend_keeps_velocities_continuous():
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0, transition_time=1.0))
+    t, pos, vel = run(skill, 6.0, [(1.0, lambda s: s.walk(False)),
+                                   (1.6, lambda s: s.walk(True))])
+    accel = np.abs(np.diff(vel, axis=0))
+    assert accel.max() < 3 * accel[t[1:] < 1.0].max()
+    assert not skill.in_transition and skill.posture.weight == 1.0
+
+
+def test_walk_words_say_what_happened():
+    blend = WalkStand([0.0, 0.0, 0.0])
+    assert blend.set_walking(True, 0.0, 1.0) == 'already walking'
+    assert blend.set_walking(False, 0.0, 1.0) == 'stopping'
+    assert blend.set_walking(False, 0.5, 1.0) == 'already stopping'
+    assert blend.set_walking(True, 0.5, 1.0) == 'reversed: walking again'
+    blend.update(2.0)
+    assert blend.set_walking(False, 2.0, 0.0) == 'stopping' and blend.standing
+    assert blend.set_walking(False, 3.0, 1.0) == 'already standing'
+
+
+def test_the_blend_lasts_at_least_three_and_a_half_radians_of_hip():
+    assert blend_duration(0.0, 4.0) == pytest.approx(3.5 / 4.0)
+    assert blend_duration(2.0, 4.0) == 2.0
+    assert blend_duration(0.0, 4.0) < TWO_PI / 4.0

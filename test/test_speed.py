@@ -1,0 +1,99 @@
+"""Speed: v = step_length(A_h)·ω/π and the walk-ratio policy that splits v into (ω, A_h)."""
+
+import math
+
+from cpg_gait.analysis import cycle_table
+from cpg_gait.kinematics import LegModel, step_length
+from cpg_gait.network import load_network
+from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.simulation import simulate
+from cpg_gait.skill import GaitSkill, SpeedRefused
+from cpg_gait.speed import HIP_AMPLITUDE_RANGE, OMEGA_RANGE, speed, SpeedPolicy
+import numpy as np
+import pytest
+
+NET = load_network()
+
+
+def test_speed_is_step_length_times_two_steps_per_hip_cycle():
+    assert speed(1.0, math.radians(50)) == pytest.approx(0.6250 / math.pi, rel=1e-3)
+    legs = LegModel(femur=0.45, tibia=0.5)
+    assert speed(3.0, 0.5, legs) == pytest.approx(step_length(0.5, model=legs) * 3 / math.pi)
+
+
+@pytest.mark.parametrize('v', [0.05, 0.3, 0.8, 1.5, 3.0])
+def test_split_gives_the_speed_back_inside_the_ranges(v):
+    policy = SpeedPolicy()
+    omega, amplitude, used = policy.split(v)
+    assert used == v
+    assert OMEGA_RANGE[0] <= omega <= OMEGA_RANGE[1]
+    assert HIP_AMPLITUDE_RANGE[0] <= amplitude <= HIP_AMPLITUDE_RANGE[1]
+    assert policy.speed(omega, amplitude) == pytest.approx(v, rel=1e-6)
+
+
+def test_the_walk_ratio_is_constant_where_no_range_binds():
+    policy = SpeedPolicy()
+    for v in (0.1, 0.5, 1.0, 1.5):
+        omega, amplitude, _ = policy.split(v)
+        ratio = step_length(amplitude) / (omega / math.pi)
+        assert ratio == pytest.approx(policy.step_per_cadence, rel=1e-4)
+    # human-like: 1.3 m/s takes about 2 steps/s of 0.65 m with the paper's 0.74 m legs
+    omega, amplitude, _ = policy.split(1.3)
+    assert 1.8 < omega / math.pi < 2.4 and 0.55 < step_length(amplitude) < 0.75
+
+
+def test_froude_scaling_gives_longer_legs_longer_slower_steps():
+    short, long_ = SpeedPolicy(), SpeedPolicy(model=LegModel(femur=0.45, tibia=0.5))
+    assert long_.split(0.8)[0] < short.split(0.8)[0]
+    assert long_.step_per_cadence / short.step_per_cadence == pytest.approx(
+        (0.95 / 0.74) ** 1.5)
+
+
+def test_a_binding_range_gives_the_rest_of_the_speed_to_the_other():
+    policy = SpeedPolicy(hip_amplitude_range=(0.0175, math.radians(30)))
+    omega, amplitude, used = policy.split(1.5)
+    assert amplitude == pytest.approx(math.radians(30))
+    assert policy.speed(omega, amplitude) == pytest.approx(1.5, rel=1e-6)
+    policy = SpeedPolicy(omega_range=(0.1, 3.0))
+    omega, amplitude, _ = policy.split(0.8)
+    assert omega == 3.0 and policy.speed(omega, amplitude) == pytest.approx(0.8, rel=1e-6)
+
+
+def test_an_unreachable_speed_is_clamped():
+    policy = SpeedPolicy()
+    low, high = policy.reachable
+    assert policy.split(high * 2)[2] == high
+    assert policy.split(low / 2)[2] == low
+
+
+@pytest.mark.parametrize('bad', [0.0, -0.1, math.nan, math.inf, True, '1'])
+def test_a_bad_speed_is_refused_by_the_policy(bad):
+    with pytest.raises(ValueError, match='speed'):
+        SpeedPolicy().split(bad)
+
+
+@pytest.mark.parametrize('bad', [-0.1, math.nan, -math.inf])
+def test_a_bad_speed_command_changes_nothing(bad):
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0))
+    with pytest.raises(SpeedRefused, match='speed'):
+        skill.command_speed(bad)
+    assert skill.gen.target == (4.0, 50.0) and skill.walking
+
+
+@pytest.mark.parametrize('bad', [{'walk_ratio': 0.0}, {'walk_ratio': math.nan},
+                                 {'omega_range': (2.0, 1.0)}])
+def test_bad_policy_parameters_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match=list(bad)[0]):
+        SpeedPolicy(**bad)
+
+
+@pytest.mark.parametrize('v', [0.3, 0.6])
+def test_the_speed_measured_from_the_references_is_the_command(v):
+    gen = PatternGenerator(NET, omega=4.0, transition_time=0.5)
+    skill = GaitSkill(gen)
+    skill.command_speed(v)
+    simulate(skill, 2.0, sample=0.01)
+    traj = simulate(skill, 4 * 2 * math.pi / gen.omega, sample=0.002).in_unit('rad')
+    table = cycle_table(traj.t, traj.theta, traj.dtheta)
+    measured = step_length(table['hip_amplitude']) * 2 / table['period']
+    np.testing.assert_allclose(measured, v, rtol=0.03)
