@@ -11,7 +11,10 @@ preset (``config/hip_knee.yaml``, degrees) and writes PNG files:
 * ``fig15_hip_frequency.png``, ``fig16_knee_frequency.png``: the hip and the knees while ω
   changes from 1 to 2 rad/s;
 * ``perturbation_recovery.png``: a kick on knee θ3 with the coupling of Table 1 and with every
-  coupling set to 0.
+  coupling set to 0;
+* ``walk_stand_reset.png``: the walking skill (:class:`~cpg_gait.skill.GaitSkill`): a stop
+  into the standing posture, a start back into the gait, and a touchdown of leg B that resets
+  the phase, with the gait phase φ9 beside the same run without the touchdown.
 
 Matplotlib is imported with the Agg backend inside :func:`make_figures`, so importing this
 module costs nothing and needs no display.
@@ -31,7 +34,9 @@ from .kinematics import step_length
 from .kinematics import walk
 from .network import load_network
 from .pattern_generator import PatternGenerator
+from .phase_reset import PhaseReset
 from .simulation import simulate
+from .skill import GaitSkill
 
 #: Resolution of every figure [dots per inch].
 DPI = 110
@@ -47,10 +52,15 @@ PAPER_STEP = {50: 0.63, 40: 0.50, 30: 0.38}
 FIGURE_NAMES = (
     'fig10_angles.png', 'fig11_phase.png', 'fig12_gait_50.png', 'fig13_gait_40.png',
     'fig14_gait_30.png', 'fig15_hip_frequency.png', 'fig16_knee_frequency.png',
-    'perturbation_recovery.png')
+    'perturbation_recovery.png', 'walk_stand_reset.png')
 KICK_CYCLES = 10.3  # the perturbation's time in hip periods 2π/ω
 KICK_SIZE = 0.35  # rad/s added to θ̇3
 TOLERANCE = 0.05  # recovery: half-cycle amplitudes within 5 % of the unperturbed run's
+#: The skill figure's run: ω [rad/s], stop and start times [s], and how early the touchdown
+#: comes [rad of hip phase].
+SKILL_OMEGA = 2.0
+SKILL_STOP, SKILL_START = 4.0, 9.0
+SKILL_TOUCHDOWN_EARLY = 0.6
 
 
 def _sample(gen, duration, dt=SAMPLE_DT, events=()):
@@ -301,6 +311,65 @@ def _perturbation_figure(plt, net, path, cycles=40.0):
     return results
 
 
+def skill_runs(net, duration=20.0):
+    """
+    Return the skill figure's runs: t, the output with and without the touchdown, the phases.
+
+    Walking at ``SKILL_OMEGA``, ``~/walk false`` at ``SKILL_STOP``, ``true`` at
+    ``SKILL_START``, then a touchdown of leg B ``SKILL_TOUCHDOWN_EARLY`` rad before the hip
+    phase 0 about two hip cycles later (gain 1). Returns (t, theta_reset, theta_plain,
+    phase_reset, phase_plain, t_touchdown), angles in the network's unit.
+    """
+    period = 2 * math.pi / SKILL_OMEGA
+    cycles = math.ceil((SKILL_START + 1.5 * period) / period)
+    t_touchdown = cycles * period - SKILL_TOUCHDOWN_EARLY / SKILL_OMEGA
+    runs = []
+    for touchdown in (True, False):
+        skill = GaitSkill(PatternGenerator(net, omega=SKILL_OMEGA),
+                          phase_reset=PhaseReset(gain=1.0))
+        events = [(SKILL_STOP, lambda s: s.walk(False)), (SKILL_START, lambda s: s.walk(True))]
+        if touchdown:
+            events.append((t_touchdown, lambda s: s.touchdown('leg_b')))
+        phases = []   # gait_phase as the node publishes it: the oscillators never stop
+        events += [(k * SAMPLE_DT, lambda s: phases.append(s.phase))
+                   for k in range(int(round(duration / SAMPLE_DT)) + 1)]
+        traj = simulate(skill, duration, sample=SAMPLE_DT, events=events)
+        runs.append((traj.theta, np.array(phases[:len(traj.t)])))
+    return traj.t, runs[0][0], runs[1][0], runs[0][1], runs[1][1], t_touchdown
+
+
+def _skill_figure(plt, net, path):
+    """Draw a stop, a start and a phase reset of the walking skill."""
+    t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7), sharex=True,
+                                      gridspec_kw={'height_ratios': [3, 2]})
+    for j in range(net.size):
+        top.plot(t, theta[:, j], color=COLORS[j], lw=1.3, label=LABELS[j])
+    top.plot(t, plain[:, net.hip], color=COLORS[net.hip], lw=1.0, ls=':',
+             label=r'hip $\theta_9$ without the touchdown')
+    bottom.plot(t, phase, color='k', lw=1.3,
+                label=r'gait phase $\varphi_9$ (the oscillators run on while standing)')
+    bottom.plot(t, phase_plain, color='0.5', lw=1.0, ls=':', label='without the touchdown')
+    for ax in (top, bottom):
+        ax.axvline(SKILL_STOP, color='tab:purple', ls='--', lw=1.2, label='~/walk false')
+        ax.axvline(SKILL_START, color='tab:olive', ls='--', lw=1.2, label='~/walk true')
+        ax.axvline(t_touchdown, color='tab:orange', ls='-', lw=1.2,
+                   label=f'touchdown of leg B, {SKILL_TOUCHDOWN_EARLY} rad early (gain 1)')
+        ax.grid(True, alpha=0.4)
+    top.set_ylabel('output angle [deg]')
+    top.legend(loc='upper right', ncol=3, fontsize=8, framealpha=0.9)
+    top.set_title(f'Walking skill at ω = {SKILL_OMEGA:g} rad/s: stop into the standing '
+                  'posture (hip 0°, knees 3° / −3°), start, phase reset at a touchdown')
+    bottom.set_ylabel(r'$\varphi_9$ [rad]')
+    bottom.set_xlabel('time t [s]')
+    bottom.set_xlim(t[0], t[-1])
+    bottom.legend(loc='upper left', ncol=3, fontsize=8, framealpha=0.9)
+    bottom.set_ylim(-0.2, 2 * math.pi + 2.0)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
 def make_figures(outdir, network=None):
     """
     Write the figures of the paper's results into ``outdir`` and return their paths.
@@ -340,6 +409,7 @@ def make_figures(outdir, network=None):
             _gait_figure(plt, net, amplitude, path)
         _frequency_figures(plt, net, paths[5], paths[6])
         _perturbation_figure(plt, net, paths[7])
+        _skill_figure(plt, net, paths[8])
     return paths
 
 

@@ -106,6 +106,32 @@ PARAMETERS = (
         'Largest |velocity| [rad/s] of a perturbation message; a message with a larger value '
         'is refused whole, not clamped.',
         low=0.0, high=10.0),
+    ParameterSpec(
+        'start_walking', 'bool', True, '',
+        'Walk from the start (false: publish the standing posture until ~/walk true).',
+        read_only=True),
+    ParameterSpec(
+        'cmd_vel_enabled', 'bool', False, '',
+        'Take the walking speed from cmd_vel (geometry_msgs/Twist linear.x [m/s]); false: '
+        'omega and hip_amplitude set the gait.'),
+    ParameterSpec(
+        'cmd_vel_timeout', 'double', 0.5, 's',
+        'With cmd_vel_enabled, stand when no cmd_vel arrived for this long [s].',
+        low=0.01, high=60.0, positive=True),
+    ParameterSpec(
+        'walk_ratio', 'double', 1.43, '1',
+        'Dimensionless walk ratio (L/l)/(c sqrt(l/g)) of the speed policy: step length L per '
+        'cadence c at leg length l (human 1.43: 0.0065 m per step/min at l = 0.9 m).',
+        low=0.2, high=5.0, positive=True),
+    ParameterSpec(
+        'phase_reset_gain', 'double', 0.0, '1',
+        'Fraction of the phase error a touchdown (touchdown/leg_a, touchdown/leg_b) corrects '
+        '(0 = no phase resetting, 1 = all of it).',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'max_phase_reset', 'double', 1.0, 'rad',
+        'Largest phase shift [rad] of one touchdown.',
+        low=0.01, high=3.14159),
 )
 
 #: The specs by name.

@@ -33,6 +33,14 @@ from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
 from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.phase_reset import PhaseReset
+from cpg_gait.skill import GaitSkill
+from cpg_gait.skill import SpeedRefused
+from cpg_gait.speed import SpeedPolicy
+from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import KeyValue
+from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
@@ -46,10 +54,21 @@ from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool
 
 NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 PERTURBATION_TOPIC = 'perturbation'
+PHASE_TOPIC = 'gait_phase'
+CMD_VEL_TOPIC = 'cmd_vel'
+TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
+DIAGNOSTICS_TOPIC = '/diagnostics'
+#: Diagnostics: period [s], the rate below which it warns, how long a refusal or trip counts.
+DIAGNOSTICS_PERIOD = 1.0
+RATE_WARN_FRACTION = 0.9
+RECENT_S = 10.0
 QUEUE_DEPTH = 10
 #: Minimum interval [s] between two log lines of the same kind of refusal.
 THROTTLE_S = 1.0
@@ -122,6 +141,7 @@ class CpgNode(Node):
         self._recoveries = 0
         self._refusal = None
         self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
+        self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
         self.add_pre_set_parameters_callback(self._warn_refusals)
@@ -158,6 +178,13 @@ class CpgNode(Node):
         except ConfigError as err:
             raise StartupError(f'the pattern generator refuses the start-up gait: {err}') \
                 from None
+        try:
+            self._skill = GaitSkill(
+                self._gen, walking=value['start_walking'],
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio']),
+                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']))
+        except ConfigError as err:
+            raise StartupError(f'the standing posture cannot be used: {err}') from None
         self._joint_names = list(value['joint_names'])
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
@@ -167,6 +194,7 @@ class CpgNode(Node):
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         self._subscription = self.create_subscription(
             JointState, PERTURBATION_TOPIC, self._on_perturbation, QUEUE_DEPTH)
+        self._setup_skill(value)
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
             f'{2.0 * math.pi / self._gen.omega:.3f} s), {self._gait_words()}, '
@@ -210,6 +238,7 @@ class CpgNode(Node):
                     continue
                 except InputError as err:
                     reason = str(err)
+            self._note_refusal()
             self.get_logger().warning(f'parameter change refused: {reason}')
         return parameters
 
@@ -228,6 +257,7 @@ class CpgNode(Node):
                                        hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
+                self._note_refusal()
                 self.get_logger().warning(f'parameter change refused: {reason}')
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -244,8 +274,12 @@ class CpgNode(Node):
         if 'transition_time' in changed:
             self._gen.transition_time = changed['transition_time']
             log.info(f'transition_time {changed["transition_time"]:g} s')
+        self._apply_skill_parameters(changed)
         target = {k: changed[k] for k in ('omega', 'hip_amplitude') if k in changed}
-        if target:
+        if target and self._cmd_vel_enabled:
+            log.info('omega/hip_amplitude stored: cmd_vel sets the gait while '
+                     'cmd_vel_enabled is true')
+        elif target:
             try:
                 self._gen.set_target(unit='rad', **target)
             except ConfigError as err:  # checked in _check_parameters: should not happen
@@ -293,26 +327,34 @@ class CpgNode(Node):
             self._t0_ns = now_ns - round(gen.t * 1e9)
             elapsed = gen.t
         gen.advance_to(elapsed)
+        self._ticks += 1
+        if self._cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
+                and not self._skill.speed_stands:
+            self._speed_timed_out()
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
+            self._trip_ns = now_ns
             self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
-        theta, dtheta = gen.state_in('rad')
-        position, velocity = theta.tolist(), dtheta.tolist()
+        position, velocity = self._skill.output_in('rad')
         if not all(math.isfinite(v) for v in position + velocity):
             self.get_logger().error(
                 f'non-finite joint references {position} {velocity}: the pattern generator '
                 'is reset to the limit cycle')
             gen.reset('limit-cycle')
-            theta, dtheta = gen.state_in('rad')
-            position, velocity = theta.tolist(), dtheta.tolist()
+            self._trip_ns = now_ns
+            self._guard_resets += 1
+            position, velocity = self._skill.output_in('rad')
         msg = JointState()
         msg.header.stamp = now.to_msg()
         msg.name = self._joint_names
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)
+        phase = self._phase_msg
+        phase.data = gen.phase
+        self._phase_publisher.publish(phase)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -336,6 +378,8 @@ class CpgNode(Node):
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
         if not self._perturbation_enabled:
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('disabled')
             if suffix is not None:
                 self.get_logger().warning(
@@ -346,18 +390,196 @@ class CpgNode(Node):
                                        self._joint_names, self._max_position,
                                        self._max_velocity)
         except InputError as err:
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('refused')
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
             return
         for index, dtheta, ddtheta in kicks:
             self._gen.perturb(self._network.names[index], dtheta, ddtheta, unit='rad')
+        self._perturbations_applied += 1 if kicks else 0
         suffix = self._throttled('applied') if kicks else None
         if suffix is not None:
             words = ', '.join(f'{self._joint_names[i]} {p:+.4g} rad {v:+.4g} rad/s'
                               for i, p, v in kicks)
             self.get_logger().info(
                 f'perturbation applied at t = {self._gen.t:.3f} s: {words}{suffix}')
+
+    # -- walking skill: walk/stand, cmd_vel, gait phase, touchdowns, diagnostics -----------
+
+    def _setup_skill(self, value):
+        """Create the skill's service, topics and diagnostics timer (from the start values)."""
+        self._ticks = 0
+        self._trip_ns = None
+        self._guard_resets = 0
+        self._perturbations_applied = 0
+        self._perturbations_refused = 0
+        self._cmd_vel_enabled = value['cmd_vel_enabled']
+        self._cmd_vel_timeout_ns = round(value['cmd_vel_timeout'] * 1e9)
+        self._cmd_vel_ns = self.get_clock().now().nanoseconds
+        self._diag_last = None  # (clock ns, tick count) of the last diagnostics
+        self._phase_msg = Float64()
+        self._phase_publisher = self.create_publisher(Float64, PHASE_TOPIC, QUEUE_DEPTH)
+        self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                  QUEUE_DEPTH)
+        self._walk_service = self.create_service(SetBool, '~/walk', self._on_walk)
+        self._cmd_vel = self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel,
+                                                 QUEUE_DEPTH)
+        self._touchdowns = [
+            self.create_subscription(Bool, topic, self._touchdown_callback(leg), QUEUE_DEPTH)
+            for leg, topic in TOUCHDOWN_TOPICS.items()]
+        self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        if not self._skill.walking:
+            self.get_logger().info('standing (start_walking false): call ~/walk true to walk')
+
+    def _apply_skill_parameters(self, changed):
+        """Apply accepted changes of the skill's parameters (post-set callback)."""
+        log = self.get_logger()
+        if 'walk_ratio' in changed:
+            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'])
+            log.info(f'walk_ratio {changed["walk_ratio"]:g}')
+        if 'phase_reset_gain' in changed:
+            self._skill.phase_reset.gain = changed['phase_reset_gain']
+            log.info(f'phase_reset_gain {changed["phase_reset_gain"]:g}')
+        if 'max_phase_reset' in changed:
+            self._skill.phase_reset.max_step = changed['max_phase_reset']
+            log.info(f'max_phase_reset {changed["max_phase_reset"]:g} rad')
+        if 'cmd_vel_timeout' in changed:
+            self._cmd_vel_timeout_ns = round(changed['cmd_vel_timeout'] * 1e9)
+            log.info(f'cmd_vel_timeout {changed["cmd_vel_timeout"]:g} s')
+        if 'cmd_vel_enabled' in changed and changed['cmd_vel_enabled'] != self._cmd_vel_enabled:
+            self._cmd_vel_enabled = changed['cmd_vel_enabled']
+            if self._cmd_vel_enabled:
+                self._cmd_vel_ns = self.get_clock().now().nanoseconds
+                log.info('cmd_vel_enabled true: the speed comes from cmd_vel (stands without '
+                         'one for cmd_vel_timeout s)')
+            else:
+                words = self._skill.speed_commands_off()
+                omega = self.get_parameter('omega').value
+                amplitude = self.get_parameter('hip_amplitude').value
+                self._gen.set_target(omega=omega, hip_amplitude=amplitude, unit='rad')
+                log.info(f'cmd_vel_enabled false: back to omega {omega:.4g} rad/s, '
+                         f'{self._gait_words(amplitude)} ({words})')
+
+    def _note_refusal(self):
+        """Count a refused change and note when (diagnostics WARN for RECENT_S)."""
+        self._refusals += 1
+        self._refusal_ns = self.get_clock().now().nanoseconds
+
+    def _on_walk(self, request, response):
+        """Service ~/walk: true walks, false stands; the message says what happened."""
+        words = self._skill.walk(request.data)
+        response.success = True
+        response.message = words
+        self.get_logger().info(f'~/walk {str(request.data).lower()}: {words}')
+        return response
+
+    def _on_cmd_vel(self, msg):
+        """Take linear.x [m/s] as the walking speed (cmd_vel_enabled), 0 stands."""
+        if not self._cmd_vel_enabled:
+            suffix = self._throttled('cmd_vel off')
+            if suffix is not None:
+                self.get_logger().info(f'cmd_vel ignored: cmd_vel_enabled is false{suffix}')
+            return
+        v = msg.linear.x
+        before = self._skill.speed_command
+        try:
+            used, words = self._skill.command_speed(v)
+        except SpeedRefused as err:
+            self._note_refusal()
+            suffix = self._throttled('cmd_vel refused')
+            if suffix is not None:
+                self.get_logger().warning(f'cmd_vel refused: {err}{suffix}')
+            return
+        self._cmd_vel_ns = self.get_clock().now().nanoseconds
+        if used != v:
+            suffix = self._throttled('cmd_vel clamped')
+            if suffix is not None:
+                low, high = self._skill.speed_policy.reachable
+                self.get_logger().warning(
+                    f'cmd_vel {v:g} m/s is beyond the reachable {low:.4g} .. {high:.4g} m/s: '
+                    f'clamped to {used:.4g} m/s{suffix}')
+        if used != before and not words.startswith('already'):
+            self.get_logger().info(f'cmd_vel {used:.4g} m/s: {words}')
+        elif used != before:
+            suffix = self._throttled('cmd_vel speed')
+            if suffix is not None:
+                omega, amplitude = self._gen.target
+                self.get_logger().info(
+                    f'cmd_vel {used:.4g} m/s: omega {omega:.4g} rad/s, '
+                    f'{self._gait_words(amplitude / self._to_network)}{suffix}')
+
+    def _speed_timed_out(self):
+        words = self._skill.speed_timeout()
+        self.get_logger().info(
+            f'no cmd_vel for {self._cmd_vel_timeout_ns * 1e-9:g} s: {words}')
+
+    def _touchdown_callback(self, leg):
+        def callback(msg):
+            self._on_touchdown(leg, msg.data)
+        return callback
+
+    def _on_touchdown(self, leg, loaded):
+        """Take a leg's contact state; a false -> true edge moves the phase."""
+        gen = self._gen
+        if self._t0_ns is not None:  # reset at the time of the touchdown, not of the last tick
+            elapsed = (self.get_clock().now().nanoseconds - self._t0_ns) * 1e-9
+            if elapsed > gen.t:
+                gen.advance_to(elapsed)
+        shift = self._skill.contact(leg, bool(loaded))
+        if shift is not None:
+            suffix = self._throttled('touchdown')
+            if suffix is not None:
+                self.get_logger().info(
+                    f'touchdown {leg}: phase moved by {shift:+.4f} rad{suffix}')
+
+    def _publish_diagnostics(self):
+        """Publish one DiagnosticStatus on /diagnostics: OK, WARN or ERROR, and the values."""
+        now_ns = self.get_clock().now().nanoseconds
+        last = self._diag_last
+        self._diag_last = (now_ns, self._ticks)
+        if last is None or now_ns <= last[0]:
+            return
+        rate = (self._ticks - last[1]) / ((now_ns - last[0]) * 1e-9)
+        recent = round(RECENT_S * 1e9)
+        skill = self._skill
+        status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id='')
+        reasons = []
+        if self._trip_ns is not None and now_ns - self._trip_ns <= recent:
+            status.level = DiagnosticStatus.ERROR
+            reasons.append(f'bounds guard tripped in the last {RECENT_S:g} s')
+        if rate < RATE_WARN_FRACTION * self._rate:
+            reasons.append(f'publishing at {rate:.1f} Hz of {self._rate:g} Hz')
+        if self._refusal_ns is not None and now_ns - self._refusal_ns <= recent:
+            reasons.append(f'a change was refused in the last {RECENT_S:g} s')
+        if not reasons:
+            status.level = DiagnosticStatus.OK
+        elif status.level != DiagnosticStatus.ERROR:
+            status.level = DiagnosticStatus.WARN
+        status.message = '; '.join(reasons) or ('walking' if skill.walking else 'standing')
+        if skill.in_transition:
+            state = 'starting' if skill.walking else 'stopping'
+        else:
+            state = 'walking' if skill.walking else 'standing'
+        reset = skill.phase_reset
+        values = (
+            ('achieved_rate_hz', f'{rate:.2f}'), ('publish_rate_hz', f'{self._rate:g}'),
+            ('omega_rad_s', f'{self._gen.omega:.6g}'),
+            ('hip_amplitude_rad', f'{self._gen.hip_amplitude / self._to_network:.6g}'),
+            ('state', state), ('transition', str(skill.in_transition).lower()),
+            ('phase_rad', f'{skill.phase:.6f}'),
+            ('speed_command_m_s', '' if skill.speed_command is None
+             else f'{skill.speed_command:.6g}'),
+            ('perturbations_applied', str(self._perturbations_applied)),
+            ('perturbations_refused', str(self._perturbations_refused)),
+            ('changes_refused', str(self._refusals)),
+            ('touchdowns_used', str(reset.used)), ('touchdowns_ignored', str(reset.ignored)),
+            ('guard_trips', str(self._gen.recoveries + self._guard_resets)))
+        status.values = [KeyValue(key=k, value=v) for k, v in values]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
 
 
 def _parse_options(argv):

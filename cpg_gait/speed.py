@@ -21,16 +21,17 @@ import math
 
 import numpy as np
 
+from .inputs import SPECS
 from .kinematics import DEFAULT_MODEL
 from .kinematics import step_length
 
 #: Dimensionless walk ratio (L/ℓ) / (c·sqrt(ℓ/g)) of human walking: 0.39 m·s at ℓ = 0.9 m.
-WALK_RATIO = 1.43
+WALK_RATIO = SPECS['walk_ratio'].default
 #: Gravity [m/s²] of the Froude scaling.
 GRAVITY = 9.81
-#: Ranges of ω [rad/s] and A_h [rad], those of the node's parameters (cpg_gait.inputs).
-OMEGA_RANGE = (0.1, 20.0)
-HIP_AMPLITUDE_RANGE = (0.0175, 1.396)
+#: Ranges of ω [rad/s] and A_h [rad]: those of the node's parameters.
+OMEGA_RANGE = (SPECS['omega'].low, SPECS['omega'].high)
+HIP_AMPLITUDE_RANGE = (SPECS['hip_amplitude'].low, SPECS['hip_amplitude'].high)
 _GRID = 4001  # samples of step_length over the A_h range, for its inverse
 
 

@@ -6,6 +6,10 @@ from cpg_gait.figures import _sample
 from cpg_gait.figures import amplitude_recovery
 from cpg_gait.figures import FIGURE_NAMES
 from cpg_gait.figures import make_figures
+from cpg_gait.figures import skill_runs
+from cpg_gait.figures import SKILL_START
+from cpg_gait.figures import SKILL_STOP
+from cpg_gait.figures import SKILL_TOUCHDOWN_EARLY
 from cpg_gait.network import load_network
 from cpg_gait.pattern_generator import PatternGenerator
 import matplotlib
@@ -31,7 +35,8 @@ def test_every_figure_is_written(figures):
     assert [p.name for p in paths] == list(FIGURE_NAMES)
     for name in ('fig10_angles.png', 'fig11_phase.png', 'fig12_gait_50.png',
                  'fig13_gait_40.png', 'fig14_gait_30.png', 'fig15_hip_frequency.png',
-                 'fig16_knee_frequency.png', 'perturbation_recovery.png'):
+                 'fig16_knee_frequency.png', 'perturbation_recovery.png',
+                 'walk_stand_reset.png'):
         assert (outdir / name).is_file(), name
 
 
@@ -92,3 +97,15 @@ def test_amplitude_recovery_counts_cycles():
     assert amplitude_recovery(t, reference, reference, t_kick=5.3 * 2 * math.pi) == 0.0
     never = _gait(t, np.where(t < 5 * 2 * math.pi, 20.0, 25.0))
     assert math.isinf(amplitude_recovery(t, never, reference, t_kick=5.3 * 2 * math.pi))
+
+
+def test_the_skill_figure_stops_starts_and_resets_the_phase():
+    """The skill run stands between stop and start and the touchdown shifts its phase."""
+    net = load_network()
+    t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net)
+    standing = (t > SKILL_STOP + 3.5 / 2.0 + 0.01) & (t < SKILL_START)   # blend 3.5 rad
+    np.testing.assert_allclose(theta[standing], np.tile([3.0, 0.0, -3.0], (standing.sum(), 1)))
+    before, after = t < t_touchdown - 0.01, t > t_touchdown + 0.01
+    np.testing.assert_array_equal(theta[before], plain[before])
+    shift = (phase[after] - phase_plain[after] + math.pi) % (2 * math.pi) - math.pi
+    np.testing.assert_allclose(shift, SKILL_TOUCHDOWN_EARLY, atol=0.02)

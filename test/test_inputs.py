@@ -30,7 +30,9 @@ def test_every_default_passes_its_own_check():
     assert [spec.name for spec in PARAMETERS] == [
         'omega', 'hip_amplitude', 'publish_rate', 'joint_names', 'network_file',
         'integration_step', 'transition_time', 'perturbation_enabled',
-        'max_perturbation_position', 'max_perturbation_velocity']
+        'max_perturbation_position', 'max_perturbation_velocity', 'start_walking',
+        'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
+        'max_phase_reset']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -47,6 +49,11 @@ def test_defaults_and_ranges_are_the_documented_ones():
     assert (SPECS['transition_time'].low, SPECS['transition_time'].high) == (0.0, 10.0)
     assert SPECS['max_perturbation_position'].default == 0.35
     assert SPECS['max_perturbation_velocity'].default == 2.0
+    assert SPECS['start_walking'].default and SPECS['start_walking'].read_only
+    assert not SPECS['cmd_vel_enabled'].default and SPECS['cmd_vel_timeout'].default == 0.5
+    assert (SPECS['phase_reset_gain'].default, SPECS['phase_reset_gain'].low,
+            SPECS['phase_reset_gain'].high) == (0.0, 0.0, 1.0)
+    assert SPECS['max_phase_reset'].default == 1.0
     for spec in PARAMETERS:
         assert spec.description, spec.name
         if spec.kind == 'double':

@@ -1,0 +1,341 @@
+"""
+The walking skill of ``cpg_node`` over real DDS: walk service, speed, phase, diagnostics.
+
+``~/walk``, ``cmd_vel``, ``gait_phase``, ``touchdown/leg_a|leg_b`` and ``/diagnostics``.
+Every test starts its own node in its own namespace at ω ≥ 2 rad/s so that cycles are
+short, talks to it from the session's probe node and measures what comes back on the wire.
+"""
+
+import math
+import threading
+import time
+
+from conftest import report
+from conftest import TIMEOUT
+from conftest import wait_until
+from cpg_gait.analysis import cycle_table
+from cpg_gait.kinematics import step_length
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+HIP = 1
+STAND = np.radians([3.0, 0.0, -3.0])
+TWO_PI = 2 * math.pi
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+def wrap(angle):
+    """Return ``angle`` wrapped to [−π, π)."""
+    return (angle + math.pi) % TWO_PI - math.pi
+
+
+def arrays(messages):
+    """Return (stamps [s, wall clock], positions (n, 3), velocities (n, 3)) of JointStates."""
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in messages])
+    position = np.array([list(m.position) for m in messages], float)
+    velocity = np.array([list(m.velocity) for m in messages], float)
+    return t, position, velocity
+
+
+def start(ros, launch_node, namespace, *params):
+    """Start cpg_node in ``namespace`` with ``-p`` ``params``; return (process, recorder)."""
+    recorder = ros.recorder(f'{namespace}/joint_references')
+    args = ['--ros-args', '-r', f'__ns:={namespace}']
+    for param in params:
+        args += ['-p', param]
+    process = launch_node(*args, label=namespace.strip('/'))
+    recorder.wait_for(1)
+    return process, recorder
+
+
+def wait_span(recorder, since, seconds):
+    """Wait until the references stamped after ``since`` [wall s] span ``seconds``."""
+    def spanned():
+        times = [stamp(m) for m in recorder.messages() if stamp(m) >= since]
+        return len(times) > 1 and times[-1] - times[0] >= seconds
+    wait_until(spanned, TIMEOUT + seconds, f'{seconds:g} s of references', poll=0.05)
+    return arrays([m for m in recorder.messages() if stamp(m) >= since])
+
+
+def stamp(msg):
+    """Return the stamp of a message in wall-clock seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def call_walk(ros, namespace, walking):
+    """Call ``~/walk`` of the node in ``namespace``; return (wall time of the call, response)."""
+    from std_srvs.srv import SetBool
+    client = ros.node.create_client(SetBool, f'{namespace}/cpg_node/walk')
+    try:
+        assert client.wait_for_service(timeout_sec=TIMEOUT), 'no ~/walk service'
+        called = time.time()
+        response = ros.result(client.call_async(SetBool.Request(data=walking)))
+    finally:
+        ros.node.destroy_client(client)
+    return called, response
+
+
+def hip_amplitude_and_period(t, position, velocity):
+    """Return the hip amplitudes and periods [rad, s] of the complete cycles."""
+    table = cycle_table(t, position, velocity)
+    return table['hip_amplitude'], table['period']
+
+
+class Diagnostics:
+    """The node's statuses on /diagnostics, by fully qualified node name."""
+
+    def __init__(self, ros, name):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.name = name
+        self.recorder = ros.recorder('/diagnostics', DiagnosticArray, depth=100)
+
+    def statuses(self, since=None):
+        """Return [(receipt time, status)] of this node's statuses."""
+        return [(t, s) for t, m in self.recorder.items(since=since)
+                for s in m.status if s.name == self.name]
+
+    def wait_for(self, predicate, what, since=None, timeout=TIMEOUT):
+        """Wait for a status satisfying ``predicate``; return it."""
+        def found():
+            hits = [s for _, s in self.statuses(since) if predicate(s)]
+            return hits[-1] if hits else None
+        return wait_until(found, timeout, what)
+
+
+def values(status):
+    """Return the key-value pairs of a status as a dict."""
+    return {kv.key: kv.value for kv in status.values}
+
+
+# -- walk and stand --------------------------------------------------------------------------
+
+def test_walk_service_starts_and_stops_the_gait_smoothly_and_in_time(ros, launch_node):
+    ns, omega, transition = '/skill_walk', 4.0, 0.5
+    period = TWO_PI / omega
+    _, recorder = start(ros, launch_node, ns, f'omega:={omega}', 'start_walking:=false',
+                        f'transition_time:={transition}')
+    t, position, velocity = wait_span(recorder, 0.0, 0.3)
+    np.testing.assert_allclose(position, np.tile(STAND, (len(t), 1)), atol=1e-12)
+    np.testing.assert_array_equal(velocity, 0.0)
+
+    started, response = call_walk(ros, ns, True)
+    assert response.success and response.message == 'starting to walk'
+    settle = transition + 2 * period
+    t, position, velocity = wait_span(recorder, started - 0.2, 0.2 + settle + 3.2 * period)
+    amplitude, _ = hip_amplitude_and_period(*(a[t >= started + settle]
+                                              for a in (t, position, velocity)))
+    assert amplitude.size >= 2
+    report('~/walk true: hip amplitude 2 cycles + transition_time later',
+           f'{amplitude.min():.4f} .. {amplitude.max():.4f} rad (asked 0.8727)')
+    np.testing.assert_allclose(amplitude, 0.8727, rtol=0.03)
+
+    stopped, response = call_walk(ros, ns, False)
+    assert response.success and response.message == 'stopping'
+    t, position, velocity = wait_span(recorder, stopped - 3 * period,
+                                      3 * period + transition + 1.5 * period)
+    walking = t < stopped
+    speed = np.abs(np.diff(position, axis=0)) / np.diff(t)[:, None]
+    walking_peak = speed[walking[1:]].max(axis=0)
+    ratio = (speed[~walking[1:]].max(axis=0) / walking_peak).max()
+    accel = np.abs(np.diff(velocity, axis=0)) / np.diff(t)[:, None]
+    accel_ratio = (accel[~walking[1:]].max(axis=0) / accel[walking[1:]].max(axis=0)).max()
+    done = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1)
+                          & np.all(velocity == 0.0, axis=1) & ~walking)
+    assert done.size, 'the standing posture was not reached'
+    took = t[done[0]] - stopped
+    report('~/walk false: fastest joint while stopping / fastest while walking',
+           f'{ratio:.3f} (largest acceleration ratio {accel_ratio:.3f})')
+    report('~/walk false: posture reached after', f'{took:.3f} s (transition_time '
+           f'{transition} s + one hip cycle {period:.3f} s allowed)')
+    assert ratio < 1.5
+    assert accel_ratio < 3.0, 'velocities jumped'
+    assert took <= transition + period
+    assert np.all(np.abs(position[done[0]:] - STAND) < 1e-9)
+
+    _, response = call_walk(ros, ns, False)
+    assert response.success and response.message == 'already standing'
+
+
+# -- cmd_vel ---------------------------------------------------------------------------------
+
+class Commander:
+    """Publish cmd_vel at 20 Hz from a thread while ``speed`` is not None."""
+
+    def __init__(self, ros, topic):
+        from geometry_msgs.msg import Twist
+        self.msg_type = Twist
+        self.publisher = ros.publisher(topic, Twist)
+        self.speed = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while not self._stop.wait(0.05):
+            if self.speed is not None:
+                msg = self.msg_type()
+                msg.linear.x = float(self.speed)
+                self.publisher.publish(msg)
+
+    def close(self):
+        """Stop the thread."""
+        self._stop.set()
+        self._thread.join(5.0)
+
+
+def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
+    ns, transition = '/skill_cmd_vel', 0.3
+    process, recorder = start(ros, launch_node, ns, 'omega:=4.0', 'cmd_vel_enabled:=true',
+                              f'transition_time:={transition}', 'cmd_vel_timeout:=0.5')
+    commander = Commander(ros, f'{ns}/cmd_vel')
+    try:
+        for v in (0.3, 0.6):
+            commander.speed = v
+            commanded = time.time()
+            # settle: ramp + one cycle at about ω = π sqrt(v / 0.29), then three cycles
+            period = TWO_PI / (math.pi * math.sqrt(v / 0.2906))
+            wait_span(recorder, commanded, transition + period)
+            since = time.time()
+            t, position, velocity = wait_span(recorder, since, 3.2 * period)
+            amplitude, periods = hip_amplitude_and_period(t, position, velocity)
+            measured = step_length(amplitude) * 2 / periods
+            report(f'cmd_vel {v} m/s: speed measured from the references',
+                   f'{measured.min():.4f} .. {measured.max():.4f} m/s '
+                   f'({100 * (measured.mean() / v - 1):+.2f} %), hip amplitude '
+                   f'{amplitude.mean():.4f} rad, period {periods.mean():.4f} s')
+            assert measured.size >= 2
+            np.testing.assert_allclose(measured, v, rtol=0.03)
+        commander.speed = None
+        silent = time.time()
+        wait_until(lambda: 'no cmd_vel for 0.5 s: stopping' in process.stderr, TIMEOUT,
+                   'the cmd_vel timeout')
+        t, position, velocity = wait_span(recorder, silent, 0.5 + transition + 2.5 * period)
+        standing = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1))
+        assert standing.size
+        took = t[standing[0]] - silent
+        report('cmd_vel silent: posture reached after', f'{took:.3f} s (timeout 0.5 s)')
+        assert took <= 0.5 + transition + period   # timeout, then a stop as ~/walk false
+        commander.speed = 0.0   # linear.x = 0 stands: still standing, nothing refused
+        commander.speed = 50.0  # beyond the reach: clamped, walks
+        wait_until(lambda: 'clamped to' in process.stderr, TIMEOUT, 'the clamp WARN')
+        for bad, words in ((-0.2, 'forward only'), (math.nan, 'finite')):
+            commander.speed = bad
+            wait_until(lambda: words in process.stderr, TIMEOUT, f'the refusal of {bad}')
+    finally:
+        commander.close()
+    assert '[WARN]' in process.stderr.split('clamped to')[0].rsplit('\n', 1)[-1]
+
+
+# -- gait phase and touchdowns ---------------------------------------------------------------
+
+def own_phase(position, velocity, omega):
+    """Return the hip's own phase from θ9 and θ̇9 (rad, rad/s) at hip frequency ω."""
+    return np.arctan2(-velocity[:, HIP] / omega, position[:, HIP]) % TWO_PI
+
+
+def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node):
+    from std_msgs.msg import Bool, Float64
+    ns, omega = '/skill_phase', 4.0
+    period = TWO_PI / omega
+    diagnostics = Diagnostics(ros, f'{ns}/cpg_node')
+    phases = ros.recorder(f'{ns}/gait_phase', Float64)
+    process, recorder = start(ros, launch_node, ns, f'omega:={omega}',
+                              'phase_reset_gain:=1.0')
+    t, position, velocity = wait_span(recorder, 0.0, 2.1 * period)
+    # gait_phase messages are those of the joint states, tick by tick: find where 50 recent
+    # joint states sit in the gait_phase sequence (whose last ones may still be on the way)
+    theirs = np.array([m.data for m in phases.messages()])
+    mine = own_phase(position, velocity, omega)[-60:-10]
+    error = min(np.abs(wrap(theirs[k:k + 50] - mine)).max()
+                for k in range(len(theirs) - 49))
+    report('gait_phase against atan2(-dtheta9/omega, theta9) of the same tick',
+           f'{error:.2e} rad')
+    assert error < 1e-6
+    assert np.all((theirs >= 0) & (theirs < TWO_PI))
+    phase = own_phase(position, velocity, omega)   # 0 at the hip maximum, pi at the minimum
+    assert abs(wrap(phase[np.argmax(position[:, HIP])])) < 0.05
+    assert abs(wrap(phase[np.argmin(position[:, HIP])] - math.pi)) < 0.05
+    assert np.all(np.diff(np.unwrap(phase)) > 0)   # increasing with time
+
+    # a touchdown of leg B 0.3 rad before its phase 0, then a bounce right after it
+    publisher = ros.publisher(f'{ns}/touchdown/leg_b', Bool)
+    publisher.publish(Bool(data=False))
+    last = recorder.messages()[-1]
+    _, p, v = arrays([last])
+    early = ((TWO_PI - 0.3) - own_phase(p, v, omega)[0]) % TWO_PI / omega
+    fire_at = stamp(last) + early + (0.0 if early > 0.2 else period)
+    time.sleep(max(fire_at - time.time(), 0.0))
+    fired = time.time()
+    publisher.publish(Bool(data=True))
+    publisher.publish(Bool(data=False))   # contact bounce: the edge again at once, ignored
+    publisher.publish(Bool(data=True))
+    words = 'touchdown leg_b: phase moved by '
+    wait_until(lambda: words in process.stderr, TIMEOUT, 'the touchdown')
+    shift = float(process.stderr.split(words)[1].split()[0])
+    t, position, velocity = wait_span(recorder, 0.0, fired - stamp(recorder.messages()[0])
+                                      + 2.2 * period)
+    phase = own_phase(position, velocity, omega)
+    before = np.flatnonzero(t < fired)
+    after = np.flatnonzero(t >= fired)
+    # without the reset the phase would go on at about ω (uniform to 0.007 rad at ω = 4)
+    unshifted = wrap(phase[after] - (phase[before[-1]] + omega * (t[after] - t[before[-1]])))
+    shifted = wrap(unshifted - shift)
+    moved = np.flatnonzero(np.abs(shifted) < np.abs(unshifted))
+    assert moved.size and t[after][moved[0]] - fired < 1.0
+    first = moved[0]
+    report('touchdown of leg B, gain 1: shift; next message off the expected phase by',
+           f'{shift:+.4f} rad; {shifted[first]:+.4f} rad (its phase '
+           f'{wrap(phase[after][first]):+.4f} rad, '
+           f'{1e3 * (t[after][first] - fired):.1f} ms after the touchdown was sent)')
+    assert 0.1 < shift < 0.45
+    assert np.all(np.abs(unshifted[:first]) < 0.02), 'the phase moved before the touchdown'
+    assert np.all(np.abs(shifted[first:first + 20]) < 0.02)
+    # the whole network moved along its orbit: the hip's amplitude sqrt(θ9² + (θ̇9/ω)²)
+    # stays that of the gait (the core's tests check every half-cycle amplitude)
+    hip = np.hypot(position[:, HIP], velocity[:, HIP] / omega)
+    np.testing.assert_allclose(hip[after], hip[before].mean(), rtol=0.05)
+    status = diagnostics.wait_for(lambda s: values(s)['touchdowns_ignored'] == '1',
+                                  'the bounce in the diagnostics')
+    assert values(status)['touchdowns_used'] == '1'
+
+
+# -- diagnostics -----------------------------------------------------------------------------
+
+def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from sensor_msgs.msg import JointState
+    ns = '/skill_diag'
+    diagnostics = Diagnostics(ros, f'{ns}/cpg_node')
+    start(ros, launch_node, ns, 'omega:=4.0', 'publish_rate:=50.0',
+          'max_perturbation_velocity:=10.0')
+    ok = diagnostics.wait_for(lambda s: s.level == DiagnosticStatus.OK, 'an OK status')
+    keys = set(values(ok))
+    assert {'achieved_rate_hz', 'omega_rad_s', 'hip_amplitude_rad', 'state', 'transition',
+            'phase_rad', 'perturbations_applied', 'perturbations_refused',
+            'touchdowns_used', 'guard_trips'} <= keys
+    assert values(ok)['state'] == 'walking' and float(values(ok)['omega_rad_s']) == 4.0
+    report('diagnostics: achieved rate at publish_rate 50 Hz',
+           f'{values(ok)["achieved_rate_hz"]} Hz')
+
+    client = ros.parameter_client(f'{ns}/cpg_node')
+    refused_at = time.monotonic()
+    [result] = ros.set_parameters(client, {'omega': -1.0})
+    assert not result.successful
+    warn = diagnostics.wait_for(lambda s: s.level == DiagnosticStatus.WARN, 'a WARN status',
+                                since=refused_at)
+    assert 'refused' in warn.message and values(warn)['changes_refused'] == '1'
+
+    # 10 rad/s on the hip: beyond its velocity bound 3 · 50° · ω; the guard trips
+    publisher = ros.publisher(f'{ns}/perturbation', JointState)
+    kicked_at = time.monotonic()
+    publisher.publish(JointState(name=['hip'], velocity=[10.0]))
+    error = diagnostics.wait_for(lambda s: s.level == DiagnosticStatus.ERROR,
+                                 'an ERROR status', since=kicked_at)
+    assert 'guard' in error.message and int(values(error)['guard_trips']) >= 1
+    assert values(error)['perturbations_applied'] == '1'
+    statuses = [s.level for _, s in diagnostics.statuses(since=kicked_at)]
+    report('diagnostics levels seen', f'OK, WARN after a refused change, ERROR after a '
+           f'guard trip ({len(statuses)} statuses since the kick)')
