@@ -1,14 +1,17 @@
 """
 CPU cost of the robot outputs of ``cpg_node`` at 1 kHz against the node without them.
 
-Two configurations of ``cpg_node`` at ``publish_rate`` 1000 Hz, each executor: ``plain``
-(``joint_references`` only) and ``robot`` (``robot_file:=walker`` with ``joint_commands``,
-``forward_commands_topic`` and ``trajectory_topic``: 10-point, 0.1 s look-aheads at 50 Hz).
+Three configurations of ``cpg_node`` at ``publish_rate`` 1000 Hz, each executor: ``plain``
+(``joint_references`` only), ``commands`` (``robot_file:=walker``: ``joint_commands`` too)
+and ``robot`` (all outputs: also ``forward_commands_topic`` and ``trajectory_topic`` with
+10-point, 0.1 s look-aheads at 50 Hz); the target is on ``robot`` against ``plain``.
 Each run has ``subscriber.py`` on ``joint_references`` (rate, intervals, and the node's CPU:
 utime + stime of ``/proc/PID/stat`` over the window, % of one core) and ``sink.py`` on the
 three robot topics (so that they have a reader, as a controller would be), both in other
 processes. The configurations alternate, ``--rounds`` times (3; 1 with ``--quick``), and the
-medians are compared. Target: robot / plain CPU <= 1.3 (same executor).
+medians are compared, as CPU share and as CPU per tick (share / achieved rate; a starved
+run on a loaded machine has fewer ticks). Target: robot / plain CPU per tick <= 1.3 (same
+executor).
 
 Then in process: the cost of one tick's robot outputs (map, saturation check, JointState and
 Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped points).
@@ -16,6 +19,7 @@ Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped p
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import statistics
@@ -31,6 +35,7 @@ RATE = 1000.0
 TARGET_CPU_RATIO = 1.3
 CONFIGS = {
     'plain': [],
+    'commands': ['-p', 'robot_file:=walker'],  # joint_commands only: the share of one output
     'robot': ['-p', 'robot_file:=walker', '-p', 'forward_commands_topic:=fwd/commands',
               '-p', 'trajectory_topic:=jtc/joint_trajectory'],
 }
@@ -158,25 +163,38 @@ def main(argv=None):
                    and r['config'] == c and 'error' not in r] for c in CONFIGS}
         rate = {c: [r['rate_hz'] for r in runs if r['executor'] == executor
                     and r['config'] == c and 'error' not in r] for c in CONFIGS}
+        tick = {c: [r['cpu_us_per_message'] for r in runs if r['executor'] == executor
+                    and r['config'] == c and 'error' not in r] for c in CONFIGS}
+        share = {c: statistics.median(tick[c]) for c in CONFIGS if tick[c]}
         if not cpu['plain'] or not cpu['robot']:
-            rows.append([executor, 'n/a', 'n/a', 'n/a', '', 'MISS'])
+            rows.append([executor, 'n/a', 'n/a', 'n/a', '', '', 'MISS'])
             verdicts[executor] = {'verdict': 'MISS', 'reason': 'a run failed'}
             continue
         plain, robot = statistics.median(cpu['plain']), statistics.median(cpu['robot'])
-        ratio = robot / plain
-        ok = ratio <= TARGET_CPU_RATIO
+        tick_plain, tick_robot = statistics.median(tick['plain']), statistics.median(tick['robot'])
+        ratio, tick_ratio = robot / plain, tick_robot / tick_plain
+        # the verdict on the cost of a tick: on a loaded machine a starved run achieves
+        # fewer ticks, which lowers its CPU share but not the cost of each tick
+        ok = tick_ratio <= TARGET_CPU_RATIO
         verdicts[executor] = {'cpu_plain': plain, 'cpu_robot': robot, 'ratio': ratio,
+                              'us_per_tick_plain': tick_plain, 'us_per_tick_robot': tick_robot,
+                              'tick_ratio': tick_ratio, 'us_per_tick': share,
                               'verdict': benchlib.verdict(ok)}
         rows.append([executor,
                      f'{plain * 100:.1f} % ({", ".join(f"{v * 100:.1f}" for v in cpu["plain"])})',
                      f'{robot * 100:.1f} % ({", ".join(f"{v * 100:.1f}" for v in cpu["robot"])})',
                      f'{statistics.median(rate["plain"]):.1f} / '
                      f'{statistics.median(rate["robot"]):.1f} Hz',
-                     f'{ratio:.2f}x', benchlib.verdict(ok)])
+                     f'{tick_plain:.0f} / {share.get("commands", math.nan):.0f} / '
+                     f'{tick_robot:.0f} µs',
+                     f'{ratio:.2f}x / {tick_ratio:.2f}x',
+                     benchlib.verdict(ok)])
     table = {'title': f'cpg_node at {RATE:g} Hz: CPU with all robot outputs against without '
-                      f'(median of {rounds} alternating runs), target <= {TARGET_CPU_RATIO:g}x',
+                      f'(median of {rounds} alternating runs), target <= {TARGET_CPU_RATIO:g}x '
+                      'per tick',
              'columns': ['executor', 'CPU plain (runs)', 'CPU robot outputs (runs)',
-                         'rate plain / robot', 'ratio', 'verdict'],
+                         'rate plain / robot', 'CPU per tick plain / commands / all',
+                         'ratio share / per tick', 'verdict'],
              'rows': rows}
     part_table = {'title': 'Robot outputs in process (best of 5 rounds)',
                   'columns': ['part', 'cost'],
@@ -193,8 +211,10 @@ def main(argv=None):
     for t in (table, part_table):
         benchlib.print_table(t)
     summary = [[f'robot outputs at {RATE:g} Hz, {row[0]} executor: CPU vs without',
-                f'{row[4]} ({row[1].split(" (")[0]} -> {row[2].split(" (")[0]})',
-                f'<= {TARGET_CPU_RATIO:g}x', row[5]] for row in rows]
+                f'{row[5]} ({row[1].split(" (")[0]} -> {row[2].split(" (")[0]}, '
+                f'{row[4]} a tick plain / joint_commands only / all)',
+                f'<= {TARGET_CPU_RATIO:g}x per tick', row[6]]
+               for row in rows]
     loads = [r['loadavg_1min'] for r in runs]
     notes = ['CPU is utime + stime of the node process over the window, % of one core; '
              'sink.py reads the three robot topics in another process',

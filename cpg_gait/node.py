@@ -4,6 +4,8 @@ The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern gene
 A thin shell around :class:`~cpg_gait.pattern_generator.PatternGenerator`: a timer advances the
 core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
 parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
+With a robot map (``robot_file``) :class:`RobotOutputs` also publishes the robot's joints and
+the formats of ros2_control's forward_command_controller and joint_trajectory_controller.
 All the mathematics is in the core, all the checks of what comes in are in
 :mod:`cpg_gait.inputs`.
 

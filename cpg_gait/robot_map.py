@@ -10,13 +10,18 @@ API (what the node and the simulation clients use)::
     robot = load_robot_map('walker')               # or a path to a .yaml file
     robot.joint_names                              # tuple, the map's order
     positions, velocities = robot.map(theta, dtheta)   # rad, rad/s in; rad, rad/s out
+    positions, velocities, saturated = robot.map_checked(theta, dtheta)  # + which joints
+    positions, velocities, saturated = robot.map_lists(theta, dtheta)    # lists, no numpy
+    robot.evaluate(theta_samples, dtheta_samples)  # (samples, joints), before saturation
     robot.lower, robot.upper, robot.velocity_limit     # arrays [rad], [rad/s], map order
     robot.leg_model                                # kinematics.LegModel (thigh, shank, foot)
     robot.first_violation(theta_cycle, dtheta_cycle)   # None or a LimitViolation
     robot.check_gait(generator, omega, hip_amplitude)  # raises LimitError naming the joint
 
 ``theta`` and ``dtheta`` are in the network's order (``oscillators``, by default
-``('theta3', 'theta9', 'theta12')``), in rad and rad/s, of shape (3,) or (samples, 3).
+``('theta3', 'theta9', 'theta12')``), in rad and rad/s: one sample of shape (3,) for the
+``map`` methods, (samples, 3) for ``evaluate`` and ``first_violation``. A whole limit cycle
+comes from ``PatternGenerator.target_cycle(omega, hip_amplitude, unit='rad')``.
 
 Each joint is one of three kinds:
 
