@@ -17,6 +17,7 @@ Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args 
 """
 
 import argparse
+import functools
 import math
 import re
 import signal
@@ -48,6 +49,8 @@ from cpg_gait.robot_map import load_robot_map
 from cpg_gait.skill import GaitSkill
 from cpg_gait.skill import SpeedRefused
 from cpg_gait.speed import SpeedPolicy
+from cpg_gait.ticker import POLL_S
+from cpg_gait.ticker import Ticker
 from diagnostic_msgs.msg import DiagnosticArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from diagnostic_msgs.msg import KeyValue
@@ -159,13 +162,23 @@ def _max_gap(publish_rate):
     return max(DEFAULT_MAX_GAP, 5.0 / publish_rate)
 
 
+def _locked(method):
+    """Run a callback of the executor with the node's lock: the ticker thread shares the core."""
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return locked
+
+
 class CpgNode(Node):
     """
     The pattern generator as a node: parameters in, joint references out.
 
-    Create it, add it to an executor, then call :meth:`start` (the timer is created after
-    ``add_node``, which the EventsExecutor needs). Raises :class:`StartupError` for a bad
-    start-up parameter or network file (the node is destroyed first).
+    Create it, add it to an executor, then call :meth:`start`, which starts the publishing
+    thread (:class:`~cpg_gait.ticker.Ticker`); the executor serves parameters, services and
+    subscriptions, each callback with the node's lock. Raises :class:`StartupError` for a
+    bad start-up parameter or network file (the node is destroyed first).
     """
 
     def __init__(self, **kwargs):
@@ -193,7 +206,8 @@ class CpgNode(Node):
         self._gen = None
         self._robot = None
         self._leg_model = DEFAULT_MODEL
-        self._timer = None
+        self._lock = threading.RLock()  # the core is shared by the ticker and the executor
+        self._ticker = None
         self._t0_ns = None
         self._last_tick_ns = None
         self._stale_ns = None  # the simulated time shown before the first new /clock
@@ -281,12 +295,13 @@ class CpgNode(Node):
 
     def start(self):
         """
-        Create the publishing timer (call after the node was added to its executor).
+        Start publishing (call after the node was added to its executor).
 
         Then, in the background for DUPLICATE_WINDOW_S, look for another node of this
         fully-qualified name (see :meth:`_look_for_duplicates`).
         """
-        self._make_timer()
+        self._ticker = Ticker(self, self._rate, self._tick, lock=self._lock)
+        self._ticker.start()
         self._started_ns = time.time_ns()
         self._start_token = self.create_publisher(
             JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
@@ -331,15 +346,21 @@ class CpgNode(Node):
     def _stop_for(self, reason):
         """Stop publishing and looking; :func:`main` logs ``reason`` and exits with 1."""
         self.failure = reason
-        for timer in (self._timer, self._duplicate_timer):
-            if timer is not None:
-                self.destroy_timer(timer)
-        self._timer = self._duplicate_timer = None
+        self._ticker.stop()
+        if self._duplicate_timer is not None:
+            self.destroy_timer(self._duplicate_timer)
+        self._duplicate_timer = None
 
-    def _make_timer(self):
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-        self._timer = self.create_timer(1.0 / self._rate, self._tick)
+    @property
+    def ticker_error(self):
+        """Return the exception that stopped the publishing thread, or None."""
+        return None if self._ticker is None else self._ticker.error
+
+    def destroy_node(self):
+        """Stop the publishing thread, then destroy the node as rclpy does."""
+        if getattr(self, '_ticker', None) is not None:
+            self._ticker.stop()
+        return super().destroy_node()
 
     # -- parameters ------------------------------------------------------------------------
 
@@ -361,6 +382,7 @@ class CpgNode(Node):
                     f'parameter change refused ({quoted(names)}): {result.reason}{suffix}')
         return result
 
+    @_locked
     def _check_parameters(self, parameters):
         """
         Validate a set of parameters as a whole (on-set callback); change nothing.
@@ -401,6 +423,7 @@ class CpgNode(Node):
             self._advance()  # on the clock still in use
         return SetParametersResult(successful=True)
 
+    @_locked
     def _apply_parameters(self, parameters):
         """
         Apply accepted parameters (post-set callback); nothing to do while declaring.
@@ -449,14 +472,8 @@ class CpgNode(Node):
         if 'publish_rate' in changed:
             self._rate = changed['publish_rate']
             self._gen.max_gap = _max_gap(self._rate)
-            # The new timer's first tick is one new period away; if one is overdue already,
-            # publish it now (repeated changes must not starve the topic).
-            now_ns = clock.now().nanoseconds
-            due = (self._last_tick_ns is not None and now_ns
-                   and now_ns - self._last_tick_ns >= 1e9 / self._rate)
-            self._make_timer()
-            if due:
-                self._tick()
+            # the next tick is one new period after the last one: at once if that has passed
+            self._ticker.set_rate(self._rate)
             info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
@@ -560,6 +577,7 @@ class CpgNode(Node):
         self._throttle[kind] = (now, 0)
         return f' ({held} more since the last such line)' if held else ''
 
+    @_locked
     def _on_perturbation_bytes(self, data):
         """Refuse an oversized serialized perturbation from its length, else handle it."""
         try:
@@ -674,6 +692,7 @@ class CpgNode(Node):
         self._refusals += 1
         self._refusal_ns = self.get_clock().now().nanoseconds
 
+    @_locked
     def _on_walk(self, request, response):
         """Service ~/walk: true walks, false stands; the message says what happened."""
         words = self._skill.walk(request.data)
@@ -682,6 +701,7 @@ class CpgNode(Node):
         self.get_logger().info(f'~/walk {str(request.data).lower()}: {words}')
         return response
 
+    @_locked
     def _on_cmd_vel(self, msg):
         """Take linear.x [m/s] as the walking speed (cmd_vel_enabled), 0 stands."""
         if not self._cmd_vel_enabled:
@@ -727,6 +747,7 @@ class CpgNode(Node):
             self._on_touchdown(leg, msg.data)
         return callback
 
+    @_locked
     def _on_touchdown(self, leg, loaded):
         """Take a leg's contact state; a false -> true edge moves the phase."""
         gen = self._gen
@@ -741,6 +762,7 @@ class CpgNode(Node):
                 self.get_logger().info(
                     f'touchdown {leg}: phase moved by {shift:+.4f} rad{suffix}')
 
+    @_locked
     def _publish_diagnostics(self):
         """Publish one DiagnosticStatus on /diagnostics: OK, WARN or ERROR, and the values."""
         now_ns = self.get_clock().now().nanoseconds
@@ -975,10 +997,12 @@ def main(args=None):
                 node.start()
         finally:
             _Stop.starting = False
-        # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
-        timeout = 0.1 if options.executor == 'events' else None
+        # The executor only serves callbacks (the ticker thread publishes): wake every
+        # POLL_S to see a failure of the ticker (and EventsExecutor.spin() is unreliable).
         while node is not None and rclpy.ok() and not _Stop.received and not node.failure:
-            executor.spin_once(timeout_sec=timeout)
+            executor.spin_once(timeout_sec=POLL_S)
+            if node.ticker_error is not None:
+                raise node.ticker_error
         if node is not None and node.failure and not _Stop.received:
             node.get_logger().error(node.failure)
             code = 1

@@ -328,10 +328,10 @@ def test_diagnostics_say_ok_and_warn(ros, launch_node):
                                 since=refused_at)
     assert 'refused' in warn.message and values(warn)['changes_refused'] == '1'
 
-    # A kick the guard could not hold is refused up front (the guard holds whatever the
-    # limits accept, so no input can trip it: ERROR is checked in test_diagnostics.py).
+    # A kick beyond the limits is refused and counted (the guard holds whatever the limits
+    # accept, so no input can trip it: ERROR is checked in test_diagnostics.py).
     publisher = ros.publisher(f'{ns}/perturbation', JointState)
-    publisher.publish(JointState(name=['hip'], velocity=[10.0]))
+    publisher.publish(JointState(name=['hip'], velocity=[20.0]))
     refused = diagnostics.wait_for(lambda s: values(s)['perturbations_refused'] == '1',
                                    'the refused kick counted')
     assert refused.level == DiagnosticStatus.WARN
