@@ -32,7 +32,7 @@ $(VENV_PY):
 $(STAMP): Makefile $(REQUIREMENTS) setup.py setup.cfg package.xml $(wildcard cpg_gait/__init__.py) \
 		| $(VENV_PY)
 	$(VENV_PY) -m pip install $(addprefix -r ,$(REQUIREMENTS))
-	$(VENV_PY) -m pip install -e .
+	$(VENV_PY) -m pip install -e '.[walker]'
 	@# An editable install skips data_files: lay out the ament index entry and the share
 	@# directory by hand, as colcon --symlink-install would, so that
 	@# get_package_share_directory('cpg_gait') works with AMENT_PREFIX_PATH=$(VENV).

@@ -36,6 +36,8 @@ setup(
     # setuptools on Python 3.12 ignores tests_require: declare test deps here.
     extras_require={
         'test': ['pytest', 'hypothesis'],
+        # The physical client (cpg_sim walk, walker_sim): never imported by cpg_node.
+        'walker': ['mujoco', 'dm-control'],
     },
     entry_points={
         'console_scripts': [
