@@ -107,6 +107,8 @@ def _build_parser():
     steps.add_argument('--json', action='store_true', help='print JSON instead of a table')
     figs = sub.add_parser('figures', help="write PNGs of the paper's Figs 10-16")
     figs.add_argument('outdir')
+    from .walk_cli import add_parsers
+    add_parsers(sub)
     return parser
 
 
@@ -202,7 +204,7 @@ def main(argv=None):
     try:
         args = _build_parser().parse_args(argv)
         command = {'simulate': _simulate, 'step-length': _step_length,
-                   'figures': _figures}[args.command]
+                   'figures': _figures}.get(args.command, getattr(args, 'run', None))
         return command(args)
     except (UsageError, ConfigError) as err:
         print(f'cpg_sim: error: {err}', file=sys.stderr)

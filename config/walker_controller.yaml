@@ -1,0 +1,36 @@
+# The walker's joint controller (cpg_gait/walker.py): the physical client of the references on
+# dm_control's planar walker. Torques are PD on the mapped references, clipped to the model's
+# actuator limits (gear x control range: hip 100, knee 50, ankle 20 N*m), never raised.
+#
+# Gains [N*m/rad, N*m*s/rad] per joint kind (the joint name's suffix after the last '_').
+gains:
+  hip: {kp: 600.0, kd: 40.0}
+  knee: {kp: 400.0, kd: 20.0}
+  ankle: {kp: 150.0, kd: 5.0}
+
+# Add MuJoCo's own bias forces (gravity, Coriolis) of a joint to its torque while its leg is not
+# loaded (the legs of a hung walker, the swing leg on the ground). A loaded leg carries the body:
+# the hanging leg's bias would push it the wrong way.
+bias_feedforward: true
+
+# Torso pitch [deg] the boom holds and the free-mode balance term aims at (+ leans forward).
+# The robot map's hips carry a 10 deg lean; with the torso at 5 deg the thigh pair is biased
+# 5 deg forward of the vertical (lambda = lean - pitch), which lets the front foot land after
+# the hip's extreme instead of before it (see cpg_gait/walk_preset.py). The ankles add the
+# pitch to the map's level-foot rule (which assumes an upright torso) so the soles stay level.
+torso_pitch_deg: 5.0
+
+# boom: a pitch servo on the root hinge (rooty), height and forward motion free.
+boom: {kp: 2000.0, kd: 200.0}
+
+# free: the stance hip (the loaded leg's) adds kp * (pitch - target) + kd * pitch rate to hold
+# the torso; part of the client, not of the CPG.
+balance: {kp: 300.0, kd: 30.0}
+
+# A foot is loaded (stance; touchdown/leg_* true) above this normal force [N]; a swing foot
+# scuffs when its contact force exceeds scuff_force_n in mid-swing.
+loaded_force_n: 30.0
+scuff_force_n: 1.0
+
+# hung: the torso is fixed this high [m] above standing height, the feet off the ground.
+hung_height_m: 0.3

@@ -1,0 +1,109 @@
+"""
+The ``cpg_sim`` sub-commands of the physical client: ``walk`` and ``walk-preset``.
+
+``walk`` runs the CPG, the robot map ``walker`` and dm_control's walker in MuJoCo together
+(:func:`cpg_gait.walker.run_walk`); ``walk-preset`` reruns the search of the walking preset
+(:mod:`cpg_gait.walk_preset`). Both need the walker extra (``pip install .[walker]``).
+"""
+
+import json
+import math
+
+from .cli import _hip_amplitude, _number, _omega, UsageError
+from .network import config_dir, load_network
+
+MAX_DURATION = 3600.0
+DEFAULT_NETWORK = 'hip_knee_walk.yaml'
+
+
+def add_parsers(sub):
+    """Add ``walk`` and ``walk-preset`` to the ``cpg_sim`` sub-parsers ``sub``."""
+    walk = sub.add_parser('walk', help='drive the MuJoCo walker with the references')
+    walk.add_argument('--mode', default='boom', help='hung|boom|free')
+    walk.add_argument('--omega', default='3.0', help='hip frequency [rad/s]')
+    walk.add_argument('--hip-amplitude-deg', default='40', help='A_h [deg]')
+    walk.add_argument('--network', default=None,
+                      help=f'network YAML (default: the walking preset {DEFAULT_NETWORK})')
+    walk.add_argument('--controller', default=None,
+                      help='controller YAML (default: config/walker_controller.yaml)')
+    walk.add_argument('--duration', default='10', help='simulated time [s]')
+    walk.add_argument('--push', action='append', default=[], metavar='T:FX:DUR',
+                      help='push the torso with FX [N] (+ forward) from T for DUR [s]')
+    walk.add_argument('--phase-reset-gain', default='0',
+                      help='touchdown phase resetting gain in [0, 1] (0: off)')
+    walk.add_argument('--json', default=None, help='write the figures to this JSON file')
+    walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
+    walk.set_defaults(run=_walk)
+    preset = sub.add_parser('walk-preset', help='search the walking preset, write its YAML')
+    preset.add_argument('--output', default=str(config_dir() / DEFAULT_NETWORK))
+    preset.add_argument('--omega', default='3.0', help='hip frequency of the cycles [rad/s]')
+    preset.add_argument('--amplitudes', nargs='+', default=['20', '25', '30', '35', '40',
+                                                            '45', '50'], help='A_h [deg]')
+    preset.add_argument('--knee-torque-fraction', default='0.25',
+                        help="stance knee's static torque budget, fraction of the limit")
+    preset.set_defaults(run=_walk_preset)
+
+
+def parse_push(text):
+    """Parse ``T:FX:DUR`` (s, N, s) into (start, force, duration)."""
+    parts = text.split(':')
+    if len(parts) != 3:
+        raise UsageError(f'--push {text!r}: expected T:FX:DUR')
+    start = _number(parts[0], f'--push {text!r}: time', 0.0)
+    force = _number(parts[1], f'--push {text!r}: force [N]', -5000.0, 5000.0)
+    duration = _number(parts[2], f'--push {text!r}: duration', 0.0, 10.0, low_open=True)
+    return start, force, duration
+
+
+def _walk(args):
+    from .robot_map import load_robot_map
+    from .walker import load_controller, MODES, run_walk
+    if args.mode not in MODES:
+        raise UsageError(f'--mode must be one of {", ".join(MODES)}, got {args.mode!r}')
+    omega = _omega(args.omega)
+    amplitude = _hip_amplitude(args.hip_amplitude_deg)
+    duration = _number(args.duration, 'duration [s]', 0.0, MAX_DURATION, low_open=True)
+    gain = _number(args.phase_reset_gain, 'phase reset gain', 0.0, 1.0)
+    pushes = [parse_push(p) for p in args.push]
+    network = load_network(args.network or config_dir() / DEFAULT_NETWORK)
+    robot = load_robot_map('walker')
+    controller = load_controller(args.controller)
+    result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
+                      pushes, gain, record=args.plot is not None)
+    summary = result.summary()
+    if args.json:
+        try:
+            with open(args.json, 'w') as stream:
+                json.dump(summary, stream, indent=2)
+        except OSError as err:
+            raise UsageError(f'cannot write --json {args.json!r}: {err.strerror}') from None
+    if args.plot:
+        from .walker_plot import plot_walk
+        try:
+            plot_walk(result, robot, args.plot, title=(
+                f'{args.mode}, omega {omega:g} rad/s, A_h {amplitude:g} deg'))
+        except OSError as err:
+            raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
+    fall = f'fell at {result.fall_time_s} s' if result.fell else 'no fall'
+    ratio = (result.speed_mps / result.predicted_speed_mps
+             if result.predicted_speed_mps else math.nan)
+    print(f'{args.mode}: {duration:g} s, {fall}, {result.distance_m:.2f} m, '
+          f'{result.speed_mps:.3f} m/s ({100 * ratio:.0f} % of {result.predicted_speed_mps:.3f}),'
+          f' tracking RMS max {max(result.tracking_rms_deg.values()):.2f} deg, scuff '
+          f'{100 * result.swing_scuff_fraction:.1f} %, slip {result.stance_slip_mps:.3f} m/s, '
+          f'{result.real_time_factor:.1f}x real time')
+    return 0
+
+
+def _walk_preset(args):
+    from .walk_preset import search_preset
+    omega = _omega(args.omega)
+    amplitudes = [_hip_amplitude(a) for a in args.amplitudes]
+    fraction = _number(args.knee_torque_fraction, 'knee torque fraction', 0.0, 1.0,
+                       low_open=True)
+    try:
+        search_preset(args.output, omega, amplitudes, fraction)
+    except OSError as err:
+        raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
+    print(f'wrote {args.output}')
+    return 0

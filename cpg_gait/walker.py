@@ -1,0 +1,546 @@
+"""
+The physical client: the references drive dm_control's planar walker in MuJoCo.
+
+:class:`WalkerSim` is the body: the walker model loaded from the installed dm_control package
+(``dm_control/suite/walker.xml`` with its ``./common`` includes, never copied), its timestep
+set to 1 ms so that one physics step is one CPG step at 1 kHz, and a PD joint controller whose
+gains are data (``config/walker_controller.yaml``) and whose torques are clipped to the
+model's actuator limits (gear × control range). Three modes:
+
+* ``hung``: the torso fixed in the air, the feet off the ground (tracking alone);
+* ``boom``: the torso's pitch held by a servo on the root hinge ``rooty``, height and forward
+  motion free (as planar bipeds are tested on a boom);
+* ``free``: nothing held; the stance hip adds a torso-balancing term (a client term, not the
+  CPG's).
+
+:func:`run_walk` steps the pattern generator, the robot map ``walker`` and the body together in
+one process and measures the run (:class:`WalkResult`, the keys of ``cpg_sim walk --json``).
+Angles are radians here; the network is integrated in its own unit and read in radians.
+"""
+
+from dataclasses import dataclass
+import importlib.util
+import math
+from pathlib import Path
+import time
+
+import numpy as np
+import yaml
+
+from .network import config_dir, ConfigError, unit_factor
+
+MODES = ('hung', 'boom', 'free')
+TIMESTEP = 1e-3  # s: one MuJoCo step per CPG step
+JOINT_KINDS = ('hip', 'knee', 'ankle')
+LEGS = {'leg_b': 'right', 'leg_a': 'left'}  # leg B (θ9 > 0 puts it ahead) is the right leg
+HUNG_ARMATURE = 1e7  # kg (kg·m² for the hinge) on the hung walker's root joints
+FALL_PITCH = math.radians(60.0)
+RECORD_INTERVAL = 0.01  # s between recorded samples (plot, tracking)
+
+
+def model_path():
+    """Return the path of ``suite/walker.xml`` in the installed dm_control package."""
+    spec = importlib.util.find_spec('dm_control')
+    if spec is None or not spec.submodule_search_locations:
+        raise ConfigError('dm_control is not installed: pip install .[walker]')
+    path = Path(list(spec.submodule_search_locations)[0]) / 'suite' / 'walker.xml'
+    if not path.is_file():
+        raise ConfigError(f'no walker model at {path}')
+    return path
+
+
+def load_model(timestep=TIMESTEP):
+    """Return the walker's ``mujoco.MjModel`` with its timestep set to ``timestep`` [s]."""
+    import mujoco
+    model = mujoco.MjModel.from_xml_path(str(model_path()))
+    model.opt.timestep = float(timestep)
+    return model
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """
+    The walker's joint controller (see ``config/walker_controller.yaml``); radians inside.
+
+    Attributes
+    ----------
+    gains: {'hip'|'knee'|'ankle': (kp [N·m/rad], kd [N·m·s/rad])}.
+    bias_feedforward: add MuJoCo's bias forces on joints of unloaded legs.
+    torso_pitch: the pitch target [rad] (+ forward).
+    boom, balance: (kp, kd) of the boom's pitch servo and of the free-mode balance term.
+    loaded_force: normal force [N] above which a foot is loaded.
+    scuff_force: contact force [N] above which a swinging foot scuffs.
+    hung_height: height [m] of the hung torso above standing.
+
+    """
+
+    gains: dict
+    bias_feedforward: bool
+    torso_pitch: float
+    boom: tuple
+    balance: tuple
+    loaded_force: float
+    scuff_force: float
+    hung_height: float
+
+
+def _pd(data, name):
+    try:
+        kp, kd = float(data['kp']), float(data['kd'])
+    except (TypeError, KeyError, ValueError):
+        raise ConfigError(f'{name} needs numbers kp and kd, got {data!r}') from None
+    if not (math.isfinite(kp) and math.isfinite(kd) and kp >= 0 and kd >= 0):
+        raise ConfigError(f'{name}: kp and kd must be finite and >= 0, got {kp!r}, {kd!r}')
+    return kp, kd
+
+
+def _positive(data, key, path):
+    try:
+        value = float(data[key])
+    except (TypeError, KeyError, ValueError):
+        raise ConfigError(f'{path}: {key} must be a number, got {data.get(key)!r}') from None
+    if not (math.isfinite(value) and value >= 0):
+        raise ConfigError(f'{path}: {key} must be finite and >= 0, got {value!r}')
+    return value
+
+
+def load_controller(path=None):
+    """Read the controller file (the package's ``walker_controller.yaml`` when None)."""
+    path = Path(path) if path is not None else config_dir() / 'walker_controller.yaml'
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ConfigError(f'cannot read controller file {str(path)!r}: {err}') from None
+    if not isinstance(data, dict):
+        raise ConfigError(f'{path}: expected a mapping')
+    gains = data.get('gains') or {}
+    missing = set(JOINT_KINDS) - set(gains)
+    if missing:
+        raise ConfigError(f'{path}: gains missing for {sorted(missing)}')
+    pitch = _positive({'v': abs(float(data.get('torso_pitch_deg', 0.0)))}, 'v', path)
+    pitch = math.copysign(pitch, float(data.get('torso_pitch_deg', 0.0)))
+    return ControllerConfig(
+        gains={k: _pd(gains[k], f'{path}: gains.{k}') for k in JOINT_KINDS},
+        bias_feedforward=bool(data.get('bias_feedforward', False)),
+        torso_pitch=math.radians(pitch),
+        boom=_pd(data.get('boom'), f'{path}: boom'),
+        balance=_pd(data.get('balance'), f'{path}: balance'),
+        loaded_force=_positive(data, 'loaded_force_n', path),
+        scuff_force=_positive(data, 'scuff_force_n', path),
+        hung_height=_positive(data, 'hung_height_m', path))
+
+
+class WalkerSim:
+    """
+    The walker body: MuJoCo model, PD joint controller at the actuator limits, a mode.
+
+    Parameters
+    ----------
+    robot: the robot map (:func:`~cpg_gait.robot_map.load_robot_map` ``('walker')``): its
+        ``joint_names`` order is the order of every joint array here.
+    controller: a :class:`ControllerConfig`.
+    mode: ``'hung'``, ``'boom'`` or ``'free'``.
+
+    """
+
+    def __init__(self, robot, controller, mode='boom'):
+        import mujoco
+        if mode not in MODES:
+            raise ConfigError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
+        self._mj = mujoco
+        self.robot = robot
+        self.controller = controller
+        self.mode = mode
+        self.model = model = load_model()
+        if mode == 'hung':  # a root too heavy to move: the legs swing as on a fixed base
+            for n in ('rootx', 'rootz', 'rooty'):
+                model.dof_armature[model.jnt_dofadr[model.joint(n).id]] = HUNG_ARMATURE
+        self.data = mujoco.MjData(model)
+        names = robot.joint_names
+        try:
+            joints = [model.joint(n).id for n in names]
+        except KeyError as err:
+            raise ConfigError(f'robot map joint not in the walker model: {err}') from None
+        self._qadr = np.array([model.jnt_qposadr[j] for j in joints])
+        self._vadr = np.array([model.jnt_dofadr[j] for j in joints])
+        actuator_of = {int(model.actuator_trnid[a, 0]): a for a in range(model.nu)}
+        self._act = np.array([actuator_of[j] for j in joints])
+        gear = model.actuator_gear[self._act, 0]
+        self._gear = gear
+        self._full_m = np.zeros((model.nv, model.nv))
+        self.torque_limit = gear * model.actuator_ctrlrange[self._act, 1]
+        kinds = [n.rsplit('_', 1)[-1] for n in names]
+        self.kp = np.array([controller.gains[k][0] for k in kinds])
+        self.kd = np.array([controller.gains[k][1] for k in kinds])
+        self._ankles = np.array([k == 'ankle' for k in kinds])
+        self._ankle_index = [j for j, k in enumerate(kinds) if k == 'ankle']
+        self._ankle_range = [(float(robot.lower[j]), float(robot.upper[j]))
+                             for j in self._ankle_index]
+        self._hips = {side: names.index(f'{side}_hip') for side in ('right', 'left')}
+        self._side_mask = {side: np.array([n.split('_', 1)[0] == side for n in names])
+                           for side in ('right', 'left')}
+        self._root = {}
+        for n in ('rootx', 'rootz', 'rooty'):
+            j = model.joint(n).id
+            self._root[n] = (model.jnt_qposadr[j], model.jnt_dofadr[j])
+        self._torso = model.body('torso').id
+        self._floor = model.geom('floor').id
+        self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
+        self._foot_body = {side: model.body(f'{side}_foot').id for side in ('right', 'left')}
+        self._geom_side = {}
+        for side in ('right', 'left'):
+            for part in ('thigh', 'leg', 'foot'):
+                self._geom_side[model.geom(f'{side}_{part}').id] = (side, part)
+        self._force = np.zeros(6)
+        self._hold = None
+        self.push_force = 0.0
+        self.forces = {'right': 0.0, 'left': 0.0}
+        self.leg_contacts = {'right': 0.0, 'left': 0.0}
+        self.last_torque = np.zeros(len(names))
+        self.last_saturated = np.zeros(len(names), bool)
+        self.root_torque = 0.0
+
+    # -- state -----------------------------------------------------------------------------
+
+    @property
+    def t(self):
+        """Return the simulated time [s]."""
+        return float(self.data.time)
+
+    @property
+    def positions(self):
+        """Return the joint angles [rad] in map order."""
+        return self.data.qpos[self._qadr].copy()
+
+    @property
+    def velocities(self):
+        """Return the joint velocities [rad/s] in map order."""
+        return self.data.qvel[self._vadr].copy()
+
+    def torso(self):
+        """Return (x [m], z [m], pitch [rad], ẋ, ż, pitch rate) of the torso in the plane."""
+        q, v = self.data.qpos, self.data.qvel
+        (xq, xv), (zq, zv), (pq, pv) = (self._root[n] for n in ('rootx', 'rootz', 'rooty'))
+        return (float(q[xq]), float(self.data.xpos[self._torso, 2]), float(q[pq]),
+                float(v[xv]), float(v[zv]), float(v[pv]))
+
+    def standing_height(self):
+        """Return the torso's height [m] standing on straight legs (the model's zero pose)."""
+        return float(self.model.body_pos[self._torso, 2])
+
+    def foot_lowest(self, side):
+        """Return the lowest point's height [m] of a foot capsule."""
+        g = self._foot_geom[side]
+        centre = self.data.geom_xpos[g]
+        axis = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
+        radius, half = self.model.geom_size[g, :2]
+        return float(centre[2] - abs(axis[2]) * half - radius)
+
+    def foot_speed(self, side):
+        """Return the horizontal speed [m/s] of a foot's body."""
+        vel = np.zeros(6)
+        self._mj.mj_objectVelocity(self.model, self.data, self._mj.mjtObj.mjOBJ_BODY,
+                                   self._foot_body[side], vel, 0)
+        return float(abs(vel[3]))
+
+    def reset(self, positions):
+        """
+        Put the joints at ``positions`` [rad], at rest, and the body at its mode's start.
+
+        hung: the torso fixed ``hung_height`` above standing; boom and free: the torso at
+        the pitch target and lowered until the lowest foot touches the floor.
+        """
+        mj = self._mj
+        mj.mj_resetData(self.model, self.data)
+        self.data.qpos[self._qadr] = positions
+        pitch = self.controller.torso_pitch if self.mode != 'hung' else 0.0
+        self.data.qpos[self._root['rooty'][0]] = pitch
+        mj.mj_forward(self.model, self.data)
+        if self.mode == 'hung':
+            self.data.qpos[self._root['rootz'][0]] = self.controller.hung_height
+        else:
+            low = min(self.foot_lowest(s) for s in ('right', 'left'))
+            self.data.qpos[self._root['rootz'][0]] -= low - 1e-4
+        mj.mj_forward(self.model, self.data)
+        self._hold = self.data.qpos[[self._root[n][0] for n in ('rootx', 'rootz', 'rooty')]]
+        self._hold = self._hold.copy()
+        self._sense_contacts()
+
+    # -- control ---------------------------------------------------------------------------
+
+    def command_for(self, positions):
+        """Return the map's positions with the ankles corrected for the torso pitch target."""
+        out = np.array(positions, float)
+        if self.mode != 'hung':
+            pitch = self.controller.torso_pitch
+            for j, (low, high) in zip(self._ankle_index, self._ankle_range):
+                out[j] = min(max(out[j] + pitch, low), high)
+        return out
+
+    def torques(self, q_ref, dq_ref, ddq_ref=None):
+        """
+        Return the clipped joint torques [N·m] for the references (map order).
+
+        PD on q_ref [rad], dq_ref [rad/s]; with ``bias_feedforward``, the joints of unloaded
+        legs (all when hung) add MuJoCo's bias force and, given ``ddq_ref`` [rad/s²], the
+        joints' mass matrix (root held still) times it.
+        """
+        data = self.data
+        tau = (self.kp * (q_ref - data.qpos[self._qadr])
+               + self.kd * (dq_ref - data.qvel[self._vadr]))
+        if self.controller.bias_feedforward:
+            bias = data.qfrc_bias[self._vadr]
+            if ddq_ref is not None:
+                self._mj.mj_fullM(self.model, data, self._full_m)
+                bias = bias + self._full_m[np.ix_(self._vadr, self._vadr)] @ ddq_ref
+            if self.mode == 'hung':
+                tau = tau + bias
+            else:
+                limit = self.controller.loaded_force
+                for side, mask in self._side_mask.items():
+                    if self.forces[side] < limit:
+                        tau[mask] += bias[mask]
+        if self.mode == 'free':
+            _, _, pitch, _, _, rate = self.torso()
+            kp, kd = self.controller.balance
+            stance = max(self.forces, key=self.forces.get)
+            if self.forces[stance] >= self.controller.loaded_force:
+                tau[self._hips[stance]] += kp * (pitch - self.controller.torso_pitch) + kd * rate
+        self.last_saturated = np.abs(tau) >= self.torque_limit
+        self.last_torque = np.clip(tau, -self.torque_limit, self.torque_limit)
+        return self.last_torque
+
+    def step(self, q_ref, dq_ref, ddq_ref=None):
+        """Apply the PD torques for the references, the mode's hold and any push; step 1 ms."""
+        data = self.data
+        data.ctrl[self._act] = self.torques(q_ref, dq_ref, ddq_ref) / self._gear
+        data.qfrc_applied[:] = 0.0
+        data.xfrc_applied[self._torso, 0] = self.push_force
+        if self.mode == 'boom':
+            q, v = self._root['rooty']
+            kp, kd = self.controller.boom
+            self.root_torque = (kp * (self.controller.torso_pitch - data.qpos[q])
+                                - kd * data.qvel[v])
+            data.qfrc_applied[v] = self.root_torque
+        self._mj.mj_step(self.model, data)
+        if self.mode == 'hung':
+            for k, n in enumerate(('rootx', 'rootz', 'rooty')):
+                q, v = self._root[n]
+                data.qpos[q] = self._hold[k]
+                data.qvel[v] = 0.0
+        self._sense_contacts()
+
+    def _sense_contacts(self):
+        """Sum the floor's normal forces on each foot and on each leg's other segments."""
+        forces = {'right': 0.0, 'left': 0.0}
+        legs = {'right': 0.0, 'left': 0.0}
+        data, floor = self.data, self._floor
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            g1, g2 = contact.geom1, contact.geom2
+            other = g2 if g1 == floor else g1 if g2 == floor else None
+            if other is None or other not in self._geom_side:
+                continue
+            self._mj.mj_contactForce(self.model, data, i, self._force)
+            side, part = self._geom_side[other]
+            if part == 'foot':
+                forces[side] += abs(self._force[0])
+            else:
+                legs[side] += abs(self._force[0])
+        self.forces, self.leg_contacts = forces, legs
+
+    def loaded(self, leg):
+        """Return True while a leg ('leg_a' or 'leg_b') is loaded."""
+        return self.forces[LEGS[leg]] >= self.controller.loaded_force
+
+
+@dataclass
+class WalkResult:
+    """
+    What a run measured (the JSON keys of ``cpg_sim walk``) and its recorded samples.
+
+    ``summary()`` gives exactly the JSON keys; ``record`` holds, every 10 ms, time, torso
+    state, body points (for the pose strip) and joint references and measurements [rad].
+    """
+
+    mode: str
+    duration_s: float
+    fell: bool
+    fall_time_s: object
+    distance_m: float
+    speed_mps: float
+    predicted_speed_mps: float
+    tracking_rms_deg: dict
+    torque_saturation_fraction: dict
+    swing_scuff_fraction: float
+    stance_slip_mps: float
+    real_time_factor: float
+    record: dict = None
+    phase_resets: int = 0
+    boom_torque_rms: float = 0.0
+
+    KEYS = ('mode', 'duration_s', 'fell', 'fall_time_s', 'distance_m', 'speed_mps',
+            'predicted_speed_mps', 'tracking_rms_deg', 'torque_saturation_fraction',
+            'swing_scuff_fraction', 'stance_slip_mps', 'real_time_factor')
+
+    def summary(self):
+        """Return the run's figures as a dict with exactly the keys of ``--json``."""
+        return {k: getattr(self, k) for k in self.KEYS}
+
+
+def predicted_speed(network, robot, omega, hip_amplitude_deg):
+    """Return step length × ω/π [m/s] with the robot's legs and the preset's double support."""
+    from .kinematics import step_length
+    factor = unit_factor(network.unit, 'rad')
+    knees = network.offset[0] + network.amplitude[0]  # Table 2's first row at φ9 = 0
+    knee_a = knees[network.index('theta3')] * factor
+    knee_b = knees[network.index('theta12')] * factor
+    step = step_length(math.radians(hip_amplitude_deg), knee_a, knee_b, robot.leg_model)
+    return step * omega / math.pi
+
+
+def _body_points(sim):
+    """Return the x, z [m] of hip, knees, ankles and toes (right then left) and torso top."""
+    d = sim.data
+    m = sim.model
+    pts = [d.xpos[sim._torso] + d.xmat[sim._torso].reshape(3, 3)[:, 2] * 0.3,
+           d.xpos[sim._torso] - d.xmat[sim._torso].reshape(3, 3)[:, 2] * 0.3]
+    for side in ('right', 'left'):
+        for body in (f'{side}_leg', f'{side}_foot'):
+            b = m.body(body).id
+            jnt = m.body_jntadr[b]
+            pts.append(d.xanchor[jnt].copy())
+        g = sim._foot_geom[side]
+        axis = d.geom_xmat[g].reshape(3, 3)[:, 2]
+        half = m.geom_size[g, 1]
+        pts.append(d.geom_xpos[g] - axis * half)
+        pts.append(d.geom_xpos[g] + axis * half)
+    return np.array(pts)[:, [0, 2]]
+
+
+def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
+             duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=1.0,
+             record=True):
+    """
+    Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
+
+    Parameters
+    ----------
+    network : Network
+        The network (degrees or radians), e.g. the walking preset.
+    robot : RobotMap
+        The robot map ``walker``.
+    controller : ControllerConfig
+        The joint controller's gains and targets.
+    mode : str
+        ``'hung'``, ``'boom'`` or ``'free'``.
+    omega : float
+        Hip frequency [rad/s].
+    hip_amplitude_deg : float
+        A_h [deg].
+    duration : float
+        Simulated time [s].
+    pushes : sequence
+        (start [s], force [N] forward on the torso, duration [s]) triples.
+    phase_reset_gain : float
+        Touchdown phase resetting (0: off): a loaded edge of leg B moves the phase toward 0,
+        of leg A toward π.
+    max_phase_step : float
+        Largest phase shift per touchdown [rad].
+    record : bool
+        Keep samples every 10 ms (for the plot).
+
+    """
+    from .pattern_generator import PatternGenerator
+    gen = PatternGenerator(network, omega=omega,
+                           hip_amplitude=hip_amplitude_deg * unit_factor('deg', network.unit),
+                           dt=TIMESTEP, max_substeps=10 ** 9)
+    reset = None
+    if phase_reset_gain > 0.0:
+        from .phase_reset import PhaseReset
+        reset = PhaseReset(phase_reset_gain, max_phase_step)
+    sim = WalkerSim(robot, controller, mode)
+    theta, dtheta = gen.state_in('rad')
+    q_ref, dq_ref = robot.map(theta, dtheta)
+    q_cmd = sim.command_for(q_ref)
+    ddq_ref = np.zeros_like(dq_ref)
+    sim.reset(q_cmd)
+    standing = sim.standing_height()
+    x0 = sim.torso()[0]
+    steps = int(round(duration / TIMESTEP))
+    n = len(robot.joint_names)
+    saturated = np.zeros(n)
+    settle = min(2.0 * math.pi / omega, 0.5 * duration)
+    err_sq, err_count = np.zeros(n), 0
+    scuff, mid_swing = 0, 0
+    slips = []
+    boom_sq = 0.0
+    every = int(round(RECORD_INTERVAL / TIMESTEP))
+    rec = {k: [] for k in ('t', 'torso', 'points', 'q_ref', 'q', 'phase', 'loaded')}
+    fell, fall_time = False, None
+    half_x, half_step = None, steps // 2
+    wall = time.perf_counter()
+    pushes = [(float(a), float(f), float(d)) for a, f, d in pushes]
+    for k in range(1, steps + 1):
+        t = k * TIMESTEP
+        sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
+        sim.step(q_cmd, dq_ref, ddq_ref)
+        gen.advance_to(t)
+        if reset is not None:
+            for leg in ('leg_a', 'leg_b'):
+                reset.contact(gen, leg, sim.loaded(leg), t)
+        theta, dtheta = gen.state_in('rad')
+        dq_last = dq_ref
+        q_ref, dq_ref = robot.map(theta, dtheta)
+        ddq_ref = (dq_ref - dq_last) / TIMESTEP
+        q_cmd = sim.command_for(q_ref)
+        x, z, pitch = sim.torso()[:3]
+        if not fell and mode != 'hung' and (z < 0.5 * standing or abs(pitch) > FALL_PITCH):
+            fell, fall_time = True, t
+        if k == half_step:
+            half_x = x
+        if t >= settle:
+            err_sq += (q_cmd - sim.positions) ** 2
+            err_count += 1
+            saturated += sim.last_saturated
+            boom_sq += sim.root_torque ** 2
+            if mode != 'hung':
+                phase = gen.phase
+                fraction = (phase % math.pi) / math.pi
+                swing = 'left' if math.sin(phase) > 0 else 'right'  # leg A swings in half 0
+                stance = 'right' if swing == 'left' else 'left'
+                if 0.25 <= fraction <= 0.75:
+                    mid_swing += 1
+                    touch = sim.forces[swing] + sim.leg_contacts[swing]
+                    scuff += touch > controller.scuff_force
+                for side in (stance,):
+                    if sim.forces[side] >= controller.loaded_force:
+                        slips.append(sim.foot_speed(side))
+        if record and k % every == 0:
+            rec['t'].append(t)
+            rec['torso'].append((x, z, pitch))
+            rec['points'].append(_body_points(sim))
+            rec['q_ref'].append(q_cmd)
+            rec['q'].append(sim.positions)
+            rec['phase'].append(gen.phase)
+            rec['loaded'].append((sim.loaded('leg_b'), sim.loaded('leg_a')))
+    wall = time.perf_counter() - wall
+    x_end = sim.torso()[0]
+    names = robot.joint_names
+    rms = np.degrees(np.sqrt(err_sq / max(err_count, 1)))
+    half_time = duration - half_step * TIMESTEP
+    return WalkResult(
+        mode=mode, duration_s=float(duration), fell=bool(fell),
+        fall_time_s=None if fall_time is None else round(float(fall_time), 3),
+        distance_m=float(x_end - x0),
+        speed_mps=float((x_end - half_x) / half_time) if half_time > 0 else 0.0,
+        predicted_speed_mps=float(predicted_speed(network, robot, omega, hip_amplitude_deg)),
+        tracking_rms_deg={nm: float(v) for nm, v in zip(names, rms)},
+        torque_saturation_fraction={nm: float(v) for nm, v in
+                                    zip(names, saturated / max(err_count, 1))},
+        swing_scuff_fraction=float(scuff / mid_swing) if mid_swing else 0.0,
+        stance_slip_mps=float(np.median(slips)) if slips else 0.0,
+        real_time_factor=float(duration / wall),
+        record={k: np.array(v) for k, v in rec.items()} if record else None,
+        phase_resets=0 if reset is None else reset.used,
+        boom_torque_rms=float(math.sqrt(boom_sq / max(err_count, 1))))

@@ -1,0 +1,86 @@
+"""The physical client on real MuJoCo: the hung walker tracks, the boom walker walks."""
+
+import math
+
+from cpg_gait.network import config_dir, ConfigError, load_network
+from cpg_gait.robot_map import load_robot_map
+from cpg_gait.walker import load_controller, model_path, run_walk, WalkerSim
+import numpy as np
+import pytest
+
+pytest.importorskip('mujoco')
+
+
+@pytest.fixture(scope='module')
+def parts():
+    return (load_network(config_dir() / 'hip_knee_walk.yaml'), load_robot_map('walker'),
+            load_controller())
+
+
+def test_the_model_is_the_installed_dm_control_walker():
+    path = model_path()
+    assert path.name == 'walker.xml' and path.parent.name == 'suite'
+    assert 'site-packages' in str(path) or 'dist-packages' in str(path)
+
+
+def test_torques_never_exceed_the_actuator_limits(parts):
+    _, robot, controller = parts
+    sim = WalkerSim(robot, controller, 'boom')
+    sim.reset(np.zeros(6))
+    np.testing.assert_allclose(sim.torque_limit, [100, 50, 20, 100, 50, 20])
+    tau = sim.torques(np.full(6, 2.0), np.full(6, 50.0))  # far from the state: saturates
+    np.testing.assert_allclose(np.abs(tau), sim.torque_limit)
+    assert sim.last_saturated.all()
+
+
+def test_hung_walker_tracks_the_references(parts):
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'hung', omega=4.0, hip_amplitude_deg=50.0,
+                      duration=3.0, record=False)
+    assert not result.fell
+    assert abs(result.distance_m) < 1e-3  # the torso stays where it hangs
+    for name, rms in result.tracking_rms_deg.items():
+        assert rms < 2.0, name
+
+
+def test_boom_walker_walks_forward_without_falling(parts):
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'boom', omega=3.0, hip_amplitude_deg=40.0,
+                      duration=6.0, record=True)
+    assert not result.fell and result.fall_time_s is None
+    assert result.distance_m > 0.5 * result.predicted_speed_mps * 6.0
+    assert result.speed_mps > 0.5 * result.predicted_speed_mps
+    assert result.swing_scuff_fraction < 0.2
+    assert set(result.summary()) == set(result.KEYS)
+    # both feet take turns carrying the body
+    loaded = result.record['loaded']
+    assert loaded[:, 0].any() and loaded[:, 1].any() and not loaded.all(axis=1).all()
+
+
+def test_a_pitched_over_torso_counts_as_a_fall(parts):
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'free', omega=3.0, hip_amplitude_deg=40.0,
+                      duration=4.0, pushes=[(0.2, -800.0, 0.3)], record=False)
+    assert result.fell and 0.2 < result.fall_time_s <= 4.0
+
+
+def test_bad_mode_and_controller_files_are_refused(parts, tmp_path):
+    _, robot, controller = parts
+    with pytest.raises(ConfigError, match='mode'):
+        WalkerSim(robot, controller, 'flying')
+    bad = tmp_path / 'c.yaml'
+    bad.write_text('gains: {hip: {kp: 1, kd: 1}}\n')
+    with pytest.raises(ConfigError, match='knee'):
+        load_controller(bad)
+    bad.write_text((config_dir() / 'walker_controller.yaml').read_text().replace(
+        'kp: 600.0', 'kp: .nan'))
+    with pytest.raises(ConfigError, match='kp'):
+        load_controller(bad)
+
+
+def test_predicted_speed_is_step_length_times_omega_over_pi(parts):
+    from cpg_gait.walker import predicted_speed
+    network, robot, _ = parts
+    speed = predicted_speed(network, robot, 3.0, 50.0)
+    knees_straightish = 2 * 0.95 * math.sin(math.radians(25.0)) * 3.0 / math.pi
+    assert speed == pytest.approx(knees_straightish, rel=0.02)
