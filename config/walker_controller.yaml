@@ -27,9 +27,13 @@ boom: {kp: 2000.0, kd: 200.0}
 # the torso; part of the client, not of the CPG.
 balance: {kp: 300.0, kd: 30.0}
 
-# A foot is loaded (stance; touchdown/leg_* true) above this normal force [N]; a swing foot
-# scuffs when its contact force exceeds scuff_force_n in mid-swing.
-loaded_force_n: 30.0
+# A foot becomes loaded (stance; touchdown/leg_* true) above loaded_force_n [N] and unloaded
+# again once below unloaded_force_n for unload_time_s (hysteresis: the chatter of a touchdown
+# and the rear foot's brief lift at double support are no new touchdowns); a swing foot scuffs
+# when its contact force exceeds scuff_force_n in mid-swing.
+loaded_force_n: 50.0
+unloaded_force_n: 5.0
+unload_time_s: 0.1
 scuff_force_n: 1.0
 
 # hung: the torso is fixed this high [m] above standing height, the feet off the ground.

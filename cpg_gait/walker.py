@@ -68,7 +68,9 @@ class ControllerConfig:
     bias_feedforward: add MuJoCo's bias forces on joints of unloaded legs.
     torso_pitch: the pitch target [rad] (+ forward).
     boom, balance: (kp, kd) of the boom's pitch servo and of the free-mode balance term.
-    loaded_force: normal force [N] above which a foot is loaded.
+    loaded_force: normal force [N] above which a foot becomes loaded.
+    unloaded_force: normal force [N] below which a loaded foot is unloaded again...
+    unload_time: ...after this long [s].
     scuff_force: contact force [N] above which a swinging foot scuffs.
     hung_height: height [m] of the hung torso above standing.
 
@@ -80,6 +82,8 @@ class ControllerConfig:
     boom: tuple
     balance: tuple
     loaded_force: float
+    unloaded_force: float
+    unload_time: float
     scuff_force: float
     hung_height: float
 
@@ -126,6 +130,8 @@ def load_controller(path=None):
         boom=_pd(data.get('boom'), f'{path}: boom'),
         balance=_pd(data.get('balance'), f'{path}: balance'),
         loaded_force=_positive(data, 'loaded_force_n', path),
+        unloaded_force=_positive(data, 'unloaded_force_n', path),
+        unload_time=_positive(data, 'unload_time_s', path),
         scuff_force=_positive(data, 'scuff_force_n', path),
         hung_height=_positive(data, 'hung_height_m', path))
 
@@ -192,6 +198,8 @@ class WalkerSim:
             for part in ('thigh', 'leg', 'foot'):
                 self._geom_side[model.geom(f'{side}_{part}').id] = (side, part)
         self._force = np.zeros(6)
+        self._loaded = {'right': False, 'left': False}
+        self._light = {'right': 0.0, 'left': 0.0}  # s a loaded foot has been below unloaded
         self._hold = None
         self.push_force = 0.0
         self.forces = {'right': 0.0, 'left': 0.0}
@@ -296,15 +304,14 @@ class WalkerSim:
             if self.mode == 'hung':
                 tau = tau + bias
             else:
-                limit = self.controller.loaded_force
                 for side, mask in self._side_mask.items():
-                    if self.forces[side] < limit:
+                    if not self._loaded[side]:
                         tau[mask] += bias[mask]
         if self.mode == 'free':
             _, _, pitch, _, _, rate = self.torso()
             kp, kd = self.controller.balance
             stance = max(self.forces, key=self.forces.get)
-            if self.forces[stance] >= self.controller.loaded_force:
+            if self._loaded[stance]:
                 tau[self._hips[stance]] += kp * (pitch - self.controller.torso_pitch) + kd * rate
         self.last_saturated = np.abs(tau) >= self.torque_limit
         self.last_torque = np.clip(tau, -self.torque_limit, self.torque_limit)
@@ -348,10 +355,25 @@ class WalkerSim:
             else:
                 legs[side] += abs(self._force[0])
         self.forces, self.leg_contacts = forces, legs
+        c = self.controller
+        for side, force in forces.items():
+            if not self._loaded[side]:
+                self._loaded[side] = force >= c.loaded_force
+                self._light[side] = 0.0
+            elif force < c.unloaded_force:
+                self._light[side] += self.model.opt.timestep
+                self._loaded[side] = self._light[side] < c.unload_time
+            else:
+                self._light[side] = 0.0
 
     def loaded(self, leg):
-        """Return True while a leg ('leg_a' or 'leg_b') is loaded."""
-        return self.forces[LEGS[leg]] >= self.controller.loaded_force
+        """
+        Return True while a leg ('leg_a' or 'leg_b') is loaded.
+
+        With hysteresis against contact chatter: loaded from ``loaded_force`` up, unloaded
+        once below ``unloaded_force`` for ``unload_time``.
+        """
+        return self._loaded[LEGS[leg]]
 
 
 @dataclass
@@ -486,9 +508,9 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
         sim.step(q_cmd, dq_ref, ddq_ref)
         gen.advance_to(t)
-        if reset is not None:
+        if reset is not None:  # the body settles onto its feet in the first half cycle
             for leg in ('leg_a', 'leg_b'):
-                reset.contact(gen, leg, sim.loaded(leg), t)
+                reset.contact(gen, leg, sim.loaded(leg), t, act=t >= math.pi / omega)
         theta, dtheta = gen.state_in('rad')
         dq_last = dq_ref
         q_ref, dq_ref = robot.map(theta, dtheta)
@@ -514,7 +536,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
                     touch = sim.forces[swing] + sim.leg_contacts[swing]
                     scuff += touch > controller.scuff_force
                 for side in (stance,):
-                    if sim.forces[side] >= controller.loaded_force:
+                    if sim._loaded[side]:
                         slips.append(sim.foot_speed(side))
         if record and k % every == 0:
             rec['t'].append(t)
