@@ -44,6 +44,7 @@ setup(
         'console_scripts': [
             'cpg_node = cpg_gait.node:main',
             'cpg_sim = cpg_gait.cli:main',
+            'walker_sim = cpg_gait.walker_sim:main',
         ],
     },
 )

@@ -208,8 +208,8 @@ class RosHarness:
 class NodeProcess:
     """One ``cpg_node`` process, its output in files."""
 
-    def __init__(self, args, workdir, label='cpg_node', env=None):
-        self.args = [str(CPG_NODE)] + [str(a) for a in args]
+    def __init__(self, args, workdir, label='cpg_node', env=None, executable=CPG_NODE):
+        self.args = [str(executable)] + [str(a) for a in args]
         self.label = label
         workdir = Path(workdir)
         workdir.mkdir(parents=True, exist_ok=True)
@@ -281,10 +281,10 @@ class NodeLauncher:
         self.workdir = Path(workdir)
         self.processes = []
 
-    def __call__(self, *args, label=None, env=None):
-        """Start ``cpg_node`` with ``args`` (e.g. ``'--ros-args', '-p', 'omega:=4.0'``)."""
-        label = label or f'cpg_node_{len(self.processes)}'
-        process = NodeProcess(args, self.workdir, label, env)
+    def __call__(self, *args, label=None, env=None, executable=CPG_NODE):
+        """Start ``cpg_node`` (or ``executable``) with ``args`` (e.g. ``'-p', 'omega:=4.0'``)."""
+        label = label or f'{Path(executable).name}_{len(self.processes)}'
+        process = NodeProcess(args, self.workdir, label, env, executable)
         self.processes.append(process)
         return process
 

@@ -1,0 +1,235 @@
+"""
+The ROS 2 node ``walker_sim``: dm_control's walker in MuJoCo as a robot on DDS.
+
+A thin shell around :class:`~cpg_gait.walker.WalkerSim`: it takes the robot map's joint
+commands (``sensor_msgs/JointState`` on ``joint_commands``, the map ``walker``'s order), holds
+the last one, steps the body at 1 kHz of simulated time, ``real_time_factor`` × wall time,
+and publishes
+
+* ``/clock`` (``rosgraph_msgs/Clock``): the simulated time, every step, so that a node with
+  ``use_sim_time`` (``cpg_node -p robot_file:=walker -p use_sim_time:=true``) runs on it;
+* ``joint_states`` (``sensor_msgs/JointState``): measured positions, velocities and applied
+  torques (effort), map order;
+* ``touchdown/leg_a``, ``touchdown/leg_b`` (``std_msgs/Bool``): true while the leg is loaded
+  (leg B is the right leg), published on every change and with the states;
+* ``odom`` (``nav_msgs/Odometry``): the torso in the plane (x forward, z up, pitch about y).
+
+Before the first command the body waits in the air and time runs; the first command puts it
+at that pose in its mode's start (on the ground for ``boom`` and ``free``). Parameters
+(read-only): ``mode`` hung|boom|free (default boom), ``real_time_factor`` (default 1),
+``state_rate`` [Hz of simulated time] for joint_states and odom (default 200),
+``controller_file`` (default the package's ``walker_controller.yaml``).
+"""
+
+import math
+import signal
+import sys
+import threading
+import time
+
+from cpg_gait.network import ConfigError
+from cpg_gait.robot_map import load_robot_map
+from cpg_gait.walker import load_controller, MODES, TIMESTEP, WalkerSim
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+import rclpy
+from rclpy.clock import Clock
+from rclpy.clock import ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.logging import get_logger
+from rclpy.node import Node
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+
+NODE_NAME = 'walker_sim'
+MAX_STEPS_PER_TICK = 100  # a stalled process skips simulated time rather than spiral
+MAX_REAL_TIME_FACTOR = 100.0
+THROTTLE_S = 1.0
+
+
+class StartupError(Exception):
+    """A parameter or file that keeps the node from starting; the message names it."""
+
+
+def _stamp(seconds):
+    return Time(nanoseconds=int(round(seconds * 1e9))).to_msg()
+
+
+class WalkerSimNode(Node):
+    """The walker on DDS (see the module docstring)."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        read_only = ParameterDescriptor(read_only=True)
+        mode = self.declare_parameter('mode', 'boom', read_only).value
+        rtf = self.declare_parameter('real_time_factor', 1.0, read_only).value
+        rate = self.declare_parameter('state_rate', 200.0, read_only).value
+        controller_file = self.declare_parameter('controller_file', '', read_only).value
+        if mode not in MODES:
+            raise StartupError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
+        for name, value, high in (('real_time_factor', rtf, MAX_REAL_TIME_FACTOR),
+                                  ('state_rate', rate, 1.0 / TIMESTEP)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or not 0 < value <= high:
+                raise StartupError(f'{name} must be a number in (0, {high:g}], got {value!r}')
+        try:
+            self.robot = load_robot_map('walker')
+            controller = load_controller(controller_file or None)
+            self.sim = WalkerSim(self.robot, controller, mode)
+        except ConfigError as err:
+            raise StartupError(str(err)) from None
+        self.rtf = float(rtf)
+        self._state_every = max(1, int(round(1.0 / (rate * TIMESTEP))))
+        self._names = list(self.robot.joint_names)
+        self._command = None
+        self._steps = 0
+        self._t = 0.0  # simulated time [s]
+        self._t0 = 0.0  # simulated time at the body's reset
+        self._loaded = {'leg_a': None, 'leg_b': None}
+        self._last_warning = -math.inf
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
+        self._state_pub = self.create_publisher(JointState, 'joint_states', 10)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self._touch_pub = {leg: self.create_publisher(Bool, f'touchdown/{leg}', 10)
+                           for leg in self._loaded}
+        self.create_subscription(JointState, 'joint_commands', self._on_command, 10)
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._start = None
+        self._timer = None
+
+    def start(self):
+        """Start the wall-clock timer that steps the simulation."""
+        self._start = time.monotonic()
+        self._timer = self.create_timer(TIMESTEP, self._tick, clock=self._wall)
+
+    def _warn(self, text):
+        now = time.monotonic()
+        if now - self._last_warning >= THROTTLE_S:
+            self._last_warning = now
+            self.get_logger().warning(text)
+
+    def _on_command(self, msg):
+        if list(msg.name) != self._names:
+            self._warn(f'joint_commands refused: names {list(msg.name)} are not the map '
+                       f'of the map walker {self._names}')
+            return
+        q = np.array(msg.position, float)
+        dq = np.array(msg.velocity, float) if len(msg.velocity) else np.zeros(len(q))
+        if q.shape != (len(self._names),) or dq.shape != q.shape \
+                or not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            self._warn('joint_commands refused: positions and velocities must be '
+                       f'{len(self._names)} finite numbers each')
+            return
+        q = np.clip(q, self.robot.lower, self.robot.upper)
+        if self._command is None:
+            self.sim.reset(self.sim.command_for(q))
+            self._t0 = self._t - self.sim.t  # the body's clock starts at 0 on reset
+            self.get_logger().info(f'first command at {self._t:.3f} s: the walker starts '
+                                   f'({self.sim.mode})')
+        self._command = (q, dq)
+
+    def _tick(self):
+        target = self.rtf * (time.monotonic() - self._start)
+        steps = 0
+        while self._t + 0.5 * TIMESTEP < target and steps < MAX_STEPS_PER_TICK:
+            if self._command is not None:
+                q, dq = self._command
+                self.sim.step(self.sim.command_for(q), dq)
+                self._t = self._t0 + self.sim.t
+            else:
+                self._t += TIMESTEP
+            self._steps += 1
+            steps += 1
+            self._clock_pub.publish(ClockMsg(clock=_stamp(self._t)))
+            if self._command is not None:
+                self._publish_touchdowns(False)
+                if self._steps % self._state_every == 0:
+                    self._publish_states()
+        if steps == MAX_STEPS_PER_TICK:  # behind: drop the backlog, keep the rate
+            self._start = time.monotonic() - self._t / self.rtf
+
+    def _publish_touchdowns(self, always):
+        for leg in self._loaded:
+            loaded = self.sim.loaded(leg)
+            if always or loaded != self._loaded[leg]:
+                self._loaded[leg] = loaded
+                self._touch_pub[leg].publish(Bool(data=bool(loaded)))
+
+    def _publish_states(self):
+        stamp = _stamp(self._t)
+        msg = JointState()
+        msg.header.stamp = stamp
+        msg.name = self._names
+        msg.position = self.sim.positions.tolist()
+        msg.velocity = self.sim.velocities.tolist()
+        msg.effort = self.sim.last_torque.tolist()
+        self._state_pub.publish(msg)
+        x, z, pitch, vx, vz, rate = self.sim.torso()
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = 'odom'
+        odom.child_frame_id = 'torso'
+        odom.pose.pose.position.x = x
+        odom.pose.pose.position.z = z
+        odom.pose.pose.orientation.y = math.sin(0.5 * pitch)
+        odom.pose.pose.orientation.w = math.cos(0.5 * pitch)
+        odom.twist.twist.linear.x = vx
+        odom.twist.twist.linear.z = vz
+        odom.twist.twist.angular.y = rate
+        self._odom_pub.publish(odom)
+        self._publish_touchdowns(True)
+
+
+class _Stop:
+    """The stop signals (SIGINT, SIGTERM) that :func:`main` has received."""
+
+    received = []
+
+    @classmethod
+    def handler(cls, signum, frame):
+        cls.received.append(signum)
+
+
+def main(args=None):
+    """Run the node until SIGINT or SIGTERM; return 0, 1 at a bad start, 2 for bad arguments."""
+    _Stop.received.clear()
+    if threading.current_thread() is threading.main_thread():
+        for stop in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(stop, _Stop.handler)
+    node = None
+    code = 0
+    try:
+        argv = list(sys.argv if args is None else args)
+        try:
+            rclpy.init(args=argv)
+        except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
+            print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
+            return 2
+        if not _Stop.received:
+            executor = SingleThreadedExecutor()
+            node = WalkerSimNode()
+            executor.add_node(node)
+            node.start()
+            while rclpy.ok() and not _Stop.received:
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except StartupError as err:
+        get_logger(NODE_NAME).error(str(err))
+        code = 1
+    except Exception:  # noqa: B902 - an error of a context a signal has just shut down
+        if rclpy.ok() and not _Stop.received:
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

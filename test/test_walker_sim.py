@@ -1,0 +1,104 @@
+"""``walker_sim`` over real DDS: clock, measured joints, touchdowns, odometry, clean exit."""
+
+import math
+from pathlib import Path
+import sys
+import threading
+
+from conftest import TIMEOUT, wait_until
+from cpg_gait.network import config_dir, load_network
+from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.robot_map import load_robot_map
+import numpy as np
+import pytest
+
+pytest.importorskip('mujoco')
+
+WALKER_SIM = Path(sys.executable).parent / 'walker_sim'
+
+
+def stance_command():
+    """Return the walker's joint command at the walking preset's double support."""
+    gen = PatternGenerator(load_network(config_dir() / 'hip_knee_walk.yaml'), omega=3.0,
+                           hip_amplitude=30.0)
+    robot = load_robot_map('walker')
+    theta, dtheta = gen.state_in('rad')
+    q, _ = robot.map(theta, dtheta)
+    return robot.joint_names, q
+
+
+def stamp(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def command_msg(names, q):
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    msg.name = list(names)
+    msg.position = [float(v) for v in q]
+    msg.velocity = [0.0] * len(q)
+    return msg
+
+
+def test_walker_sim_stands_on_the_commands_and_reports_over_dds(ros, launch_node):
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Bool
+    clock = ros.recorder('/clock', Clock)
+    states = ros.recorder('joint_states')
+    odom = ros.recorder('odom', Odometry)
+    touch_a = ros.recorder('touchdown/leg_a', Bool)
+    touch_b = ros.recorder('touchdown/leg_b', Bool)
+    node = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=1.0',
+                       executable=WALKER_SIM, label='walker_sim')
+    clock.wait_for(10)  # time runs before any command
+    assert states.count() == 0
+    names, q = stance_command()
+    pub = ros.publisher('joint_commands')
+    stop = threading.Event()
+
+    def publish():
+        while not stop.wait(0.01):
+            pub.publish(command_msg(names, q))
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        start = stamp(states.wait_for(1)[1])
+        wait_until(lambda: stamp(states.messages()[-1]) > start + 1.5, 2 * TIMEOUT,
+                   '1.5 s of simulated time')
+    finally:
+        stop.set()
+        thread.join(5.0)
+    last = states.messages()[-1]
+    assert list(last.name) == list(names)
+    measured = np.array(last.position)
+    hips_knees = [i for i, n in enumerate(names) if not n.endswith('ankle')]
+    np.testing.assert_allclose(measured[hips_knees], q[hips_knees], atol=math.radians(6.0))
+    assert all(np.isfinite(last.velocity)) and len(last.effort) == len(names)
+    # it stands on its feet in the boom: torso near standing height, a foot loaded
+    pose = odom.messages()[-1].pose.pose
+    assert 1.1 < pose.position.z < 1.35
+    assert touch_a.messages()[-1].data or touch_b.messages()[-1].data
+    times = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clock.messages()]
+    assert np.all(np.diff(times) > 0)
+    node.check_clean_exit(node.stop())
+
+
+def test_walker_sim_refuses_bad_commands_and_a_bad_mode(ros, launch_node):
+    node = launch_node('--ros-args', '-p', 'mode:=flying', executable=WALKER_SIM,
+                       label='walker_sim_bad')
+    assert node.wait() == 1
+    assert 'mode' in node.output
+    node = launch_node(executable=WALKER_SIM, label='walker_sim')
+    states = ros.recorder('joint_states')
+    pub = ros.publisher('joint_commands')
+    names, q = stance_command()
+    wrong = list(names)[::-1]
+    nan = np.array(q)
+    nan[0] = math.nan
+    for _ in range(20):
+        pub.publish(command_msg(wrong, q))
+        pub.publish(command_msg(names, nan))
+    wait_until(lambda: 'refused' in node.output, TIMEOUT, 'a refusal in the log')
+    assert states.count() == 0  # no valid command: the walker never started
+    node.check_clean_exit(node.stop())
