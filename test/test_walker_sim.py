@@ -102,3 +102,25 @@ def test_walker_sim_refuses_bad_commands_and_a_bad_mode(ros, launch_node):
     wait_until(lambda: 'refused' in node.output, TIMEOUT, 'a refusal in the log')
     assert states.count() == 0  # no valid command: the walker never started
     node.check_clean_exit(node.stop())
+
+
+def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
+    from nav_msgs.msg import Odometry
+    odom = ros.recorder('odom', Odometry)
+    walker = launch_node('--ros-args', '-p', 'mode:=boom', executable=WALKER_SIM,
+                         label='walker_sim')
+    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p',
+                      f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
+                      'use_sim_time:=true', '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
+                      '-p', 'publish_rate:=1000.0', label='cpg_node')
+    first = odom.wait_for(1, timeout=2 * TIMEOUT)[1]
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(first) + 6.0, 4 * TIMEOUT,
+               '6 s of simulated walking')
+    last = odom.messages()[-1]
+    advance = last.pose.pose.position.x - first.pose.pose.position.x
+    elapsed = stamp(last) - stamp(first)
+    predicted = 2 * 0.95 * math.sin(math.radians(20.0)) * 3.0 / math.pi  # m/s
+    assert advance > 0.4 * predicted * elapsed, (advance, elapsed)
+    assert last.pose.pose.position.z > 1.0  # walking, not sitting
+    cpg.check_clean_exit(cpg.stop())
+    walker.check_clean_exit(walker.stop())
