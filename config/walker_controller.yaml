@@ -23,8 +23,9 @@ torso_pitch_deg: 5.0
 # boom: a pitch servo on the root hinge (rooty), height and forward motion free.
 boom: {kp: 2000.0, kd: 200.0}
 
-# free: the stance hip (the loaded leg's) adds kp * (pitch - target) + kd * pitch rate to hold
-# the torso; part of the client, not of the CPG.
+# free: the stance hip (the loaded leg's) subtracts kp * (pitch - target) + kd * pitch rate to
+# hold the torso (a hip torque's reaction pitches the torso forward); part of the client, not
+# of the CPG.
 balance: {kp: 300.0, kd: 30.0}
 
 # A foot becomes loaded (stance; touchdown/leg_* true) above loaded_force_n [N] and unloaded

@@ -312,7 +312,8 @@ class WalkerSim:
             kp, kd = self.controller.balance
             stance = max(self.forces, key=self.forces.get)
             if self._loaded[stance]:
-                tau[self._hips[stance]] += kp * (pitch - self.controller.torso_pitch) + kd * rate
+                # the hip's reaction on the torso pitches it forward: push the other way
+                tau[self._hips[stance]] -= kp * (pitch - self.controller.torso_pitch) + kd * rate
         self.last_saturated = np.abs(tau) >= self.torque_limit
         self.last_torque = np.clip(tau, -self.torque_limit, self.torque_limit)
         return self.last_torque
@@ -442,7 +443,7 @@ def _body_points(sim):
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=1.0,
-             record=True):
+             record=True, start_speed=0.0):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -471,6 +472,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         Largest phase shift per touchdown [rad].
     record : bool
         Keep samples every 10 ms (for the plot).
+    start_speed : float
+        Forward speed [m/s] of the whole body at the start (0: from rest).
 
     """
     from .pattern_generator import PatternGenerator
@@ -487,6 +490,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     q_cmd = sim.command_for(q_ref)
     ddq_ref = np.zeros_like(dq_ref)
     sim.reset(q_cmd)
+    if mode != 'hung':
+        sim.data.qvel[sim._root['rootx'][1]] = float(start_speed)
     standing = sim.standing_height()
     x0 = sim.torso()[0]
     steps = int(round(duration / TIMESTEP))
