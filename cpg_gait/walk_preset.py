@@ -33,8 +33,17 @@ The stance knee's peak flexion is capped by a torque budget: the static knee tor
 body above the stance knee (hip over the ankle) must stay within ``knee_torque_fraction`` of the
 walker's knee limit; the dynamic load at ω = 2–4 is several times the static one.
 
-The search maximises the worst clearance over amplitudes and geometries minus a small penalty
-on the distance from the paper's numbers, on a grid then by Nelder-Mead, and writes the YAML.
+Why the swing interior and not the whole cycle: at the switch both knees have the same angle
+and, with the thighs symmetric, the front foot then hangs lower than the rear one by
+2 · shank · sin(A_h/2) · sin(d); near the switch the swing foot is lower as long as its shank
+is closer to the vertical than the stance shank, which a 2ω cosine knee cannot avoid. On the
+walker the forward bias λ of the thigh pair lifts the front foot at double support instead
+(by 2 · leg · sin(A_h/2) · sin λ), so it lands after the hip's extreme.
+
+The score of (d, S, s) is the worst walker speed ceiling over the amplitudes (:func:
+`speed_ceiling`, the lowest-ankle stance rule, capped at 1), minus 5 per metre of clearance
+missing from 1 cm in the swing interior in either geometry, minus 0.001 per degree of
+distance from the paper's numbers. A grid, then Nelder-Mead; the YAML says what was found.
 """
 
 import math
@@ -333,7 +342,10 @@ def search_preset(output, omega=3.0, amplitudes_deg=(20, 25, 30, 35, 40, 45, 50)
     log(f'walker: thigh {walker[0]} m, shank {walker[1]} m, thigh bias '
         f'{math.degrees(walker[2]):.1f} deg, knee limit {walker[3]:g} N*m, '
         f'{walker[4]:.2f} kg above the knee; stance knee cap {search.max_stance:.1f} deg')
-    log(f'paper: score {search.score(PAPER_SHAPE):.4f}')
+    paper = search.metrics(*PAPER_SHAPE)
+    log('paper (stance knee beyond the cap): worst clearance '
+        f'{1e3 * min(v for k, v in paper.items() if k[0] != "ceiling"):.1f} mm, ceiling '
+        f'{min(v for k, v in paper.items() if k[0] == "ceiling"):.2f}')
     x = search.run(log)
     metrics = search.metrics(*x)
     args = (f'--omega {omega:g} --amplitudes {" ".join(f"{a:g}" for a in amplitudes_deg)} '

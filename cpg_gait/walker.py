@@ -443,7 +443,7 @@ def _body_points(sim):
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=1.0,
-             record=True, start_speed=0.0):
+             record=True, start_speed=0.0, start_gait=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -474,12 +474,18 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         Keep samples every 10 ms (for the plot).
     start_speed : float
         Forward speed [m/s] of the whole body at the start (0: from rest).
+    start_gait : tuple or None
+        (ω [rad/s], A_h [deg]) to start with, ramped to ``omega``, ``hip_amplitude_deg``
+        over the second and third cycles of the start gait (None: start at the gait).
 
     """
     from .pattern_generator import PatternGenerator
-    gen = PatternGenerator(network, omega=omega,
-                           hip_amplitude=hip_amplitude_deg * unit_factor('deg', network.unit),
-                           dt=TIMESTEP, max_substeps=10 ** 9)
+    to_unit = unit_factor('deg', network.unit)
+    first = (omega, hip_amplitude_deg) if start_gait is None else start_gait
+    period = 2.0 * math.pi / first[0]
+    gen = PatternGenerator(network, omega=first[0], hip_amplitude=first[1] * to_unit,
+                           dt=TIMESTEP, max_substeps=10 ** 9, transition_time=2.0 * period)
+    ramp_at = period if start_gait is not None else None
     reset = None
     if phase_reset_gain > 0.0:
         from .phase_reset import PhaseReset
@@ -513,6 +519,9 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
         sim.step(q_cmd, dq_ref, ddq_ref)
         gen.advance_to(t)
+        if ramp_at is not None and t >= ramp_at:
+            gen.set_target(omega=omega, hip_amplitude=hip_amplitude_deg * to_unit)
+            ramp_at = None
         if reset is not None:  # the body settles onto its feet in the first half cycle
             for leg in ('leg_a', 'leg_b'):
                 reset.contact(gen, leg, sim.loaded(leg), t, act=t >= math.pi / omega)
