@@ -5,6 +5,7 @@ The physical client's targets, measured: dm_control's walker driven by the refer
 * boom, walking preset, omega in {2, 3, 4} x A_h in {30, 40, 50}, without and with touchdown
   phase resetting (gain 0.5, at most 0.1 rad a touchdown): 30 s without a fall, speed >= 80 %
   of the predicted, swing scuffing <= 5 %, stance slip <= 0.05 m/s;
+* the two A_h = 50 deg gaits started at A_h = 30 deg and ramped (the start-up matters);
 * pushes of +-150 N x 0.2 s at mid-run (omega 3, A_h 40): distance >= 90 % of the unpushed;
 * free (the moonshot): the stance hip balancing the torso, phase resetting; the best of a few
   variants, its distance and fall time;
@@ -51,6 +52,8 @@ def boom_row(result):
             'stance_slip_mps': round(s['stance_slip_mps'], 3),
             'distance_m': round(s['distance_m'], 2),
             'max_saturation': round(max(s['torque_saturation_fraction'].values()), 3),
+            'torque_saturation_fraction': {k: round(v, 3) for k, v in
+                                           s['torque_saturation_fraction'].items()},
             'boom_torque_rms': round(result.boom_torque_rms, 1),
             'real_time_factor': round(s['real_time_factor'], 1), 'verdict': verdict(ok)}
 
@@ -103,6 +106,19 @@ def main():
                       f'{100 * row["swing_scuff_fraction"]:4.1f} %, slip '
                       f'{row["stance_slip_mps"]:.3f} m/s, sat {row["max_saturation"]:.2f}, '
                       f'{row["verdict"]}', flush=True)
+
+    print('boom, started at A_h 30 deg and ramped over two cycles (no phase reset)')
+    out['boom_ramped_start'] = []
+    for omega, amplitude in ((3.0, 50.0), (4.0, 50.0)):
+        r = run_walk(network, robot, controller, 'boom', omega, amplitude, duration,
+                     record=False, start_gait=(omega, 30.0))
+        row = {'omega': omega, 'hip_amplitude_deg': amplitude, 'start_gait': [omega, 30.0],
+               **boom_row(r)}
+        out['boom_ramped_start'].append(row)
+        print(f'  omega {omega:g} A_h {amplitude:g}: {"FELL " if row["fell"] else ""}'
+              f'{100 * row["speed_ratio"]:5.0f} % of {row["predicted_speed_mps"]:.2f} m/s, '
+              f'scuff {100 * row["swing_scuff_fraction"]:4.1f} %, slip '
+              f'{row["stance_slip_mps"]:.3f} m/s, {row["verdict"]}', flush=True)
 
     print('pushes at mid-run, omega 3, A_h 40: distance / unpushed (target >= 0.9)')
     out['push'] = []

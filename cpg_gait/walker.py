@@ -35,6 +35,9 @@ JOINT_KINDS = ('hip', 'knee', 'ankle')
 LEGS = {'leg_b': 'right', 'leg_a': 'left'}  # leg B (θ9 > 0 puts it ahead) is the right leg
 HUNG_ARMATURE = 1e7  # kg (kg·m² for the hinge) on the hung walker's root joints
 FALL_PITCH = math.radians(60.0)
+#: Largest phase shift per touchdown [rad]: a shift jumps the references (0.1 rad moves a
+#: knee by up to 5 deg at once); larger ones threw the boom walk.
+MAX_PHASE_STEP = 0.1
 RECORD_INTERVAL = 0.01  # s between recorded samples (plot, tracking)
 
 
@@ -442,7 +445,7 @@ def _body_points(sim):
 
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
-             duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=1.0,
+             duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.

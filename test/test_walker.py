@@ -1,6 +1,8 @@
 """The physical client on real MuJoCo: the hung walker tracks, the boom walker walks."""
 
 import math
+import subprocess
+import sys
 
 from cpg_gait.network import config_dir, ConfigError, load_network
 from cpg_gait.robot_map import load_robot_map
@@ -21,6 +23,13 @@ def test_the_model_is_the_installed_dm_control_walker():
     path = model_path()
     assert path.name == 'walker.xml' and path.parent.name == 'suite'
     assert 'site-packages' in str(path) or 'dist-packages' in str(path)
+
+
+def test_cpg_node_does_not_import_mujoco():
+    code = ('import sys, cpg_gait.node, cpg_gait.pattern_generator, cpg_gait.robot_map; '
+            'bad = [m for m in sys.modules if m.split(".")[0] in ("mujoco", "dm_control")]; '
+            'sys.exit(1 if bad else 0)')
+    assert subprocess.run([sys.executable, '-c', code], timeout=60).returncode == 0
 
 
 def test_torques_never_exceed_the_actuator_limits(parts):
@@ -76,6 +85,17 @@ def test_bad_mode_and_controller_files_are_refused(parts, tmp_path):
         'kp: 600.0', 'kp: .nan'))
     with pytest.raises(ConfigError, match='kp'):
         load_controller(bad)
+
+
+def test_a_gentler_start_ramps_to_the_gait(parts):
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'hung', omega=3.0, hip_amplitude_deg=50.0,
+                      duration=8.0, start_gait=(3.0, 30.0))
+    right_hip = robot.joint_names.index('right_hip')
+    hip = np.degrees(result.record['q_ref'][:, right_hip] - robot.offset[right_hip])
+    t = result.record['t']
+    assert np.abs(hip[t < 2.0]).max() == pytest.approx(15.0, abs=1.0)  # A_h / 2 at the start
+    assert np.abs(hip[t > 6.5]).max() == pytest.approx(25.0, abs=1.0)  # and at the end
 
 
 def test_predicted_speed_is_step_length_times_omega_over_pi(parts):
