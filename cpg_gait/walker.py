@@ -177,6 +177,7 @@ class WalkerSim:
         gear = model.actuator_gear[self._act, 0]
         self._gear = gear
         self._full_m = np.zeros((model.nv, model.nv))
+        self._joint_block = np.ix_(self._vadr, self._vadr)
         self.torque_limit = gear * model.actuator_ctrlrange[self._act, 1]
         kinds = [n.rsplit('_', 1)[-1] for n in names]
         self.kp = np.array([controller.gains[k][0] for k in kinds])
@@ -303,7 +304,7 @@ class WalkerSim:
             bias = data.qfrc_bias[self._vadr]
             if ddq_ref is not None:
                 self._mj.mj_fullM(self.model, data, self._full_m)
-                bias = bias + self._full_m[np.ix_(self._vadr, self._vadr)] @ ddq_ref
+                bias = bias + self._full_m[self._joint_block] @ ddq_ref
             if self.mode == 'hung':
                 tau = tau + bias
             else:
