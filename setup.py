@@ -37,11 +37,14 @@ setup(
     # setuptools on Python 3.12 ignores tests_require: declare test deps here.
     extras_require={
         'test': ['pytest', 'hypothesis'],
+        # The physical client (cpg_sim walk, walker_sim): never imported by cpg_node.
+        'walker': ['mujoco', 'dm-control'],
     },
     entry_points={
         'console_scripts': [
             'cpg_node = cpg_gait.node:main',
             'cpg_sim = cpg_gait.cli:main',
+            'walker_sim = cpg_gait.walker_sim:main',
         ],
     },
 )
