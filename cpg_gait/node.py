@@ -267,6 +267,7 @@ class CpgNode(Node):
         except ConfigError as err:
             raise StartupError(f'the standing posture cannot be used: {err}') from None
         self._joint_names = list(value['joint_names'])
+        self._msg = JointState(name=self._joint_names)
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
@@ -477,6 +478,7 @@ class CpgNode(Node):
             info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
+            self._msg.name = self._joint_names
             info('joint_names', f'joint_names {self._joint_names}')
         if 'perturbation_enabled' in changed:
             self._perturbation_enabled = changed['perturbation_enabled']
@@ -546,9 +548,9 @@ class CpgNode(Node):
             self._trip_ns = now_ns
             self._guard_resets += 1
             position, velocity = self._skill.output_in('rad')
-        msg = JointState()
-        msg.header.stamp = now.to_msg()
-        msg.name = self._joint_names
+        msg = self._msg  # one message, refilled: publish() serialises it at once
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(now_ns, 1_000_000_000)
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)

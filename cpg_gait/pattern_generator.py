@@ -375,6 +375,13 @@ class PatternGenerator:
                 f'{name} would swing {swing:.4g} {self.unit} about its centre, beyond the '
                 f'{hold[index]:.4g} {self.unit} the guard holds (still swinging from an '
                 'earlier kick, or a kick beyond the declared limits)')
+        # Far outside its limit cycle a Rayleigh oscillator is stiff: its damping
+        # δ(1 − q θ̇²)θ̇ has the slope −3δqθ̇², and RK4 at step dt stays stable (and accurate)
+        # while 3δqθ̇²·dt ≤ 1 (q of the half it is in).
+        stiffness = 3.0 * self.network.delta[index] * self.parameters[self.half].q[index]
+        if not stiffness * y[self._n + index] ** 2 * self.dt <= 1.0:
+            raise ValueError(f'{name} would move too fast for the integration step '
+                             f'({y[self._n + index]:.4g} {self.unit}/s)')
         if not abs(center[index]) + swing <= half_turn:
             raise ValueError(f'{name} would swing beyond ±π rad')
         self.y = self.dynamics.state(y[:self._n], y[self._n:])
@@ -536,9 +543,8 @@ class PatternGenerator:
         hypot(θ − center, θ̇ / w) with w = m·ω its frequency; center is the mean of its
         offsets and span the largest |θo − center| + |A| over the halves (the widest target
         motion). A kick may leave a swing up to ``hold`` = 1.5·span + the largest declared
-        kick's swing (:meth:`set_kick_limits`), and no more than the integration step keeps
-        stable; the guard replaces a state whose swing exceeds ``guard`` = 3·span + twice the
-        declared kick's swing, or that is not finite.
+        kick's swing (:meth:`set_kick_limits`); the guard replaces a state whose swing exceeds
+        ``guard`` = 3·span + twice that, or that is not finite.
         """
         params = self.parameters
         offsets = np.array([p.offset for p in params])
@@ -547,13 +553,8 @@ class PatternGenerator:
         span = (np.abs(offsets - center) + amps).max(axis=0)
         frequency = self.network.multiple * self.omega
         kick = self._kick_limits[0] + self._kick_limits[1] / frequency
-        # Far outside its limit cycle a Rayleigh oscillator is stiff: its damping
-        # δ(1 − q θ̇²)θ̇ has the slope −3δqθ̇², and RK4 at step dt stays stable (and accurate)
-        # while 3δqθ̇²·dt ≤ 1. A swing is held only while its velocity stays below that.
-        q = np.array([p.q for p in params]).max(axis=0)
-        stable = np.sqrt(1.0 / (3.0 * self.network.delta * q * self.dt)) / frequency
-        hold = np.minimum(1.5 * span + kick, stable)
-        return center.tolist(), hold.tolist(), (3.0 * span + 2.0 * kick).tolist()
+        return (center.tolist(), (1.5 * span + kick).tolist(),
+                (3.0 * span + 2.0 * kick).tolist())
 
     def swings(self):
         """Return each oscillator's swing now (see :meth:`bounds`), in the network's unit."""

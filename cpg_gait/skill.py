@@ -46,8 +46,8 @@ class GaitSkill:
         self.network = generator.network
         self.unit = generator.unit
         stand = stand_posture(self.network)
-        center, half_width, _ = generator.bounds()
-        for name, value, c, w in zip(self.network.names, stand, center, half_width):
+        center, _, guard = generator.bounds()
+        for name, value, c, w in zip(self.network.names, stand, center, guard):
             if not abs(value - c) <= w:
                 raise ConfigError(f'stand angle of {name} ({value:g} {self.unit}) is outside '
                                   f'the bounds {c - w:g} .. {c + w:g} {self.unit}')

@@ -93,7 +93,7 @@ def limit_cycle(network, hip_amplitude, omega=3.0, settle_cycles=2, samples=720)
     phase φ9 of each sample.
     """
     gen = PatternGenerator(network, omega=omega, hip_amplitude=hip_amplitude,
-                           max_substeps=10 ** 9)
+                           max_gap=math.inf)
     period = 2.0 * math.pi / omega
     gen.advance_to(settle_cycles * period)
     t0 = gen.t

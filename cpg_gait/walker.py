@@ -488,7 +488,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     first = (omega, hip_amplitude_deg) if start_gait is None else start_gait
     period = 2.0 * math.pi / first[0]
     gen = PatternGenerator(network, omega=first[0], hip_amplitude=first[1] * to_unit,
-                           dt=TIMESTEP, max_substeps=10 ** 9, transition_time=2.0 * period)
+                           dt=TIMESTEP, max_gap=math.inf, transition_time=2.0 * period)
     ramp_at = period if start_gait is not None else None
     reset = None
     if phase_reset_gain > 0.0:

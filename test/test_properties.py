@@ -138,7 +138,7 @@ def test_any_perturbation_leaves_the_core_finite_and_in_bounds(message, gait, ph
             for index, delta_theta, delta_theta_dot in kicks:
                 gen.perturb(index, delta_theta, delta_theta_dot, unit='rad')
         except ValueError as err:
-            assert 'would swing' in str(err)
+            assert 'would swing' in str(err) or 'too fast' in str(err)
             event('refused by the guard')
         else:
             event(f'applied: {len(kicks)} kick(s)')
