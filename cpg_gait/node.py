@@ -66,6 +66,8 @@ THROTTLE_S = 1.0
 DUPLICATE_WINDOW_S = 2.0
 #: Interval [s] of those looks.
 DUPLICATE_POLL_S = 0.1
+#: How long [s] another node of the name may show no start time before it counts as first.
+TOKENLESS_S = 1.0
 #: Hidden private topic whose name ends in the node's start time [ns since the epoch]: tells
 #: another node of the same name which of the two was there first.
 START_TOKEN = '_started_'
@@ -165,7 +167,10 @@ class CpgNode(Node):
         # The values in effect, so that a parameter re-set to its value changes nothing.
         self._values = {'use_sim_time': self.get_parameter('use_sim_time').value}
         self._ros_time = self.get_clock().ros_time_is_active
-        self._started_ns = None
+        # First of all, so that another node of this name sees it with the name.
+        self._started_ns = time.time_ns()
+        self._start_token = self.create_publisher(
+            JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
         self._duplicate_timer = None
         #: Why the node must stop (another node of its name was there first), or None.
         self.failure = None
@@ -236,10 +241,8 @@ class CpgNode(Node):
         fully-qualified name (see :meth:`_look_for_duplicates`).
         """
         self._make_timer()
-        self._started_ns = time.time_ns()
-        self._start_token = self.create_publisher(
-            JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
         self._duplicate_deadline = time.monotonic() + DUPLICATE_WINDOW_S
+        self._tokenless_since = None
         # On the steady clock: the ROS clock may be a simulated one that does not run yet.
         self._duplicate_timer = self.create_timer(
             DUPLICATE_POLL_S, self._look_for_duplicates,
@@ -252,28 +255,35 @@ class CpgNode(Node):
         Two nodes of one name on one topic would drive one robot with two gaits. Each node
         publishes, on a hidden private topic, its start time (:data:`START_TOKEN`); a node
         that sees another of its name in the graph stops if that one started first, or if
-        it has shown no start time by the end of the window (not a cpg_node, or one that
-        started long before). A node whose window has ended never stops for a newcomer: the
-        one that was there first goes on undisturbed.
+        that one shows no start time for TOKENLESS_S (it is not a cpg_node; a cpg_node
+        just made shows its start time a moment after its name). A node whose window has
+        ended never stops for a newcomer: the one that was there first goes on undisturbed.
         """
         me = (self.get_name(), self.get_namespace())
         count = self.get_node_names_and_namespaces().count(me)
-        over = time.monotonic() >= self._duplicate_deadline
+        now = time.monotonic()
         if count > 1:
             prefix = f'{self.get_fully_qualified_name()}/{START_TOKEN}'
             others = [int(name[len(prefix):]) for name, _ in self.get_topic_names_and_types()
                       if name.startswith(prefix) and name[len(prefix):].isdigit()
                       and int(name[len(prefix):]) != self._started_ns]
             first = [t for t in others if t <= self._started_ns]
-            if first or (over and len(others) < count - 1):
+            # A node just made is in the graph a little before its start time is.
+            tokenless = len(others) < count - 1
+            if tokenless and self._tokenless_since is None:
+                self._tokenless_since = now
+            if first or (tokenless and now - self._tokenless_since >= TOKENLESS_S):
                 since = (f'started {(self._started_ns - min(first)) * 1e-9:.3f} s before '
-                         'this one' if first else 'it shows no start time: it was first')
+                         'this one' if first else 'it shows no start time: taken for the first')
                 self._stop_for(
                     f'another node named {self.get_fully_qualified_name()} is running '
                     f'({since}): two pattern generators would publish on '
                     f'{self._publisher.topic_name}; this one exits')
                 return
-        if over:
+            if tokenless:
+                return  # looking on, past the window if need be
+        self._tokenless_since = None
+        if now >= self._duplicate_deadline:
             self.destroy_timer(self._duplicate_timer)
             self._duplicate_timer = None
 

@@ -34,6 +34,9 @@ import rclpy
 from sensor_msgs.msg import JointState
 
 MODES = ('mixed', 'valid', 'invalid', 'oversized')
+#: A paced flood sleeps until this long [s] before its next message, then busy-waits: a slow
+#: flood must not take a core from the node it floods.
+SLEEP_ABOVE_S = 0.002
 #: Names of the ``oversized`` message (issue 8: 100 000 names cost the node its rate).
 OVERSIZED_NAMES = 100_000
 
@@ -110,6 +113,8 @@ def main(args=None):
         now = start
         while now < end:
             if period and now < start + sent * period:  # paced: busy-wait, no sleep jitter
+                if start + sent * period - now > SLEEP_ABOVE_S:  # but not for long
+                    time.sleep(start + sent * period - now - SLEEP_ABOVE_S)
                 now = time.monotonic()
                 continue
             msg, ok = cycle[sent % count]

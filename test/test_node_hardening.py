@@ -15,6 +15,8 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
+from cpg_gait.node import DUPLICATE_WINDOW_S
+from cpg_gait.node import TOKENLESS_S
 import numpy as np
 import pytest
 from test_node import _check_bad_startups
@@ -320,6 +322,32 @@ def test_a_second_node_of_the_same_name_exits_and_the_first_goes_on(ros, launch_
     assert other.popen.poll() is None, other.output
 
 
+def test_of_two_started_together_one_goes_on(ros, launch_node):
+    recorder = ros.recorder('/pair/joint_references')
+    pair = [launch_node('--ros-args', '-r', '__ns:=/pair', label=f'pair_{k}') for k in (0, 1)]
+    wait_until(lambda: any(p.popen.poll() is not None for p in pair), TIMEOUT,
+               'one of the two to exit')
+    (gone,) = [p for p in pair if p.popen.poll() is not None]
+    (stays,) = [p for p in pair if p is not gone]
+    assert gone.wait() == 1 and 'another node named /pair/cpg_node' in gone.stderr
+    time.sleep(DUPLICATE_WINDOW_S + TOKENLESS_S + 1.0)  # past the other's window
+    assert stays.popen.poll() is None, stays.output
+    since = time.monotonic()
+    wait_until(lambda: len(recorder.messages(since=since)) >= 20, TIMEOUT, 'references')
+
+
+def test_a_node_of_the_same_name_that_is_no_cpg_node_counts_as_first(ros, launch_node):
+    import rclpy
+    squatter = rclpy.create_node('cpg_node', namespace='/squat', context=ros.context)
+    try:
+        process = launch_node('--ros-args', '-r', '__ns:=/squat', label='squatter')
+        assert process.wait() == 1, process.output
+        (error,) = [line for line in process.stderr.splitlines() if 'ERROR' in line]
+        assert 'shows no start time' in error, error
+    finally:
+        squatter.destroy_node()
+
+
 # -- item 9: a flood of oversized perturbations ------------------------------------------------
 
 def test_oversized_perturbations_are_refused_from_their_length(ros, launch_node, tmp_path):
@@ -340,8 +368,8 @@ def test_oversized_perturbations_are_refused_from_their_length(ros, launch_node,
     assert refused and all('800044 bytes, more than the 4096' in line and
                            'not deserialised' in line for line in refused), refused
     assert len(refused) <= stats['duration_s'] + 3
-    # Generous: the bench (bench/bench_flood.py) measures the rate; here, it goes on.
-    assert rate >= 0.5 * 100.0
+    # The bench (bench/bench_flood.py) measures the rate; here, it goes on publishing.
+    assert inside.sum() >= 20
     # A valid kick still goes through after the flood.
     publisher = ros.publisher('/oversized/perturbation')
     publisher.publish(joint_state(['knee_b'], velocity=[0.2]))

@@ -1,0 +1,200 @@
+"""
+The publish rate of ``cpg_node`` under a flood of oversized perturbation messages (issue 8).
+
+For each executor (``single``, ``events``) and flood: none, 90 messages a second (the top of
+the 53–91 msg/s of issue 8) and as fast as one process can send, each message a JointState
+of 100 000 names (800 044 bytes, ``test/flood_publisher.py --mode oversized``, serialized
+once and sent as bytes). ``cpg_node`` publishes at 100 Hz; ``subscriber.py`` records its
+messages over a window (5 s after 1 s of warm-up; 2 s after 0.5 s with ``--quick``) that
+starts once the flood runs. Figures: achieved rate (target >= 95 % of publish_rate),
+receive intervals p99 / max, the node's CPU over the window, messages sent by the flood.
+
+Run: ``.venv/bin/python bench/bench_flood.py [--quick] [--domain N]``.
+"""
+
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time
+
+from bench_node import analyse
+from bench_node import Domains
+from bench_node import Process
+from bench_node import ros_env
+from bench_node import SUBSCRIBER
+import benchlib
+
+RATE = 100.0
+EXECUTORS = ('single', 'events')
+#: Flood rates [msg/s]: None = no flood, 0 = as fast as the sender can.
+FLOODS = (None, 90.0, 0.0)
+TARGET_SHARE = 0.95
+#: The flood lasts this long [s] beyond warm-up and window (the subscriber's own start-up).
+FLOOD_SLACK_S = 4.0
+FLOOD = benchlib.BENCH_DIR.parent / 'test' / 'flood_publisher.py'
+NODE = Path(sys.executable).parent / 'cpg_node'
+
+
+def flood_words(flood):
+    """Return how a flood rate is shown."""
+    if flood is None:
+        return 'none'
+    return 'max' if flood == 0 else f'{flood:g}/s'
+
+
+def wait_flooding(path, process, timeout):
+    """Wait until the flood publisher printed its start line; return whether it did."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.popen.poll() is not None:
+            return False
+        try:
+            if path.read_text().startswith('flooding '):
+                return True
+        except OSError:
+            pass
+        time.sleep(0.05)
+    return False
+
+
+def flood_run(executor, flood, domain, tmp, warmup, duration):
+    """Run the node, the flood and the subscriber; return the figures (or an error)."""
+    env = ros_env(domain)
+    tag = f'{executor}-{flood_words(flood).replace("/", "")}'
+    out = Path(tmp) / f'{tag}.json'
+    loadavg = os.getloadavg()[0]
+    node = Process([str(NODE), '--executor', executor, '--ros-args', '-p',
+                    f'publish_rate:={RATE:.1f}'], env, Path(tmp) / f'{tag}.node.log')
+    sender = sub = None
+    result = {'executor': executor, 'flood_msg_per_s': flood, 'target_hz': RATE,
+              'domain': domain, 'loadavg_1min': round(loadavg, 2)}
+    try:
+        if flood is not None:
+            flood_out = Path(tmp) / f'{tag}.flood.out'
+            with open(flood_out, 'w') as f:
+                sender = Process([sys.executable, str(FLOOD), '--topic', 'perturbation',
+                                  '--mode', 'oversized', '--rate', str(flood), '--duration',
+                                  str(warmup + duration + FLOOD_SLACK_S), '--match-timeout',
+                                  '20'],
+                                 env, Path(tmp) / f'{tag}.flood.log', stdout=f)
+            if not wait_flooding(flood_out, sender, 30.0):
+                result['error'] = 'the flood did not start'
+                return result
+        sub = Process([sys.executable, str(SUBSCRIBER), '--output', str(out),
+                       '--duration', str(duration), '--warmup', str(warmup),
+                       '--cpu-pid', str(node.pid), '--first-timeout', '20',
+                       '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
+        try:
+            sub_code = sub.popen.wait(20 + warmup + duration + 20)
+        except subprocess.TimeoutExpired:
+            sub_code = 'timeout'
+        result['node_alive_at_end'] = node.popen.poll() is None
+        if sender is not None:  # it ends by itself, after the window, with its summary
+            try:
+                sender.popen.wait(FLOOD_SLACK_S + 20)
+            except subprocess.TimeoutExpired:
+                pass
+    finally:
+        if sub is not None:
+            sub.stop()
+        if sender is not None:
+            sender.stop()
+        result['node_exit'] = node.stop()
+    if sender is not None:
+        try:
+            stats = json.loads(flood_out.read_text().strip().splitlines()[-1])
+            result['flood_sent'] = stats['sent']
+            result['flood_rate_hz'] = stats['rate_hz']
+        except (OSError, ValueError, KeyError, IndexError):
+            result['flood_rate_hz'] = None  # stopped before it printed its summary
+    try:
+        record = json.loads(out.read_text())
+    except (OSError, ValueError):
+        record = {'error': 'no subscriber output'}
+    if 'error' in record or sub_code != 0:
+        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+        result['node_log'] = node.tail()
+        return result
+    result.update(analyse(record, RATE, node.pid))
+    log = Path(node.log_path).read_text(errors='replace')
+    result['refusal_lines'] = log.count('perturbation refused')
+    result['refused_from_length'] = log.count('not deserialised')
+    return result
+
+
+def _f(value, spec):
+    return '-' if value is None else format(value, spec)
+
+
+def main(argv=None):
+    """Run the flood benchmark, print it and merge it into the results."""
+    parser = argparse.ArgumentParser(prog='bench_flood', description=__doc__.split('\n')[1])
+    benchlib.add_common_options(parser)
+    parser.add_argument('--domain', type=int,
+                        default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 0)) or None,
+                        help='first ROS_DOMAIN_ID (default: from the process id)')
+    options = parser.parse_args(argv)
+    started = time.time()
+    domains = Domains(options.domain if options.domain is not None
+                      else 40 + os.getpid() % 80)
+    warmup, duration = (0.5, 2.0) if options.quick else (1.0, 5.0)
+    runs = []
+    with tempfile.TemporaryDirectory(prefix='cpg_bench_flood_') as tmp:
+        for executor in EXECUTORS:
+            for flood in FLOODS:
+                r = flood_run(executor, flood, domains.take(), tmp, warmup, duration)
+                runs.append(r)
+                if 'error' in r:
+                    print(f'  {executor:6s} flood {flood_words(flood):6s}  ERROR {r["error"]}'
+                          f'\n{r.get("node_log", "")}', flush=True)
+                    continue
+                print(f'  {executor:6s} flood {flood_words(flood):6s}'
+                      f'  sent {_f(r.get("flood_rate_hz"), ".0f"):>5s} msg/s'
+                      f'  node {r["rate_hz"]:6.1f} Hz'
+                      f'  p99 {r["interval_ms"]["p99"]:6.2f} ms'
+                      f'  max {r["interval_ms"]["max"]:6.1f} ms'
+                      f'  CPU {r["cpu_share"] * 100:5.1f} %'
+                      f'  (load average {r["loadavg_1min"]:.2f})', flush=True)
+    rows, summary = [], []
+    for r in runs:
+        if 'error' in r:
+            rows.append([r['executor'], flood_words(r['flood_msg_per_s']), '-', 'ERROR',
+                         '-', '-', '-', r['error']])
+            continue
+        share = r['rate_hz'] / RATE
+        ok = share >= TARGET_SHARE
+        rows.append([r['executor'], flood_words(r['flood_msg_per_s']),
+                     _f(r.get('flood_rate_hz'), '.0f'), f'{r["rate_hz"]:.1f}',
+                     f'{share * 100:.1f} %',
+                     f'{r["interval_ms"]["p99"]:.2f} / {r["interval_ms"]["max"]:.1f}',
+                     f'{r["cpu_share"] * 100:.1f} %', benchlib.verdict(ok)])
+        if r['flood_msg_per_s'] is not None:
+            summary.append([
+                f'publish rate under a flood of 800 kB perturbations '
+                f'({flood_words(r["flood_msg_per_s"])}, {r["executor"]} executor)',
+                f'{r["rate_hz"]:.1f} Hz of {RATE:g} ({share * 100:.1f} %, flood '
+                f'{_f(r.get("flood_rate_hz"), ".0f")} msg/s)',
+                f'>= {TARGET_SHARE * 100:.0f} %', benchlib.verdict(ok)])
+    table = {'title': f'cpg_node at {RATE:g} Hz under a flood of 100 000-name perturbations',
+             'columns': ['executor', 'flood', 'sent msg/s', 'node Hz', 'of publish_rate',
+                         'interval p99 / max ms', 'node CPU', 'verdict'],
+             'rows': rows}
+    benchlib.print_table(table)
+    notes = ['each flood message is refused from its serialized length (raw subscription, '
+             'inputs.MAX_PERTURBATION_BYTES) before any deserialisation; before that check '
+             '(issue 8) such a flood cut the rate to 37–64 Hz',
+             'CPU is utime + stime of the node process (all threads, DDS included), % of one '
+             'core']
+    benchlib.update_results('flood', {
+        'summary': summary, 'title': 'Flood of oversized perturbations (bench_flood.py)',
+        'runs': runs, 'tables': [table], 'notes': notes,
+    }, options, started)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
