@@ -313,10 +313,10 @@ class CpgNode(Node):
         result = super().set_parameters_atomically(parameter_list)
         if not result.successful:
             names = ', '.join(dict.fromkeys(p.name for p in parameter_list))
-            suffix = self._throttled(f'refused {parameter_list[0].name}')
+            suffix = self._throttled(f'refused {names.partition(", ")[0]}')
             if suffix is not None:
                 self.get_logger().warning(
-                    f'parameter change refused ({quoted(names)}): {result.reason}{suffix}')
+                    f'parameter change refused ({names}): {result.reason}{suffix}')
         return result
 
     def _check_parameters(self, parameters):

@@ -9,6 +9,7 @@ oversized perturbation messages (refused from their length), a second node of th
 with the conftest timeouts; the flood and the re-set loops are fixed-length windows.
 """
 
+import math
 import signal
 import time
 
@@ -157,56 +158,105 @@ def test_use_sim_time_changes_keep_the_time_since_the_last_tick(ros, launch_node
             clock.publish(Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9)))
             time.sleep(0.002)
 
+    def simulated(msg):
+        return sim_stamp_s(msg) < time.time() - 500
+
+    def tick_then(seconds):
+        last = recorder.count()
+        wait_until(lambda: recorder.count() > last, TIMEOUT, 'a tick')
+        time.sleep(seconds)
+
     ticker = threading.Thread(target=run_clock, daemon=True)
     ticker.start()
     try:
         process, recorder = start(ros, launch_node, '/switch_sim', '-p', 'publish_rate:=2.0',
-                                  '-p', 'omega:=4.0')
+                                  '-p', f'omega:={SWITCH_OMEGA}')
         client = ros.parameter_client('/switch_sim/cpg_node')
         set_ok(ros, client, {'use_sim_time': True})
-        wait_until(lambda: any(sim_stamp_s(m) < time.time() - 500 for m in
-                               recorder.messages()), TIMEOUT, 'references on simulated time')
-        # Switch back 0.3 s after a tick (of 0.5 s): the time since it must not be lost.
-        last = recorder.count()
-        wait_until(lambda: recorder.count() > last, TIMEOUT, 'a tick on simulated time')
-        time.sleep(0.3)
+        wait_until(lambda: any(simulated(m) for m in recorder.messages()), TIMEOUT,
+                   'references on simulated time')
+        # Back to the system clock 0.3 s after a tick (of 0.5 s): that time must not be lost.
+        tick_then(0.3)
         set_ok(ros, client, {'use_sim_time': False})
-        switched = recorder.count()
-        wait_until(lambda: recorder.count() > switched, TIMEOUT, 'a tick on system time')
+        back = recorder.count()
+        # Simulated time again 1 s later: the clock shows its stale /clock of 1 s ago until
+        # a new one comes; that second must not count twice.
+        tick_then(1.0)
+        set_ok(ros, client, {'use_sim_time': True})
+        wait_until(lambda: any(simulated(m) for m in recorder.messages()[back:]), TIMEOUT,
+                   'references on simulated time again')
     finally:
         stop.set()
         ticker.join(5.0)
     messages = recorder.messages()
-    simulated = [sim_stamp_s(m) < time.time() - 500 for m in messages]
-    k = simulated.index(True) + simulated[simulated.index(True):].index(False)
-    before, after = messages[k - 1], messages[k]
-    # The gait advanced by the simulated time from its last sim tick to the switch, then by
-    # the system time from the switch: together the stamp gap less the offset.
-    gap_ns = int(stamps_ns([after])[0] - offset_ns - stamps_ns([before])[0])
-    res = residuals_over(before, after, gap_ns)
+    kinds = [simulated(m) for m in messages]
+    to_system = kinds.index(True) + kinds[kinds.index(True):].index(False)
+    to_sim = to_system + kinds[to_system:].index(True)
+    system_ns = [stamps_ns([m])[0] + (offset_ns if k else 0) for m, k in zip(messages, kinds)]
+
+    # true -> false: the gait advanced by the simulated time from its last sim tick to the
+    # switch, then by the system time from the switch: together the stamp gap less the offset.
+    gap_ns = int(system_ns[to_system] - system_ns[to_system - 1])
+    res = residuals_over(messages[to_system - 1], messages[to_system], gap_ns)
     report('use_sim_time true -> false 0.3 s after a 2 Hz tick: residual against the core '
            'integrated over the time of both clocks',
            f'{np.abs(res[:3]).max():.3e} rad (gap {gap_ns * 1e-9:.3f} s)')
     assert gap_ns > 0.3e9
-    # Off by the /clock granularity and delivery (a few ms: ~0.02 rad at 3.5 rad/s); 0.15
-    # rad is ~40 ms. Losing the 0.3 s since the tick and the next 0.3 s costs a radian.
+    # Off by the /clock granularity and delivery (a few ms: ~0.01 rad at 1.75 rad/s); 0.15
+    # rad is ~90 ms. Losing the 0.3 s since the tick and the next 0.3 s costs a radian.
     assert np.abs(res[:3]).max() < 0.15
-    assert info_lines(process, 'use_sim_time False')
+
+    # false -> true: on from the first new /clock, the time until it is lost (the simulated
+    # clock did not show it), but the stale second is not integrated again.
+    gap_ns = int(system_ns[to_sim] - system_ns[to_sim - 1])
+    shift, distance = time_shift(messages[to_sim - 1], messages[to_sim], gap_ns * 1e-9 - 1.0,
+                                 gap_ns * 1e-9 + 0.1)
+    report('use_sim_time false -> true 1 s after a tick: gait advance / system time',
+           f'{shift:.3f} s / {gap_ns * 1e-9:.3f} s (distance {distance:.2e} rad)')
+    assert distance < 0.05, 'the gait advanced by more than the time that passed'
+    assert info_lines(process, 'use_sim_time False') and info_lines(process, 'use_sim_time True')
 
 
-def residuals_over(first, second, gap_ns):
-    """Return ``second`` minus the core integrated from ``first`` over ``gap_ns``."""
+#: omega [rad/s] of the use_sim_time switches: a hip period (3.1 s) longer than the window
+#: in which time_shift looks for the gait's advance.
+SWITCH_OMEGA = 2.0
+
+
+def generator_at(first):
+    """Return a core of the gait of SWITCH_OMEGA at the state of message ``first``."""
     from cpg_gait.network import load_network
     from cpg_gait.network import unit_factor
     from cpg_gait.pattern_generator import PatternGenerator
     net = load_network(None)
-    gen = PatternGenerator(net, omega=4.0,
+    gen = PatternGenerator(net, omega=SWITCH_OMEGA,
                            hip_amplitude=HIP_AMPLITUDE * unit_factor('rad', net.unit))
     gen.set_state(np.array(first.position), np.array(first.velocity), unit='rad')
+    return gen
+
+
+def residuals_over(first, second, gap_ns):
+    """Return ``second`` minus the core integrated from ``first`` over ``gap_ns``."""
+    gen = generator_at(first)
     gen.advance_to(gap_ns * 1e-9)
     theta, dtheta = gen.state_in('rad')
     return np.concatenate([np.array(second.position) - theta,
                            np.array(second.velocity) - dtheta])
+
+
+def time_shift(first, second, low, high, step=0.002):
+    """
+    Return (τ, distance): how long the core takes from ``first`` to nearest ``second``.
+
+    τ [s] is searched in [low, high]; distance is the largest angle difference [rad] there.
+    """
+    gen = generator_at(first)
+    target = np.array(second.position)
+    best = (math.nan, math.inf)
+    for tau in np.arange(max(low, 0.0), high, step):
+        gen.advance_to(tau)
+        distance = float(np.abs(gen.state_in('rad')[0] - target).max())
+        best = min(best, (tau, distance), key=lambda b: b[1])
+    return best
 
 
 # -- item 10: names, throttled lines, logged = returned ------------------------------------------
