@@ -29,8 +29,8 @@ from test_node import joint_state
 from test_node import residuals
 from test_node import stamps_ns
 from test_node import start
-from test_robustness import catches_sigterm
-from test_robustness import Flood
+from test_node_robustness import catches_sigterm
+from test_node_robustness import Flood
 import yaml
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
