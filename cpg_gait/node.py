@@ -68,6 +68,8 @@ DUPLICATE_WINDOW_S = 2.0
 DUPLICATE_POLL_S = 0.1
 #: How long [s] another node of the name may show no start time before it counts as first.
 TOKENLESS_S = 1.0
+#: Longest wait [s] of the executor (see CpgNode.start).
+WAKE_S = 0.25
 #: Hidden private topic whose name ends in the node's start time [ns since the epoch]: tells
 #: another node of the same name which of the two was there first.
 START_TOKEN = '_started_'
@@ -247,9 +249,14 @@ class CpgNode(Node):
         self._duplicate_deadline = time.monotonic() + DUPLICATE_WINDOW_S
         self._tokenless_since = None
         # On the steady clock: the ROS clock may be a simulated one that does not run yet.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._duplicate_timer = self.create_timer(
-            DUPLICATE_POLL_S, self._look_for_duplicates,
-            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            DUPLICATE_POLL_S, self._look_for_duplicates, clock=steady)
+        # A timer on a simulated clock gives the executor's wait no timeout, and rclpy's
+        # signal handler wakes the wait before it shuts the context down: a wait that woke
+        # in between slept on (seen: SIGINT ignored for good with a stale /clock). This
+        # timer ends every wait within WAKE_S, so that main() sees the signal.
+        self._wake_timer = self.create_timer(WAKE_S, lambda: None, clock=steady)
 
     def _look_for_duplicates(self):
         """
