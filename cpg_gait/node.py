@@ -4,6 +4,8 @@ The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern gene
 A thin shell around :class:`~cpg_gait.pattern_generator.PatternGenerator`: a timer advances the
 core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
 parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
+With a robot map (``robot_file``) :class:`RobotOutputs` also publishes the robot's joints and
+the formats of ros2_control's forward_command_controller and joint_trajectory_controller.
 All the mathematics is in the core, all the checks of what comes in are in
 :mod:`cpg_gait.inputs`.
 
@@ -22,6 +24,8 @@ import sys
 import threading
 import time
 
+from builtin_interfaces.msg import Duration
+from cpg_gait.diagnostics import gait_status
 from cpg_gait.inputs import check_parameter
 from cpg_gait.inputs import check_perturbation_size
 from cpg_gait.inputs import InputError
@@ -31,13 +35,25 @@ from cpg_gait.inputs import parse_perturbation
 from cpg_gait.inputs import QUOTE_LENGTH
 from cpg_gait.inputs import quoted
 from cpg_gait.inputs import SPECS
+from cpg_gait.kinematics import DEFAULT_MODEL
 from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
+from cpg_gait.network import unit_factor
 from cpg_gait.pattern_generator import DEFAULT_MAX_GAP
 from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.phase_reset import PhaseReset
+from cpg_gait.robot_map import load_robot_map
+from cpg_gait.skill import GaitSkill
+from cpg_gait.skill import SpeedRefused
+from cpg_gait.speed import SpeedPolicy
+from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import KeyValue
+from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.msg import SetParametersResult
@@ -46,6 +62,7 @@ from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
@@ -53,10 +70,24 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_msgs.msg import Float64
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 PERTURBATION_TOPIC = 'perturbation'
+#: The robot's joints (with a robot map), published in the same tick as OUTPUT_TOPIC.
+COMMANDS_TOPIC = 'joint_commands'
+PHASE_TOPIC = 'gait_phase'
+CMD_VEL_TOPIC = 'cmd_vel'
+TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
+DIAGNOSTICS_TOPIC = '/diagnostics'
+#: Period [s] of /diagnostics.
+DIAGNOSTICS_PERIOD = 1.0
 QUEUE_DEPTH = 10
 #: Perturbation messages held when the node lags: kicks are events, not a stream to replay.
 PERTURBATION_DEPTH = 4
@@ -77,6 +108,7 @@ EXECUTORS = ('single', 'events')
 
 _TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
+    'integer': ParameterType.PARAMETER_INTEGER,
     'bool': ParameterType.PARAMETER_BOOL,
     'string': ParameterType.PARAMETER_STRING,
     'string_array': ParameterType.PARAMETER_STRING_ARRAY,
@@ -98,6 +130,9 @@ def descriptor(spec):
             FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)]
         result.additional_constraints = (
             f'finite, {spec.low!r} <= value <= {spec.high!r} {spec.unit}'.rstrip())
+    elif spec.kind == 'integer':
+        result.integer_range = [IntegerRange(from_value=spec.low, to_value=spec.high, step=1)]
+        result.additional_constraints = f'{spec.low} <= value <= {spec.high}'
     elif spec.kind == 'string_array':
         result.additional_constraints = f'exactly {JOINT_COUNT} unique non-empty names'
     return result
@@ -160,6 +195,8 @@ class CpgNode(Node):
 
     def _setup(self):
         self._gen = None
+        self._robot = None
+        self._leg_model = DEFAULT_MODEL
         self._timer = None
         self._t0_ns = None
         self._last_tick_ns = None
@@ -177,6 +214,7 @@ class CpgNode(Node):
         self._duplicate_timer = None
         #: Why the node must stop (another node of its name was there first), or None.
         self.failure = None
+        self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -213,18 +251,28 @@ class CpgNode(Node):
                 from None
         self._pending_gait = None
         self._skipped_time = 0.0
+        self._to_rad = unit_factor(self._network.unit, 'rad')  # for log lines and diagnostics
+        try:
+            self._skill = GaitSkill(
+                self._gen, walking=value['start_walking'],
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio']),
+                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']))
+        except ConfigError as err:
+            raise StartupError(f'the standing posture cannot be used: {err}') from None
         self._joint_names = list(value['joint_names'])
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
         self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
         self._rate = value['publish_rate']
+        self._robot = RobotOutputs.from_parameters(self, value)
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         # Raw: the serialized length is checked before anything is deserialised.
         self._subscription = self.create_subscription(
             JointState, PERTURBATION_TOPIC, self._on_perturbation_bytes, PERTURBATION_DEPTH,
             raw=True)
+        self._setup_skill(value)
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
             f'{2.0 * math.pi / self._gen.omega:.3f} s), {self._gait_words()}, '
@@ -236,7 +284,7 @@ class CpgNode(Node):
         amplitude = (self.get_parameter('hip_amplitude').value if hip_amplitude_rad is None
                      else hip_amplitude_rad)
         return (f'hip amplitude {math.degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
-                f'step length {step_length(amplitude):.3f} m')
+                f'step length {step_length(amplitude, model=self._leg_model):.3f} m')
 
     def start(self):
         """
@@ -322,6 +370,7 @@ class CpgNode(Node):
         """
         result = super().set_parameters_atomically(parameter_list)
         if not result.successful:
+            self._note_refusal()
             names = ', '.join(dict.fromkeys(p.name for p in parameter_list))
             suffix = self._throttled(f'refused {names.partition(", ")[0]}')
             if suffix is not None:
@@ -359,6 +408,10 @@ class CpgNode(Node):
                     omega=own.get('omega'), hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
+                return SetParametersResult(successful=False, reason=reason)
+            reason = None if self._robot is None else self._robot.refusal(
+                own.get('omega'), own.get('hip_amplitude'))
+            if reason:
                 return SetParametersResult(successful=False, reason=reason)
         sim = next((p.value for p in parameters if p.name == 'use_sim_time'), None)
         if self._gen is not None and isinstance(sim, bool) and sim != self._ros_time:
@@ -400,7 +453,11 @@ class CpgNode(Node):
         if 'transition_time' in changed:
             self._gen.transition_time = changed['transition_time']
             info('transition_time', f'transition_time {changed["transition_time"]:g} s')
-        if 'omega' in changed or 'hip_amplitude' in changed:
+        self._apply_skill_parameters(changed)
+        if ('omega' in changed or 'hip_amplitude' in changed) and self._cmd_vel_enabled:
+            info('gait', 'omega/hip_amplitude stored: cmd_vel sets the gait while '
+                 'cmd_vel_enabled is true')
+        elif 'omega' in changed or 'hip_amplitude' in changed:
             self._gen.retarget(self._pending_gait)  # resolved by _check_parameters
             omega = self.get_parameter('omega').value
             info('gait', f'gait change to omega {omega:.4g} rad/s (hip period about '
@@ -463,6 +520,7 @@ class CpgNode(Node):
             self._skipped_time = gen.skipped_time
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
+            self._trip_ns = now_ns
             self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
@@ -473,23 +531,32 @@ class CpgNode(Node):
         now = self._advance()
         if now is None:
             return
-        self._last_tick_ns = now.nanoseconds
+        self._last_tick_ns = now_ns = now.nanoseconds
+        self._ticks += 1
+        if self._cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
+                and not self._skill.speed_stands:
+            self._speed_timed_out()
         gen = self._gen
-        theta, dtheta = gen.state_in('rad')
-        position, velocity = theta.tolist(), dtheta.tolist()
+        position, velocity = self._skill.output_in('rad')
         if not all(math.isfinite(v) for v in position + velocity):
             self.get_logger().error(
                 f'non-finite joint references {position} {velocity}: the pattern generator '
                 'is reset to the limit cycle')
             gen.reset('limit-cycle')
-            theta, dtheta = gen.state_in('rad')
-            position, velocity = theta.tolist(), dtheta.tolist()
+            self._trip_ns = now_ns
+            self._guard_resets += 1
+            position, velocity = self._skill.output_in('rad')
         msg = JointState()
         msg.header.stamp = now.to_msg()
         msg.name = self._joint_names
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)
+        if self._robot is not None:
+            self._robot.publish(msg.header.stamp, self._last_tick_ns, position, velocity)
+        phase = self._phase_msg
+        phase.data = gen.phase
+        self._phase_publisher.publish(phase)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -525,6 +592,8 @@ class CpgNode(Node):
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
         if not self._perturbation_enabled:
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('disabled')
             if suffix is not None:
                 self.get_logger().warning(
@@ -535,6 +604,8 @@ class CpgNode(Node):
                                        self._joint_names, self._max_position,
                                        self._max_velocity)
         except InputError as err:
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('refused')
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
@@ -545,16 +616,304 @@ class CpgNode(Node):
                 self._gen.perturb(index, delta_theta, delta_theta_dot, unit='rad')
         except ValueError as err:
             self._gen.set_state(before[:3], before[3:])  # refused whole
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('refused')
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
             return
+        self._perturbations_applied += 1 if kicks else 0
         suffix = self._throttled('applied') if kicks else None
         if suffix is not None:
             words = ', '.join(f'{self._joint_names[i]} {p:+.4g} rad {v:+.4g} rad/s'
                               for i, p, v in kicks)
             self.get_logger().info(
                 f'perturbation applied at t = {self._gen.t:.3f} s: {words}{suffix}')
+
+    # -- walking skill: walk/stand, cmd_vel, gait phase, touchdowns, diagnostics -----------
+
+    def _setup_skill(self, value):
+        """Create the skill's service, topics and diagnostics timer (from the start values)."""
+        self._ticks = 0
+        self._trip_ns = None
+        self._guard_resets = 0
+        self._perturbations_applied = 0
+        self._perturbations_refused = 0
+        self._cmd_vel_enabled = value['cmd_vel_enabled']
+        self._cmd_vel_timeout_ns = round(value['cmd_vel_timeout'] * 1e9)
+        self._cmd_vel_ns = self.get_clock().now().nanoseconds
+        self._diag_last = None  # (clock ns, tick count) of the last diagnostics
+        self._phase_msg = Float64()
+        self._phase_publisher = self.create_publisher(Float64, PHASE_TOPIC, QUEUE_DEPTH)
+        self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                  QUEUE_DEPTH)
+        self._walk_service = self.create_service(SetBool, '~/walk', self._on_walk)
+        self._cmd_vel = self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel,
+                                                 QUEUE_DEPTH)
+        self._touchdowns = [
+            self.create_subscription(Bool, topic, self._touchdown_callback(leg), QUEUE_DEPTH)
+            for leg, topic in TOUCHDOWN_TOPICS.items()]
+        self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        if not self._skill.walking:
+            self.get_logger().info('standing (start_walking false): call ~/walk true to walk')
+
+    def _apply_skill_parameters(self, changed):
+        """Apply accepted changes of the skill's parameters (post-set callback)."""
+        log = self.get_logger()
+        if 'walk_ratio' in changed:
+            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'])
+            log.info(f'walk_ratio {changed["walk_ratio"]:g}')
+        if 'phase_reset_gain' in changed:
+            self._skill.phase_reset.gain = changed['phase_reset_gain']
+            log.info(f'phase_reset_gain {changed["phase_reset_gain"]:g}')
+        if 'max_phase_reset' in changed:
+            self._skill.phase_reset.max_step = changed['max_phase_reset']
+            log.info(f'max_phase_reset {changed["max_phase_reset"]:g} rad')
+        if 'cmd_vel_timeout' in changed:
+            self._cmd_vel_timeout_ns = round(changed['cmd_vel_timeout'] * 1e9)
+            log.info(f'cmd_vel_timeout {changed["cmd_vel_timeout"]:g} s')
+        if 'cmd_vel_enabled' in changed and changed['cmd_vel_enabled'] != self._cmd_vel_enabled:
+            self._cmd_vel_enabled = changed['cmd_vel_enabled']
+            if self._cmd_vel_enabled:
+                self._cmd_vel_ns = self.get_clock().now().nanoseconds
+                log.info('cmd_vel_enabled true: the speed comes from cmd_vel (stands without '
+                         'one for cmd_vel_timeout s)')
+            else:
+                words = self._skill.speed_commands_off()
+                omega = self.get_parameter('omega').value
+                amplitude = self.get_parameter('hip_amplitude').value
+                self._gen.set_target(omega=omega, hip_amplitude=amplitude, unit='rad')
+                log.info(f'cmd_vel_enabled false: back to omega {omega:.4g} rad/s, '
+                         f'{self._gait_words(amplitude)} ({words})')
+
+    def _note_refusal(self):
+        """Count a refused change and note when (a recent one makes the diagnostics WARN)."""
+        self._refusals += 1
+        self._refusal_ns = self.get_clock().now().nanoseconds
+
+    def _on_walk(self, request, response):
+        """Service ~/walk: true walks, false stands; the message says what happened."""
+        words = self._skill.walk(request.data)
+        response.success = True
+        response.message = words
+        self.get_logger().info(f'~/walk {str(request.data).lower()}: {words}')
+        return response
+
+    def _on_cmd_vel(self, msg):
+        """Take linear.x [m/s] as the walking speed (cmd_vel_enabled), 0 stands."""
+        if not self._cmd_vel_enabled:
+            suffix = self._throttled('cmd_vel off')
+            if suffix is not None:
+                self.get_logger().info(f'cmd_vel ignored: cmd_vel_enabled is false{suffix}')
+            return
+        v = msg.linear.x
+        before = self._skill.speed_command
+        try:
+            used, words = self._skill.command_speed(v)
+        except SpeedRefused as err:
+            self._note_refusal()
+            suffix = self._throttled('cmd_vel refused')
+            if suffix is not None:
+                self.get_logger().warning(f'cmd_vel refused: {err}{suffix}')
+            return
+        self._cmd_vel_ns = self.get_clock().now().nanoseconds
+        if used != v:
+            suffix = self._throttled('cmd_vel clamped')
+            if suffix is not None:
+                low, high = self._skill.speed_policy.reachable
+                self.get_logger().warning(
+                    f'cmd_vel {v:g} m/s is beyond the reachable {low:.4g} .. {high:.4g} m/s: '
+                    f'clamped to {used:.4g} m/s{suffix}')
+        if used != before and not words.startswith('already'):
+            self.get_logger().info(f'cmd_vel {used:.4g} m/s: {words}')
+        elif used != before:
+            suffix = self._throttled('cmd_vel speed')
+            if suffix is not None:
+                target = self._gen.target
+                self.get_logger().info(
+                    f'cmd_vel {used:.4g} m/s: omega {target.omega:.4g} rad/s, '
+                    f'{self._gait_words(target.hip_amplitude * self._to_rad)}{suffix}')
+
+    def _speed_timed_out(self):
+        words = self._skill.speed_timeout()
+        self.get_logger().info(
+            f'no cmd_vel for {self._cmd_vel_timeout_ns * 1e-9:g} s: {words}')
+
+    def _touchdown_callback(self, leg):
+        def callback(msg):
+            self._on_touchdown(leg, msg.data)
+        return callback
+
+    def _on_touchdown(self, leg, loaded):
+        """Take a leg's contact state; a false -> true edge moves the phase."""
+        gen = self._gen
+        if self._t0_ns is not None:  # reset at the time of the touchdown, not of the last tick
+            elapsed = (self.get_clock().now().nanoseconds - self._t0_ns) * 1e-9
+            if elapsed > gen.t:
+                gen.advance_to(elapsed)
+        shift = self._skill.contact(leg, bool(loaded))
+        if shift is not None:
+            suffix = self._throttled('touchdown')
+            if suffix is not None:
+                self.get_logger().info(
+                    f'touchdown {leg}: phase moved by {shift:+.4f} rad{suffix}')
+
+    def _publish_diagnostics(self):
+        """Publish one DiagnosticStatus on /diagnostics: OK, WARN or ERROR, and the values."""
+        now_ns = self.get_clock().now().nanoseconds
+        last = self._diag_last
+        self._diag_last = (now_ns, self._ticks)
+        if last is None or now_ns <= last[0]:
+            return
+        rate = (self._ticks - last[1]) / ((now_ns - last[0]) * 1e-9)
+        skill = self._skill
+        level, reasons = gait_status(
+            rate, self._rate,
+            None if self._refusal_ns is None else (now_ns - self._refusal_ns) * 1e-9,
+            None if self._trip_ns is None else (now_ns - self._trip_ns) * 1e-9)
+        status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id='',
+                                  level=getattr(DiagnosticStatus, level))
+        status.message = '; '.join(reasons) or ('walking' if skill.walking else 'standing')
+        if skill.in_transition:
+            state = 'starting' if skill.walking else 'stopping'
+        else:
+            state = 'walking' if skill.walking else 'standing'
+        reset = skill.phase_reset
+        values = (
+            ('achieved_rate_hz', f'{rate:.2f}'), ('publish_rate_hz', f'{self._rate:g}'),
+            ('omega_rad_s', f'{self._gen.omega:.6g}'),
+            ('hip_amplitude_rad', f'{self._gen.hip_amplitude * self._to_rad:.6g}'),
+            ('state', state), ('transition', str(skill.in_transition).lower()),
+            ('phase_rad', f'{skill.phase:.6f}'),
+            ('speed_command_m_s', '' if skill.speed_command is None
+             else f'{skill.speed_command:.6g}'),
+            ('perturbations_applied', str(self._perturbations_applied)),
+            ('perturbations_refused', str(self._perturbations_refused)),
+            ('changes_refused', str(self._refusals)),
+            ('touchdowns_used', str(reset.used)), ('touchdowns_ignored', str(reset.ignored)),
+            ('guard_trips', str(self._gen.recoveries + self._guard_resets)))
+        status.values = [KeyValue(key=k, value=v) for k, v in values]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
+
+
+class RobotOutputs:
+    """
+    The robot's joints on ``joint_commands`` and in ros2_control's formats, for a CpgNode.
+
+    Built from the start-up parameters by :meth:`from_parameters` (None without a robot
+    map). Each tick, :meth:`publish` maps the network's state through the robot map
+    (:mod:`cpg_gait.robot_map`) and sends ``joint_commands`` (JointState), the positions on
+    ``forward_commands_topic`` (Float64MultiArray) and, at ``trajectory_rate``, the gait's own
+    future on ``trajectory_topic`` (JointTrajectory), all stamped with the tick's time.
+    Nothing is published beyond a joint's limits: a saturated joint is logged (throttled
+    WARN). The mathematics (map, saturation, limit-cycle check, look-ahead) is the core's.
+    """
+
+    def __init__(self, node, value):
+        self._node = node
+        try:
+            self.robot = load_robot_map(value['robot_file'], node._network.names)
+        except ConfigError as err:
+            raise StartupError(f'cannot load the robot map: {err}') from None
+        try:
+            self.robot.check_gait(node._gen)
+        except ConfigError as err:
+            raise StartupError(f'the robot map refuses the start-up gait: {err}') from None
+        self._names = list(self.robot.joint_names)
+        self._commands = node.create_publisher(JointState, COMMANDS_TOPIC, QUEUE_DEPTH)
+        self._forward = self._trajectory = None
+        for name, msg_type in (('forward_commands_topic', Float64MultiArray),
+                               ('trajectory_topic', JointTrajectory)):
+            if not value[name]:
+                continue
+            try:
+                publisher = node.create_publisher(msg_type, value[name], QUEUE_DEPTH)
+            except InvalidTopicNameException as err:  # rclpy's reason without its caret
+                reason = str(err).splitlines()[0].rstrip(':')
+                raise StartupError(f'{name} {value[name]!r}: {reason}') from None
+            if name == 'trajectory_topic':
+                self._trajectory = publisher
+            else:
+                self._forward = publisher
+        points = value['trajectory_points']
+        horizon_ns = round(value['trajectory_horizon'] * 1e9)
+        offsets_ns = [round(k * horizon_ns / (points - 1)) for k in range(points)]
+        self._offsets = [ns * 1e-9 for ns in offsets_ns]
+        self._durations = [Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                           for ns in offsets_ns]
+        self._period_ns = round(1e9 / value['trajectory_rate'])
+        self._slot = None
+        self._command_msg = JointState(name=self._names)
+        self._forward_msg = Float64MultiArray()
+        self._trajectory_msg = JointTrajectory(
+            joint_names=self._names,
+            points=[JointTrajectoryPoint(time_from_start=d) for d in self._durations])
+        node._leg_model = self.robot.leg_model
+        words = [f'{len(self._names)} joints {self._names} on {self._commands.topic_name}']
+        if self._forward is not None:
+            words.append(f'positions on {self._forward.topic_name}')
+        if self._trajectory is not None:
+            words.append(f'{points}-point trajectories over {horizon_ns * 1e-9:g} s at '
+                         f'{value["trajectory_rate"]:g} Hz on {self._trajectory.topic_name}')
+        node.get_logger().info(f'robot map {self.robot.name}: ' + ', '.join(words))
+
+    @classmethod
+    def from_parameters(cls, node, value):
+        """Return the outputs the start-up parameters ask for, or None without a map."""
+        if value['robot_file']:
+            return cls(node, value)
+        for name in ('forward_commands_topic', 'trajectory_topic'):
+            if value[name]:
+                raise StartupError(f'{name} {value[name]!r} needs a robot map (robot_file)')
+        return None
+
+    def refusal(self, omega=None, hip_amplitude=None):
+        """Return why the robot map refuses the gait (ω [rad/s], A_h [rad]), or None."""
+        try:
+            self.robot.check_gait(self._node._gen, omega, hip_amplitude)
+        except ConfigError as err:
+            return f'the robot map refuses this gait: {err}'
+        return None
+
+    def _saturated(self, names):
+        suffix = self._node._throttled('saturated')
+        if suffix is not None:
+            self._node.get_logger().warning(
+                f'joint commands saturated at the robot map\'s limits: {", ".join(names)} '
+                f'(a transient, e.g. after a perturbation){suffix}')
+
+    def publish(self, stamp, now_ns, theta, dtheta):
+        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s] lists)."""
+        position, velocity, saturated = self.robot.map_lists(theta, dtheta)
+        if saturated:
+            self._saturated(saturated)
+        # the messages are reused: publish serialises them at once, and the names are set
+        # (and checked by rclpy) only once
+        msg = self._command_msg
+        msg.header.stamp = stamp
+        msg.position = position
+        msg.velocity = velocity
+        self._commands.publish(msg)
+        if self._forward is not None:
+            self._forward_msg.data = position
+            self._forward.publish(self._forward_msg)
+        if self._trajectory is not None:
+            # the first tick in each period of the clock: trajectory_rate on average, without
+            # drift, through stalls and jumps of the clock
+            slot = now_ns // self._period_ns
+            if slot != self._slot:
+                self._slot = slot
+                self._publish_trajectory(stamp)
+
+    def _publish_trajectory(self, stamp):
+        theta, dtheta = self._node._gen.predict(self._offsets, unit='rad')
+        msg = self._trajectory_msg
+        msg.header.stamp = stamp
+        for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
+            point.positions, point.velocities, _ = self.robot.map_lists(th, dth)
+        self._trajectory.publish(msg)
 
 
 def _parse_options(argv):

@@ -20,6 +20,7 @@ The running pattern generator: a fixed-step integrator that advances the network
 as a terminal event.
 """
 
+import copy
 from dataclasses import dataclass
 import math
 
@@ -28,6 +29,7 @@ import numpy as np
 from .dynamics import make_dynamics
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
+from .phase_reset import check_gain, check_max_step
 from .transition import map_state, Ramp
 
 STARTS = ('limit-cycle', 'rest', 'table2')
@@ -227,14 +229,46 @@ class PatternGenerator:
 
     def limit_cycle_state(self, phase=0.0):
         """Return (θ, θ̇) on the target solution (eqs 17-19) at hip phase φ9 = ``phase``."""
-        net = self.network
-        half = half_of(math.cos(phase), -math.sin(phase)) if self.switching else 0
-        params = self.parameters[half]
-        m = net.multiple
-        arg = m * phase + net.phase
-        theta = params.offset + params.amplitude * np.cos(arg)
-        dtheta = -m * self.omega * params.amplitude * np.sin(arg)
-        return theta, dtheta
+        theta, dtheta = target_solution(self.network, self.omega, self.hip_amplitude, phase)
+        return theta[0], dtheta[0]
+
+    def target_cycle(self, omega=None, hip_amplitude=None, unit=None, samples=2048):
+        """
+        Return (θ, θ̇) of one whole cycle of the target solution, shape (samples, n) each.
+
+        The gait is (``omega`` [rad/s], ``hip_amplitude`` in ``unit``, default the network's);
+        None takes the current target. The angles come in ``unit`` too (rad/s for the
+        velocities when ``unit`` is ``'rad'``). The samples are equally spaced in the hip
+        phase and include both of its extremes (φ9 = 0 and π).
+        """
+        factor = 1.0 if unit is None else unit_factor(unit, self.unit)
+        omega = self.target.omega if omega is None else float(omega)
+        hip_amplitude = (self.target.hip_amplitude if hip_amplitude is None
+                         else hip_amplitude * factor)
+        phases = np.arange(samples) * (2.0 * math.pi / samples)
+        theta, dtheta = target_solution(self.network, omega, hip_amplitude, phases)
+        return theta / factor, dtheta / factor
+
+    def predict(self, offsets, unit=None):
+        """
+        Return (θ, θ̇) of the gait's own future at ``t + offsets[k]``, shape (k, n) each.
+
+        A copy of the state (not of the object graph: the network, the dynamics and the
+        coefficients are shared and never changed in place) is integrated ahead exactly as
+        :meth:`advance_to` would integrate this generator, through ramps and half switches;
+        this generator is left unchanged. ``offsets`` [s] must not decrease. Angles come in
+        ``unit`` (default the network's).
+        """
+        ahead = copy.copy(self)
+        factor = 1.0 if unit is None else unit_factor(self.unit, unit)
+        n = self._n
+        out = np.empty((len(offsets), 2 * n))
+        t0 = self.t
+        for k, offset in enumerate(offsets):
+            ahead.advance_to(t0 + offset)
+            out[k] = ahead.y
+        out *= factor
+        return out[:, :n], out[:, n:]
 
     def reset(self, start='limit-cycle', phase=0.0):
         """
@@ -346,6 +380,102 @@ class PatternGenerator:
         self.y = self.dynamics.state(y[:self._n], y[self._n:])
         self._update_half()
 
+    # -- phase shift -----------------------------------------------------------------------
+
+    SHIFT_STEPS_PER_CYCLE = 1024  # RK4 steps per hip cycle when moving along the orbit
+
+    def shift_phase(self, delta):
+        """
+        Move the whole network by ``delta`` rad of hip phase along its own flow; return it.
+
+        The state is integrated (forward for ``delta > 0``, backward otherwise, |delta| ≤ π)
+        with the current coefficients, switching halves at θ̇9 = 0 as the run does, for the
+        time that changes the hip's phase by ``delta``: a time shift of about delta/ω, so the
+        hip moves by delta and the 2ω knees by 2·delta, and the coupling's relative phases
+        and the amplitudes stay those of the trajectory. ``t`` does not change. Returns the
+        applied shift [rad] (0.0 when the shifted state would leave the bounds).
+        """
+        delta = float(delta)
+        if not math.isfinite(delta) or abs(delta) > math.pi:
+            raise ValueError(f'a phase shift must be finite and within ±π rad, got {delta!r}')
+        if delta == 0.0 or self._hip is None:
+            return 0.0
+        frequency = self.network.multiple[self._hip] * self.omega
+        start = self.phase
+        y, half, remaining = self.y, self.half, delta
+        for _ in range(4):  # the phase's speed varies along the orbit: correct the residual
+            y, half = self._flow(y, half, remaining / frequency)
+            moved = _wrap(self._phase_of(y, half) - start)
+            remaining = delta - moved
+            if abs(remaining) < 1e-9:
+                break
+        previous = self.y, self.half
+        self.y, self.half = y, half
+        if not self._state_ok():
+            self.y, self.half = previous
+            return 0.0
+        self._good = (self.y, self.half)
+        return delta
+
+    def reset_phase(self, target_phase, gain=1.0, max_step=1.0):
+        """
+        Move the phase toward ``target_phase`` by ``gain`` × the wrapped error; return the shift.
+
+        The error target − φ9 is wrapped to [−π, π); the shift is gain × error clipped to
+        ±``max_step`` rad and applied by :meth:`shift_phase` (phase resetting at a touchdown:
+        leg B's at 0, leg A's at π).
+        """
+        gain, max_step = check_gain(gain), check_max_step(max_step)
+        if isinstance(target_phase, bool) or not isinstance(target_phase, (int, float)) \
+                or not math.isfinite(target_phase):
+            raise ValueError(f'target_phase must be a finite number, got {target_phase!r}')
+        step = gain * _wrap(target_phase - self.phase)
+        step = min(max(step, -max_step), max_step)
+        return self.shift_phase(step)
+
+    def _phase_of(self, y, half):
+        hip = self._hip
+        return hip_phase(y[hip] - self.parameters[half].offset[hip], y[self._n + hip],
+                         self.network.multiple[hip] * self.omega)
+
+    def _flow(self, y, half, duration):
+        """Integrate (y, half) for ``duration`` s (negative: backward), current coefficients."""
+        period = 2.0 * math.pi / (self.network.multiple[self._hip] * self.omega)
+        steps = max(1, math.ceil(abs(duration) / period * self.SHIFT_STEPS_PER_CYCLE))
+        h = duration / steps
+        step = self.dynamics.step
+        iv = self._n + self._hip
+        for _ in range(steps):
+            y_new = step(y, h, self.gait.coefficients[half])
+            v = y_new[iv]
+            if self.switching and ((v > 0.0) if half == 0 else (v < 0.0)):
+                y_new, half = self._through_switch(y, half, h)
+            y = y_new
+        return y, half
+
+    def _through_switch(self, y, half, h):
+        """Step ``h`` (either sign) from y, switching the half where θ̇9 = 0; return (y, half)."""
+        step = self.dynamics.step
+        iv = self._n + self._hip
+        coefficients = self.gait.coefficients[half]
+        lo, hi, v_lo, v_hi = 0.0, 1.0, y[iv], step(y, h, coefficients)[iv]
+        u = v_lo / (v_lo - v_hi)
+        for _ in range(4):  # regula falsi on the fraction u; converges in 2-3 iterations
+            y_s = step(y, u * h, coefficients)
+            v_s = y_s[iv]
+            if abs(v_s) <= 1e-12 * (abs(y[iv]) + 1.0):
+                break
+            if (v_s < 0.0) == (v_lo < 0.0):
+                lo, v_lo = u, v_s
+            else:
+                hi, v_hi = u, v_s
+            u = lo + (hi - lo) * v_lo / (v_lo - v_hi)
+        else:
+            y_s = step(y, u * h, coefficients)
+        half = 1 - half
+        rest = (1.0 - u) * h
+        return (step(y_s, rest, self.gait.coefficients[half]) if rest != 0.0 else y_s), half
+
     # -- integration -----------------------------------------------------------------------
 
     def advance_to(self, t_target):
@@ -390,35 +520,11 @@ class PatternGenerator:
             if iv is not None:
                 v = y_new[iv]
                 if (v > 0.0) if self.half == 0 else (v < 0.0):
-                    y_new = self._step_through_switch(y, h)
+                    y_new, self.half = self._through_switch(y, self.half, h)
             y = y_new
         self.y = y
         self.t = t_target
         return steps
-
-    def _step_through_switch(self, y, h):
-        """Step to where θ̇9 = 0 inside this step, switch the half, step the rest."""
-        step = self.dynamics.step
-        iv = self._n + self._hip
-        coefficients = self.gait.coefficients[self.half]
-        v0 = y[iv]
-        lo, hi, v_lo, v_hi = 0.0, h, v0, step(y, h, coefficients)[iv]
-        s = h * v_lo / (v_lo - v_hi)
-        for _ in range(4):  # regula falsi on the hip velocity; converges in 2-3 iterations
-            y_s = step(y, s, coefficients)
-            v_s = y_s[iv]
-            if abs(v_s) <= 1e-12 * (abs(v0) + 1.0) or hi - lo <= 1e-12:
-                break
-            if (v_s < 0.0) == (v_lo < 0.0):
-                lo, v_lo = s, v_s
-            else:
-                hi, v_hi = s, v_s
-            s = lo + (hi - lo) * v_lo / (v_lo - v_hi)
-        else:
-            y_s = step(y, s, coefficients)
-        self.half = 1 - self.half
-        rest = h - s
-        return step(y_s, rest, self.gait.coefficients[self.half]) if rest > 0 else y_s
 
     # -- guard -----------------------------------------------------------------------------
 
@@ -430,17 +536,24 @@ class PatternGenerator:
         hypot(θ − center, θ̇ / w) with w = m·ω its frequency; center is the mean of its
         offsets and span the largest |θo − center| + |A| over the halves (the widest target
         motion). A kick may leave a swing up to ``hold`` = 1.5·span + the largest declared
-        kick's swing (:meth:`set_kick_limits`); the guard replaces a state whose swing
-        exceeds ``guard`` = 3·span + twice that, or that is not finite.
+        kick's swing (:meth:`set_kick_limits`), and no more than the integration step keeps
+        stable; the guard replaces a state whose swing exceeds ``guard`` = 3·span + twice the
+        declared kick's swing, or that is not finite.
         """
         params = self.parameters
         offsets = np.array([p.offset for p in params])
         amps = np.abs(np.array([p.amplitude for p in params]))
         center = offsets.mean(axis=0)
         span = (np.abs(offsets - center) + amps).max(axis=0)
-        kick = self._kick_limits[0] + self._kick_limits[1] / (self.network.multiple
-                                                              * self.omega)
-        return center.tolist(), (1.5 * span + kick).tolist(), (3.0 * span + 2.0 * kick).tolist()
+        frequency = self.network.multiple * self.omega
+        kick = self._kick_limits[0] + self._kick_limits[1] / frequency
+        # Far outside its limit cycle a Rayleigh oscillator is stiff: its damping
+        # δ(1 − q θ̇²)θ̇ has the slope −3δqθ̇², and RK4 at step dt stays stable (and accurate)
+        # while 3δqθ̇²·dt ≤ 1. A swing is held only while its velocity stays below that.
+        q = np.array([p.q for p in params]).max(axis=0)
+        stable = np.sqrt(1.0 / (3.0 * self.network.delta * q * self.dt)) / frequency
+        hold = np.minimum(1.5 * span + kick, stable)
+        return center.tolist(), hold.tolist(), (3.0 * span + 2.0 * kick).tolist()
 
     def swings(self):
         """Return each oscillator's swing now (see :meth:`bounds`), in the network's unit."""
@@ -468,6 +581,36 @@ class PatternGenerator:
         self.y, self.half = self._good
         theta, dtheta = self.limit_cycle_state(self.phase)
         self.set_state(theta, dtheta)
+
+
+def target_solution(network, omega, hip_amplitude, phases):
+    """
+    Return (θ, θ̇) of the wanted motion (eqs 17-19) at hip phases φ9, shape (len, n) each.
+
+    θh = θho + Ah cos(mh φ9 + αh) with the amplitude and offset of the half that φ9 is in
+    (:func:`half_of` the hip's cosine motion: the first for 0 ≤ φ9 < π and at the hip's
+    maximum; Table 2), the hip amplitude set to ``hip_amplitude`` (in the network's unit,
+    ignored without a hip) and θ̇ at ω = ``omega`` [rad/s]. This is the limit cycle the
+    pattern generator is tuned for.
+    """
+    phases = np.atleast_1d(np.asarray(phases, float))
+    hip = network.hip
+    switching = network.halves == 2 and hip is not None
+    half = np.array([half_of(math.cos(p), -math.sin(p)) for p in phases.tolist()], int) \
+        if switching else np.zeros(phases.shape, int)
+    rows = np.array([network.amplitudes(h, hip_amplitude if hip is not None else None)
+                     for h in range(network.halves)])
+    m = network.multiple
+    arg = phases[:, None] * m + network.phase
+    amplitude = rows[half]
+    theta = network.offset[half] + amplitude * np.cos(arg)
+    dtheta = -m * omega * amplitude * np.sin(arg)
+    return theta, dtheta
+
+
+def _wrap(angle):
+    """Return ``angle`` wrapped to [−π, π)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def reference_trajectory(network, y0, t_span, omega=None, hip_amplitude=None, t_eval=None,

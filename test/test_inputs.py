@@ -36,7 +36,11 @@ def test_every_default_passes_its_own_check():
     assert [spec.name for spec in PARAMETERS] == [
         'omega', 'hip_amplitude', 'publish_rate', 'joint_names', 'network_file',
         'integration_step', 'transition_time', 'perturbation_enabled',
-        'max_perturbation_position', 'max_perturbation_velocity']
+        'max_perturbation_position', 'max_perturbation_velocity', 'robot_file',
+        'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
+        'trajectory_horizon', 'trajectory_rate', 'start_walking',
+        'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
+        'max_phase_reset']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -53,6 +57,11 @@ def test_defaults_and_ranges_are_the_documented_ones():
     assert (SPECS['transition_time'].low, SPECS['transition_time'].high) == (0.0, 10.0)
     assert SPECS['max_perturbation_position'].default == 0.35
     assert SPECS['max_perturbation_velocity'].default == 2.0
+    assert SPECS['start_walking'].default and SPECS['start_walking'].read_only
+    assert not SPECS['cmd_vel_enabled'].default and SPECS['cmd_vel_timeout'].default == 0.5
+    assert (SPECS['phase_reset_gain'].default, SPECS['phase_reset_gain'].low,
+            SPECS['phase_reset_gain'].high) == (0.0, 0.0, 1.0)
+    assert SPECS['max_phase_reset'].default == 1.0
     for spec in PARAMETERS:
         assert spec.description, spec.name
         if spec.kind == 'double':
@@ -156,6 +165,33 @@ def test_perturbation_size_limit():
     for size in (MAX_PERTURBATION_BYTES + 1, 800_044):
         with pytest.raises(InputError, match=f'{size} bytes, more than the 4096'):
             check_perturbation_size(size)
+
+
+def test_robot_output_parameters():
+    for name in ('robot_file', 'forward_commands_topic', 'trajectory_topic',
+                 'trajectory_points', 'trajectory_horizon', 'trajectory_rate'):
+        assert SPECS[name].read_only, name
+    assert SPECS['robot_file'].default == ''
+    assert (SPECS['trajectory_horizon'].default, SPECS['trajectory_rate'].default) == (0.1, 50.0)
+    points = SPECS['trajectory_points']
+    assert (points.kind, points.default, points.low, points.high) == ('integer', 10, 2, 1000)
+    check_parameter('trajectory_points', 2)
+    check_parameter('trajectory_points', 1000)
+
+
+@pytest.mark.parametrize('value, words', [
+    (1, 'out of range'),
+    (1001, 'out of range'),
+    (-5, 'out of range'),
+    (10.0, 'must be an integer, got the float'),
+    (True, 'must be an integer, got the bool'),
+    ('10', 'must be an integer'),
+    (None, 'must be an integer'),
+])
+def test_integer_refusals(value, words):
+    with pytest.raises(InputError, match=words) as err:
+        check_parameter('trajectory_points', value)
+    assert 'trajectory_points' in str(err.value)
 
 
 def test_other_kinds_and_unknown_names():

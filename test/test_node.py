@@ -192,12 +192,17 @@ class TestGait:
         # drops ticks, so the samples are unevenly spaced: the three-point formula for uneven
         # spacing keeps second order (a plain central difference across a 10 ms and a 60 ms
         # gap is off by ~(h2 - h1) / 2 * theta'' = 0.8 rad/s on the knees at omega 4).
+        # Triples around a gap of more than 2 periods are left out: the formula's own error
+        # (h1 h2 / 6 times the third derivative) would exceed the tolerance there.
         h1, h2 = (t[1:-1] - t[:-2])[:, None], (t[2:] - t[1:-1])[:, None]
         derivative = (-h2 / (h1 * (h1 + h2)) * position[:-2]
                       + (h2 - h1) / (h1 * h2) * position[1:-1]
                       + h1 / (h2 * (h1 + h2)) * position[2:])
+        close = (np.maximum(h1, h2) <= 0.02)[:, 0]
+        assert close.sum() >= 20, f'only {close.sum()} messages 10 ms apart'
         scale = np.abs(velocity).max(axis=0)
-        assert np.all(np.abs(derivative - velocity[1:-1]).max(axis=0) < 0.05 * scale)
+        error = np.abs(derivative - velocity[1:-1])[close].max(axis=0)
+        assert np.all(error < 0.05 * scale), (error, scale)
 
     def test_hip_amplitude_and_period(self, gait):
         amplitude, period, count = hip_gait(gait['window'])
