@@ -24,7 +24,7 @@ RESULTS = BENCH_DIR / 'results.json'
 #: Hand-kept measurement notes appended to RESULTS.md.
 NOTES = BENCH_DIR / 'measurement_notes.md'
 QUICK_RESULTS = BENCH_DIR / 'scratch' / 'results.json'
-ORDER = ('core', 'scale', 'node', 'robot')
+ORDER = ('core', 'scale', 'node', 'flood', 'robot')
 
 
 def cpu_model():
