@@ -17,12 +17,25 @@ q computed from it belongs to that unit and to no other.
 
 from dataclasses import dataclass, replace
 import math
+import os
 from pathlib import Path
+import stat
 
 import numpy as np
 import yaml
 
 UNITS = ('deg', 'rad')
+
+#: Largest network file read [bytes]: the preset is 2.5 kB; a dense 200-oscillator network
+#: written out in full is about 0.5 MB.
+MAX_FILE_BYTES = 1 << 20
+
+#: Most oscillators a network file may declare: a walker has a few dozen joints; the n×n
+#: coupling matrices of 1000 take 16 MB. Larger networks are built in code (presets).
+MAX_OSCILLATORS = 1000
+
+# libyaml's parser when PyYAML was built with it: about ten times faster
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
 class ConfigError(ValueError):
@@ -193,6 +206,12 @@ def coupling_pairs(matrix):
 def _matrix(data, n, name):
     if data is None:
         return np.zeros((n, n))
+    # the shape first: YAML aliases can make a small file describe a huge nested list
+    if not isinstance(data, list) or len(data) != n or \
+            not all(isinstance(row, list) and len(row) == n for row in data):
+        rows = len(data) if isinstance(data, list) else type(data).__name__
+        raise ConfigError(f'{name} must be a {n}x{n} matrix (a list of {n} lists of {n} '
+                          f'numbers), got {rows} rows')
     try:
         matrix = np.array(data, dtype=float)
     except (TypeError, ValueError) as err:
@@ -219,6 +238,9 @@ def network_from_dict(data):
     oscillators = data.get('oscillators')
     if not isinstance(oscillators, list) or not oscillators:
         raise ConfigError("a network file needs a non-empty list 'oscillators'")
+    if len(oscillators) > MAX_OSCILLATORS:
+        raise ConfigError(f'{len(oscillators)} oscillators, more than the {MAX_OSCILLATORS} '
+                          'a network file may declare')
     names, joints, multiple, delta, amplitude, offset, phase = [], [], [], [], [], [], []
     for k, osc in enumerate(oscillators):
         if not isinstance(osc, dict):
@@ -262,12 +284,9 @@ def network_from_dict(data):
 def load_network(path=None):
     """Read a network file; the package's ``hip_knee.yaml`` when ``path`` is None."""
     path = Path(path) if path is not None else default_network_path()
+    text = read_bounded(path, MAX_FILE_BYTES, 'network file')
     try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError(f'cannot read network file {str(path)!r}: {err.strerror}') from None
-    try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as err:
         where = getattr(err, 'problem_mark', None)
         at = f' at line {where.line + 1}, column {where.column + 1}' if where else ''
@@ -278,6 +297,37 @@ def load_network(path=None):
         return network_from_dict(data)
     except ConfigError as err:
         raise ConfigError(f'network file {str(path)!r}: {err}') from None
+
+
+def read_bounded(path, limit, what):
+    """
+    Return the text of the regular file ``path`` if it holds at most ``limit`` bytes.
+
+    Anything else raises ConfigError at once, naming ``what`` and the path: a FIFO or a
+    device is refused without reading (opened non-blocking, so a FIFO without a writer
+    cannot block), and at most ``limit`` + 1 bytes are ever read.
+    """
+    name = str(path)
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, 'O_CLOEXEC', 0))
+    except OSError as err:
+        raise ConfigError(f'cannot read {what} {name!r}: {err.strerror}') from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ConfigError(f'{what} {name!r} is not a regular file')
+        os.set_blocking(fd, True)
+        with os.fdopen(fd, 'rb', closefd=False) as f:
+            data = f.read(limit + 1)
+    except OSError as err:
+        raise ConfigError(f'cannot read {what} {name!r}: {err.strerror}') from None
+    finally:
+        os.close(fd)
+    if len(data) > limit:
+        raise ConfigError(f'{what} {name!r} is larger than {limit} bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as err:
+        raise ConfigError(f'{what} {name!r} is not UTF-8 text (byte {err.start})') from None
 
 
 def config_dir():
