@@ -17,15 +17,79 @@ States are flat sequences ``(θ1 … θn, θ̇1 … θ̇n)``: a tuple of floats 
 numpy array on the vector path. :meth:`Dynamics.state_array` converts either to an array.
 """
 
+import math
+
 import numpy as np
+
+from .network import ConfigError, coupling_pairs, unit_factor
 
 # the unrolled scalar step is cheaper than numpy's per-call overhead up to about n = 60
 # (bench/bench_scale.py); above, the numpy path with sparse couplings
 SCALAR_LIMIT = 48
 
 
+#: Largest product of a network's fastest rate and the step size. RK4 is stable up to 2.8 on
+#: the imaginary axis, but its own damping of a limit cycle grows as (rate·dt)^5: at 0.2 it
+#: moves the knees' amplitude by less than 0.1 %.
+MAX_RATE_STEP = 0.2
+
+
 class UnitMismatch(ValueError):
     """Parameters computed for one angle unit met a network or state in another."""
+
+
+def oscillator_rates(network, params):
+    """
+    Return the largest rate [1/s] of each oscillator's linearised equation on its motion.
+
+    For each oscillator and half: Ω, the Rayleigh term's δ·(1 + 3 q θ̇²) at its peak
+    velocity m ω |A|, and the couplings' row sums (Gershgorin discs: 2|c=| and
+    |c×|·(span + m ω span) of the driving oscillator). The step size times this is what RK4's
+    accuracy and stability depend on. ``params`` is the list of per-half parameters.
+    """
+    n = network.size
+    rates = np.zeros(n)
+    h_s, _, c_s = coupling_pairs(network.same)
+    h_x, i_x, c_x = coupling_pairs(network.cross)
+    same = np.bincount(h_s, 2.0 * np.abs(c_s), n)
+    with np.errstate(over='ignore', invalid='ignore'):
+        for p in params:
+            w = network.multiple * p.omega
+            span = np.abs(p.amplitude) + np.abs(p.offset - np.mean(p.offset))
+            rayleigh = network.delta * (1.0 + 3.0 * p.q * (w * p.amplitude) ** 2)
+            cross = np.bincount(h_x, np.abs(c_x) * span[i_x] * (1.0 + w[i_x]), n)
+            total = p.Omega + rayleigh + same + cross
+            rates = np.maximum(rates, np.where(np.isfinite(total), total, np.inf))
+    return rates
+
+
+def check_integrable(network, params, dt):
+    """
+    Raise ConfigError, with the reason, unless ``dt`` integrates this motion faithfully.
+
+    The fastest oscillator's rate (:func:`oscillator_rates`) times ``dt`` must be finite and
+    at most ``MAX_RATE_STEP``, and every oscillator's wanted motion θo ± A must stay within
+    ±π rad (converted from the network's unit): anything wider is not a joint angle, and
+    usually a network written in degrees but declared in radians.
+    """
+    rates = oscillator_rates(network, params)
+    k = int(np.argmax(rates))
+    if not rates[k] * dt <= MAX_RATE_STEP:
+        raise ConfigError(
+            f'{network.names[k]} moves too fast to integrate: its rate {rates[k]:.4g} 1/s '
+            f'(Omega, delta, q and couplings at omega {params[0].omega:g} rad/s) times the step '
+            f'{dt:g} s is {rates[k] * dt:.3g} > {MAX_RATE_STEP:g}'
+            + (f'; a step <= {MAX_RATE_STEP / rates[k]:.3g} s would do'
+               if math.isfinite(rates[k]) else ''))
+    to_rad = unit_factor(network.unit, 'rad')
+    for p in params:
+        reach = (np.abs(p.offset) + np.abs(p.amplitude)) * to_rad
+        k = int(np.argmax(reach))
+        if not reach[k] <= math.pi:
+            raise ConfigError(
+                f'{network.names[k]} would swing to {reach[k]:.4g} rad (offset '
+                f'{p.offset[k]:g} and amplitude {p.amplitude[k]:g} {network.unit}), beyond '
+                f'+-pi rad: not a joint angle (is the unit {network.unit!r} right?)')
 
 
 def rk4_step(fun, y, h):

@@ -81,8 +81,9 @@ def oscillator_parameters(network, omega, half=0, amplitude=None):
     cross_amp = c * driven * (w[i] * amp[i] ** 2 / 2.0)
     x_sum = np.bincount(h, cross_amp * np.cos(alpha[h] - 2.0 * alpha[i]), n) / w
     cross_sin = np.bincount(h, cross_amp * np.sin(alpha[h] - 2.0 * alpha[i]), n)
-    q = 4.0 / (3.0 * w ** 2 * amp ** 2) * (1.0 + (s_sum + x_sum) / (network.delta * amp))
-    omega_sq = w ** 2 + cross_sin / amp - w / amp * same_sin
+    with np.errstate(over='ignore'):  # huge δ or A: checked by the caller's step check
+        q = 4.0 / (3.0 * w ** 2 * amp ** 2) * (1.0 + (s_sum + x_sum) / (network.delta * amp))
+        omega_sq = w ** 2 + cross_sin / amp - w / amp * same_sin
     bad = ~((q > 0) & np.isfinite(q) & (omega_sq > 0) & np.isfinite(omega_sq))
     for h in np.flatnonzero(bad)[:1]:  # name the first oscillator that cannot have it
         if not (np.isfinite(q[h]) and q[h] > 0):

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .dynamics import Dynamics, UnitMismatch  # noqa: F401 - re-exported
+from .dynamics import check_integrable, Dynamics, UnitMismatch  # noqa: F401 - re-exported
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
 
@@ -108,6 +108,7 @@ class PatternGenerator:
         self._transition = None
         self._coefficients, self.parameters = self._parameters_for(
             self.omega, self.hip_amplitude)
+        check_integrable(network, self.parameters, self.dt)
         self._bounds = self.bounds()
         self.t = 0.0
         self.skipped_time = 0.0
@@ -143,7 +144,8 @@ class PatternGenerator:
             if not isinstance(value, (int, float)) or isinstance(value, bool) \
                     or not math.isfinite(value) or value <= 0:
                 raise ConfigError(f'{name} must be a finite number > 0, got {value!r}')
-        self._parameters_for(float(omega), hip_amplitude)
+        check_integrable(self.network, self._parameters_for(float(omega), hip_amplitude)[1],
+                         self.dt)
 
     def set_target(self, omega=None, hip_amplitude=None, unit=None):
         """

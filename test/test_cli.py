@@ -131,3 +131,12 @@ def test_console_script_runs_as_a_process(tmp_path):
                          capture_output=True, text=True, env=dict(os.environ), timeout=60)
     assert bad.returncode == 2
     assert bad.stderr.strip() == "cpg_sim: error: omega must be > 0, got '-1'"
+
+
+def test_a_network_that_cannot_be_integrated_exits_2(tmp_path, capsys):
+    from cpg_gait.network import default_network_path
+    path = tmp_path / 'fast.yaml'
+    path.write_text(default_network_path().read_text().replace('delta: 0.1,', 'delta: 1e308,'))
+    assert main(['simulate', '--config', str(path), '--csv', str(tmp_path / 'o.csv')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'too fast to integrate' in err[0], err
