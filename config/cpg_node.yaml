@@ -10,10 +10,10 @@
 # joint_references and perturbation messages).
 /**:
   ros__parameters:
-    # Hip angular frequency omega [rad/s], 0.1 ... 20. The hip period is about 2 pi / omega
+    # Hip angular frequency omega [rad/s], 0.5 ... 20. The hip period is 2 pi / omega
     # (6.28 s at 1.0); the knees run at 2 omega. A change ramps over transition_time.
     omega: 1.0
-    # Hip amplitude A_h [rad], 0.0175 ... 1.396 (1 ... 80 deg): the peak of theta9, the
+    # Hip amplitude A_h [rad], 0.1222 ... 1.3963 (7 ... 80 deg): the peak of theta9, the
     # angle between the thighs. 0.8727 rad = 50 deg, a step length of 0.625 m.
     hip_amplitude: 0.8727
     # Rate of the joint_references messages [Hz], 1 ... 2000; a change takes effect at once.

@@ -14,12 +14,15 @@ import sys
 
 import numpy as np
 
+from .inputs import SPECS
 from .network import ConfigError, load_network
 from .pattern_generator import PatternGenerator, STARTS
 from .simulation import perturbation, retarget, simulate
 
-MAX_HIP_AMPLITUDE_DEG = 80.0
-MAX_OMEGA = 20.0
+# the node's ranges (cpg_gait.inputs), where the gait is calibrated to its targets
+OMEGA_RANGE = (SPECS['omega'].low, SPECS['omega'].high)
+HIP_AMPLITUDE_DEG_RANGE = tuple(round(math.degrees(v), 6) for v in (
+    SPECS['hip_amplitude'].low, SPECS['hip_amplitude'].high))
 
 
 class UsageError(Exception):
@@ -46,11 +49,11 @@ def _number(text, name, low=None, high=None, low_open=False):
 
 
 def _omega(text):
-    return _number(text, 'omega', 0.0, MAX_OMEGA, low_open=True)
+    return _number(text, 'omega', *OMEGA_RANGE)
 
 
 def _hip_amplitude(text):
-    return _number(text, 'hip amplitude [deg]', 0.0, MAX_HIP_AMPLITUDE_DEG, low_open=True)
+    return _number(text, 'hip amplitude [deg]', *HIP_AMPLITUDE_DEG_RANGE)
 
 
 def parse_perturb(text, network):
@@ -95,6 +98,8 @@ def _build_parser():
     run.add_argument('--sample', default='0.01', help='CSV sampling interval [s], <= 0.01')
     run.add_argument('--start', default='limit-cycle', help='|'.join(STARTS))
     run.add_argument('--coupling-scale', default='1', help='factor on every coupling c')
+    run.add_argument('--harmonic-balance', action='store_true',
+                     help="q and Omega from the paper's harmonic balance alone, uncalibrated")
     run.add_argument('--perturb', action='append', default=[], metavar='T:J:DTHETA:DTHETADOT',
                      help='add DTHETA [rad] and DTHETADOT [rad/s] to joint J (3, 9, 12) at T')
     run.add_argument('--at', action='append', default=[], metavar='T:omega=W',
@@ -107,6 +112,13 @@ def _build_parser():
     steps.add_argument('--json', action='store_true', help='print JSON instead of a table')
     figs = sub.add_parser('figures', help="write PNGs of the paper's Figs 10-16")
     figs.add_argument('outdir')
+    cal = sub.add_parser('calibrate', help='write the calibration table of a network')
+    cal.add_argument('output', help='table YAML to write')
+    cal.add_argument('--config', default=None, help='network YAML (default: hip_knee.yaml)')
+    cal.add_argument('--omega', nargs='+', default=None, help='grid of omega [rad/s]')
+    cal.add_argument('--hip-amplitude', nargs='+', default=None,
+                     help="grid of A_h in the network's unit")
+    cal.add_argument('--jobs', default='1', help='processes')
     return parser
 
 
@@ -127,7 +139,8 @@ def _simulate(args):
     events = [parse_perturb(p, network) for p in args.perturb]
     events += [parse_at(a) for a in args.at]
     gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, dt=dt,
-                           start=args.start, max_substeps=10 ** 9)
+                           start=args.start, max_substeps=10 ** 9,
+                           correction=None if args.harmonic_balance else 'auto')
     for _, action in events:  # refuse an unreachable target before running, not midway
         if hasattr(action, 'target'):
             gen.check_target(*action.target)
@@ -191,6 +204,27 @@ def _figures(args):
     return 0
 
 
+def _calibrate(args):
+    from . import calibration
+    network = load_network(args.config)
+    omegas = [_number(v, 'omega', 0.0, None, low_open=True)
+              for v in (args.omega or calibration.GRID_OMEGA)]
+    amplitudes = [_number(v, 'hip amplitude', 0.0, None, low_open=True)
+                  for v in (args.hip_amplitude or calibration.GRID_HIP_AMPLITUDE)]
+    jobs = int(_number(args.jobs, 'jobs', 1, 64))
+
+    def progress(omega, amplitude, residual, runs):
+        print(f'omega {omega:g}, A_h {amplitude:g}: {runs} runs, worst error '
+              f'{100 * float(np.max(np.abs(np.expm1(residual)))):.3f} %', flush=True)
+    table = calibration.build_table(network, omegas, amplitudes, jobs=jobs, progress=progress)
+    try:
+        calibration.write_table(table, args.output)
+    except OSError as err:
+        raise UsageError(f'cannot write {args.output!r}: {err.strerror}') from None
+    print(f'wrote {args.output}')
+    return 0
+
+
 def main(argv=None):
     """Run ``cpg_sim``; return the exit status (2 for wrong input)."""
     argv = sys.argv[1:] if argv is None else argv
@@ -202,7 +236,7 @@ def main(argv=None):
     try:
         args = _build_parser().parse_args(argv)
         command = {'simulate': _simulate, 'step-length': _step_length,
-                   'figures': _figures}[args.command]
+                   'figures': _figures, 'calibrate': _calibrate}[args.command]
         return command(args)
     except (UsageError, ConfigError) as err:
         print(f'cpg_sim: error: {err}', file=sys.stderr)

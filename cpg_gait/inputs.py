@@ -65,13 +65,14 @@ PARAMETERS = (
     ParameterSpec(
         'omega', 'double', 1.0, 'rad/s',
         'Hip angular frequency omega [rad/s]; the knees run at 2 omega. The hip period is '
-        'about 2 pi / omega s. A change ramps over transition_time.',
-        low=0.1, high=20.0, positive=True),
+        'about 2 pi / omega s. A change ramps over transition_time. The range is where the '
+        'limit cycle is calibrated to its targets (cpg_gait.calibration).',
+        low=0.5, high=20.0, positive=True),
     ParameterSpec(
         'hip_amplitude', 'double', 0.8727, 'rad',
         'Hip amplitude A_h [rad]: the peak of theta9, the angle between the thighs '
-        '(0.8727 rad = 50 deg). A change ramps over transition_time.',
-        low=0.0175, high=1.396, positive=True),
+        '(0.8727 rad = 50 deg), 7 to 80 deg. A change ramps over transition_time.',
+        low=math.radians(7.0), high=math.radians(80.0), positive=True),
     ParameterSpec(
         'publish_rate', 'double', 100.0, 'Hz',
         'Rate [Hz] of joint_references messages; a change takes effect at once.',

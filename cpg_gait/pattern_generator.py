@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from .calibration import table_for
 from .dynamics import check_integrable, Dynamics, UnitMismatch  # noqa: F401 - re-exported
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
@@ -82,13 +83,17 @@ class PatternGenerator:
     max_substeps: at most this many steps per ``advance_to``; a longer gap (a stalled
         process) is skipped: the gait resumes where it was, time jumps.
     vectorised: force the numpy path of :class:`~cpg_gait.dynamics.Dynamics`.
+    correction: where q and Ω are corrected after harmonic balance: ``'auto'`` the
+        network's calibration table if it has one (:mod:`cpg_gait.calibration`), None the
+        paper's harmonic balance alone, or an object with ``correct(params, ω, A_h)``.
 
     """
 
     RAMP_UPDATE = 2e-3  # s of simulated time between parameter updates during a ramp
 
     def __init__(self, network, omega=None, hip_amplitude=None, dt=1e-3, start='limit-cycle',
-                 transition_time=1.0, preserve_phase=True, max_substeps=5000, vectorised=None):
+                 transition_time=1.0, preserve_phase=True, max_substeps=5000, vectorised=None,
+                 correction='auto'):
         if not (math.isfinite(dt) and 0 < dt <= 0.1):
             raise ConfigError(f'dt must be in (0, 0.1] s, got {dt!r}')
         self.network = network
@@ -106,6 +111,9 @@ class PatternGenerator:
                                    else hip_amplitude) if self._hip is not None else None
         self.target = (self.omega, self.hip_amplitude)
         self._transition = None
+        self.correction = table_for(network) if correction == 'auto' else correction
+        if self._hip is not None and hasattr(self.correction, 'check'):
+            self.correction.check(self.omega, self.hip_amplitude)
         self._coefficients, self.parameters = self._parameters_for(
             self.omega, self.hip_amplitude)
         check_integrable(network, self.parameters, self.dt)
@@ -125,6 +133,8 @@ class PatternGenerator:
     def _parameters_for(self, omega, hip_amplitude):
         network = self._network_for(hip_amplitude)
         params = [oscillator_parameters(network, omega, half) for half in range(network.halves)]
+        if self.correction is not None:
+            params = self.correction.correct(params, omega, hip_amplitude)
         return [self.dynamics.coefficients(network, p) for p in params], params
 
     def check_target(self, omega=None, hip_amplitude=None, unit=None):
@@ -144,6 +154,8 @@ class PatternGenerator:
             if not isinstance(value, (int, float)) or isinstance(value, bool) \
                     or not math.isfinite(value) or value <= 0:
                 raise ConfigError(f'{name} must be a finite number > 0, got {value!r}')
+        if self._hip is not None and hasattr(self.correction, 'check'):
+            self.correction.check(float(omega), hip_amplitude)
         check_integrable(self.network, self._parameters_for(float(omega), hip_amplitude)[1],
                          self.dt)
 

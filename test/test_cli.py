@@ -130,7 +130,7 @@ def test_console_script_runs_as_a_process(tmp_path):
     bad = subprocess.run([str(CPG_SIM), 'simulate', '--omega', '-1', '--csv', str(csv)],
                          capture_output=True, text=True, env=dict(os.environ), timeout=60)
     assert bad.returncode == 2
-    assert bad.stderr.strip() == "cpg_sim: error: omega must be > 0, got '-1'"
+    assert bad.stderr.strip() == "cpg_sim: error: omega must be >= 0.5, got '-1'"
 
 
 def test_a_network_that_cannot_be_integrated_exits_2(tmp_path, capsys):

@@ -37,8 +37,9 @@ def test_every_default_passes_its_own_check():
 
 def test_defaults_and_ranges_are_the_documented_ones():
     omega, amplitude, rate = SPECS['omega'], SPECS['hip_amplitude'], SPECS['publish_rate']
-    assert (omega.default, omega.low, omega.high, omega.unit) == (1.0, 0.1, 20.0, 'rad/s')
-    assert (amplitude.default, amplitude.low, amplitude.high) == (0.8727, 0.0175, 1.396)
+    assert (omega.default, omega.low, omega.high, omega.unit) == (1.0, 0.5, 20.0, 'rad/s')
+    assert (amplitude.default, amplitude.low, amplitude.high) == (
+        0.8727, math.radians(7.0), math.radians(80.0))
     assert math.isclose(amplitude.default, math.radians(50.0), abs_tol=1e-4)
     assert (rate.default, rate.low, rate.high, rate.unit) == (100.0, 1.0, 2000.0, 'Hz')
     assert SPECS['joint_names'].default == JOINTS

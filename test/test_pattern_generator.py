@@ -67,7 +67,8 @@ def test_table2_start_reads_table_2_as_initial_values_and_converges():
 
 
 def test_switches_happen_on_the_hip_phase_and_keep_the_state_continuous():
-    gen = PatternGenerator(NET, omega=1.0)
+    # harmonic balance alone: its period is not 2π/ω, so a clock-driven switch would drift
+    gen = PatternGenerator(NET, omega=1.0, correction=None)
     halves, times, hip_v, y_before, y_after = [], [], [], [], []
     h = 0.001
     for k in range(1, int(60 * TWO_PI / h)):
@@ -155,7 +156,9 @@ def test_units_are_part_of_the_model():
     # the same Table 1 numbers integrated in radians are a (slightly) different gait
     runs = []
     for net in (deg, rad):
-        traj = simulate(PatternGenerator(net), 20 * TWO_PI, sample=0.01).in_unit('deg')
+        # both from harmonic balance: the rad network has no calibration table
+        traj = simulate(PatternGenerator(net, correction=None), 20 * TWO_PI,
+                        sample=0.01).in_unit('deg')
         runs.append(traj.theta)
     diff = np.abs(runs[0] - runs[1]).max()
     assert 0.02 < diff < 3.0, diff

@@ -93,9 +93,11 @@ FLOATS = st.one_of(
     st.sampled_from([math.nan, math.inf, -math.inf, 5e-324, -5e-324, 2.2e-308, 1e308, -1e308,
                      0.0, -0.0, 0.35, -0.35, 1.0, -1.0, 2.0, -2.0, 10.0, -10.0,
                      math.nextafter(1.0, 2.0), math.nextafter(10.0, 11.0)]))
+W_LOW, W_HIGH = SPECS['omega'].low, SPECS['omega'].high
+A_LOW, A_HIGH = SPECS['hip_amplitude'].low, SPECS['hip_amplitude'].high
 GAITS = st.tuples(
-    st.one_of(st.floats(0.1, 20.0), st.sampled_from([0.1, 1.0, 4.0, 20.0])),
-    st.one_of(st.floats(0.0175, 1.396), st.sampled_from([0.0175, 0.8727, 1.396])))
+    st.one_of(st.floats(W_LOW, W_HIGH), st.sampled_from([W_LOW, 1.0, 4.0, W_HIGH])),
+    st.one_of(st.floats(A_LOW, A_HIGH), st.sampled_from([A_LOW, 0.8727, A_HIGH])))
 LIMITS = st.tuples(st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.35, 1.0, 1.0])),
                    st.one_of(st.floats(0.0, 10.0), st.sampled_from([0.0, 2.0, 10.0, 10.0])))
 
@@ -140,9 +142,9 @@ FUZZED = {'perturbation': [0, 0], 'parameter': [0, 0]}
 @given(message=perturbation_messages(), gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
 @example(message=(['hip'], [], [10.0], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
 @example(message=(JOINTS, [1.0, -1.0, 1.0], [10.0, -10.0, 10.0], 1.0, 10.0),
-         gait=(0.1, 1.396), phase=1.0)
+         gait=(W_LOW, A_HIGH), phase=1.0)
 @example(message=(JOINTS, [-1.0, 1.0, -1.0], [-10.0, 10.0, -10.0], 1.0, 10.0),
-         gait=(20.0, 0.0175), phase=4.0)
+         gait=(W_HIGH, A_LOW), phase=4.0)
 @example(message=(['knee_b'], [], [1e308], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
 @example(message=(['knee_a'], [5e-324], [-5e-324], 0.0, 0.0), gait=(1.0, 0.8727), phase=0.0)
 def test_any_perturbation_leaves_the_core_finite_and_in_bounds(message, gait, phase):
@@ -216,9 +218,9 @@ def parameter_changes(draw):
 @settings(max_examples=250, deadline=None)
 @given(changes=st.lists(parameter_changes(), min_size=1, max_size=3),
        gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
-@example(changes=[('omega', 20.0), ('hip_amplitude', 1.396)], gait=(0.1, 0.0175), phase=0.0)
-@example(changes=[('transition_time', 0.0), ('omega', 0.1), ('hip_amplitude', 0.0175)],
-         gait=(20.0, 1.396), phase=2.0)
+@example(changes=[('omega', W_HIGH), ('hip_amplitude', A_HIGH)], gait=(W_LOW, A_LOW), phase=0.0)
+@example(changes=[('transition_time', 0.0), ('omega', W_LOW), ('hip_amplitude', A_LOW)],
+         gait=(W_HIGH, A_HIGH), phase=2.0)
 @example(changes=[('omega', math.nan), ('hip_amplitude', 10 ** 400)], gait=(1.0, 0.8727),
          phase=0.0)
 def test_any_parameter_value_leaves_the_core_finite_and_in_bounds(changes, gait, phase):
