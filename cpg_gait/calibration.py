@@ -3,17 +3,16 @@ Calibration: q and Ω corrected numerically so that the simulated limit cycle hi
 
 Harmonic balance (:mod:`cpg_gait.harmonic_balance`) keeps the first harmonic only; the Table 2
 switching, the knees' back-action on the hip and the weak damping make the integrated limit
-cycle miss its targets, by up to 15 % at A_h = 1° and more at ω = 0.1 rad/s. A
-:class:`Correction` multiplies harmonic balance's q by a factor per oscillator and half (one for
-the hip, whose amplitude is one number) and every Ω by one common factor. :func:`calibrate`
-finds the factors of one gait (ω, A_h) by Broyden iterations on the *measured* limit cycle
+cycle miss its targets: by 1.3–4.6 % in the knees at A_h = 7° or ω = 0.5 rad/s, 15 % at
+A_h = 1°, and worse at ω = 0.1 rad/s. A :class:`Correction` multiplies harmonic balance's q and
+Ω by factors (:meth:`Correction.as_vector` says which are independent). :func:`calibrate`
+finds the factors of one gait (ω, A_h) on the *measured* limit cycle
 (:func:`~cpg_gait.analysis.cycle_table`): the residuals are the logarithms of measured over
-wanted hip amplitude, half-cycle amplitudes of the other oscillators and period; the first
-Jacobian is the scaling law of a Rayleigh oscillator (amplitude ∝ 1/√q, period ∝ 1/Ω), and each
-run starts from the previous run's end state so that the transient shrinks as the factors
-converge.
+wanted hip amplitude, half-cycle amplitudes of the other oscillators and period; a Jacobian by
+finite differences, Broyden-updated, gives Levenberg-Marquardt steps, and each run starts from
+the previous run's end state so that the transients stay small.
 
-One gait costs 0.1–2 s of integration: too slow for a parameter change. A
+One gait costs 0.1–3 s of integration: too slow for a parameter change. A
 :class:`CalibrationTable` holds the factors on a grid of (log ω, log A_h) and interpolates them
 bilinearly (microseconds, so a ramp of ω and A_h takes the table's value at every update). The
 table is data (``config/*_calibration.yaml``, written by ``cpg_sim calibrate``), tied to the
