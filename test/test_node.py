@@ -21,6 +21,7 @@ from conftest import TIMEOUT
 from conftest import wait_until
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.kinematics import hip_extrema
+from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
 from cpg_gait.pattern_generator import PatternGenerator
@@ -587,3 +588,16 @@ def test_use_sim_time_follows_clock_and_survives_a_jump_back(ros, launch_node):
     step = np.abs(np.array(back[0].position) - np.array(forward[-1].position)).max()
     assert step < 0.05
     assert 'clock jumped back' in process.stderr
+
+
+def test_networks_that_load_but_cannot_be_integrated_are_refused(launch_node, tmp_path):
+    preset = default_network_path().read_text()
+    cases = []
+    for name, old, new, words in (
+            ('delta', 'delta: 0.1,', 'delta: 1e308,', 'too fast to integrate'),
+            ('multiple', 'multiple: 1,', 'multiple: 1000000,', 'too fast to integrate'),
+            ('rad', 'unit: deg', 'unit: rad', 'beyond +-pi rad')):
+        path = tmp_path / f'{name}.yaml'
+        path.write_text(preset.replace(old, new, 1))
+        cases.append((['-p', f'network_file:={path}'], words))
+    _check_bad_startups(launch_node, 100, cases)
