@@ -153,6 +153,10 @@ def main(argv=None):
          f"{timing['check_target'] * 1e3:.2f} ms", '< 50 ms',
          benchlib.verdict(timing['check_target'] < 0.05)],
     ]
+    verdicts = {'title': 'Against the targets',
+                'columns': ['figure', 'value', 'target', 'verdict'], 'rows': summary}
+    tables.insert(0, verdicts)
+    benchlib.print_table(verdicts)
     benchlib.update_results('calibration', {
         'summary': summary,
         'title': 'Limit cycle against its targets (bench_calibration.py)',
@@ -162,7 +166,7 @@ def main(argv=None):
         'notes': [f'errors are the worst over two hip cycles after {SETTLE:g} s (at least two '
                   'cycles) of settling from the target state, integrated at 1 ms'],
     }, options, started)
-    return 0 if ok else 0
+    return 0
 
 
 if __name__ == '__main__':

@@ -22,7 +22,7 @@ import timeit
 BENCH_DIR = Path(__file__).resolve().parent
 RESULTS = BENCH_DIR / 'results.json'
 QUICK_RESULTS = BENCH_DIR / 'scratch' / 'results.json'
-ORDER = ('core', 'scale', 'node')
+ORDER = ('core', 'scale', 'calibration', 'node')
 
 
 def cpu_model():

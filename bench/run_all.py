@@ -1,9 +1,9 @@
 """
-Run the benchmarks (``make bench``): core, scale, node; then regenerate RESULTS.md.
+Run the benchmarks (``make bench``): core, scale, calibration, node; then regenerate RESULTS.md.
 
 ::
 
-    .venv/bin/python bench/run_all.py [--quick] [--only core|scale|node ...]
+    .venv/bin/python bench/run_all.py [--quick] [--only core|scale|calibration|node ...]
 
 Each benchmark runs in its own process (``bench/bench_NAME.py``), prints its figures with
 PASS/MISS against its targets and merges its entry into ``bench/results.json``
