@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from .calibration import table_for
+from .dynamics import check_integrable
 from .dynamics import make_dynamics
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
@@ -93,6 +95,9 @@ class PatternGenerator:
     max_gap: a gap [s] between two ``advance_to`` targets longer than this is a stall: only
         its last ``max_gap`` seconds are integrated, the rest is skipped (``skipped_time``).
     vectorised: force the numpy path of the dynamics (:func:`~cpg_gait.dynamics.make_dynamics`).
+    correction: where q and Ω are corrected after harmonic balance: ``'auto'`` the
+        network's calibration table if it has one (:mod:`cpg_gait.calibration`), None the
+        paper's harmonic balance alone, or an object with ``correct(params, ω, A_h)``.
 
     """
 
@@ -100,7 +105,7 @@ class PatternGenerator:
 
     def __init__(self, network, omega=None, hip_amplitude=None, unit=None, dt=1e-3,
                  start='limit-cycle', transition_time=1.0, preserve_phase=True,
-                 max_gap=DEFAULT_MAX_GAP, vectorised=None):
+                 max_gap=DEFAULT_MAX_GAP, vectorised=None, correction='auto'):
         if not (math.isfinite(dt) and 0 < dt <= 0.1):
             raise ConfigError(f'dt must be in (0, 0.1] s, got {dt!r}')
         self.network = network
@@ -116,6 +121,7 @@ class PatternGenerator:
         self.switching = network.halves == 2 and network.hip is not None
         self._kick_limits = (0.0, 0.0)
         self._ramp = None
+        self.correction = table_for(network) if correction == 'auto' else correction
         self.target = None
         self.gait = self.target = self.resolve(omega, hip_amplitude, unit)
         self._update_bounds()
@@ -168,18 +174,25 @@ class PatternGenerator:
             hip_amplitude = self.network.hip_amplitude if target is None else target.hip_amplitude
         elif hip_amplitude is not None and unit is not None:
             hip_amplitude = float(hip_amplitude) * unit_factor(unit, self.unit)
-        return self._gait(float(omega), hip_amplitude)
+        omega = float(omega)
+        if self._hip is not None and hasattr(self.correction, 'check'):
+            self.correction.check(omega, hip_amplitude)
+        gait = self._gait(omega, hip_amplitude)
+        check_integrable(self.network, gait.parameters, self.dt)
+        return gait
 
     def _gait(self, omega, hip_amplitude):
         """Return the Gait of (ω, A_h in the network's unit): harmonic balance per half."""
         net = self.network
-        parameters = tuple(
+        parameters = [
             oscillator_parameters(net, omega, half,
                                   amplitude=net.amplitudes(half, hip_amplitude)
                                   if self._hip is not None else None)
-            for half in range(net.halves))
+            for half in range(net.halves)]
+        if self.correction is not None:
+            parameters = self.correction.correct(parameters, omega, hip_amplitude)
         coefficients = tuple(self.dynamics.coefficients(net, p) for p in parameters)
-        return Gait(omega, hip_amplitude, parameters, coefficients)
+        return Gait(omega, hip_amplitude, tuple(parameters), coefficients)
 
     def set_target(self, omega=None, hip_amplitude=None, unit=None):
         """

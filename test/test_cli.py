@@ -137,7 +137,16 @@ def test_console_script_runs_as_a_process(tmp_path):
     bad = subprocess.run([str(CPG_SIM), 'simulate', '--omega', '-1', '--csv', str(csv)],
                          capture_output=True, text=True, env=dict(os.environ), timeout=60)
     assert bad.returncode == 2
-    assert bad.stderr.strip() == "cpg_sim: error: omega must be > 0, got '-1'"
+    assert bad.stderr.strip() == "cpg_sim: error: omega must be >= 0.5, got '-1'"
+
+
+def test_a_network_that_cannot_be_integrated_exits_2(tmp_path, capsys):
+    from cpg_gait.network import default_network_path
+    path = tmp_path / 'fast.yaml'
+    path.write_text(default_network_path().read_text().replace('delta: 0.1,', 'delta: 1e308,'))
+    assert main(['simulate', '--config', str(path), '--csv', str(tmp_path / 'o.csv')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'too fast to integrate' in err[0], err
 
 
 def test_walk_speed_and_touchdown_events_replay_the_skill(tmp_path):

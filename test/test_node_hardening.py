@@ -441,9 +441,10 @@ def test_largest_valid_perturbation_is_within_the_size_limit():
 
 # -- item 8: stop signals during a long start-up -----------------------------------------------
 
-#: Size [bytes] of a network file that takes seconds to parse (pure-Python YAML: ~4.5 s per
-#: MB here). A list, not a mapping: refused once parsed, so that only a signal gives exit 0.
-SLOW_NETWORK_BYTES = 3_000_000
+#: Size [bytes] of a network file that takes about a second to parse (libyaml builds ~1 MB of
+#: small mappings in ~1 s here), just under the loader's bound (network.MAX_FILE_BYTES). A
+#: list, not a mapping: refused once parsed, so that only a signal gives exit 0.
+SLOW_NETWORK_BYTES = 1_040_000
 
 
 def test_stop_signals_end_a_long_start_up_at_once(launch_node, tmp_path):
@@ -454,7 +455,7 @@ def test_stop_signals_end_a_long_start_up_at_once(launch_node, tmp_path):
                               label=f'slow_{sig.name.lower()}')) for sig in SIGNALS]
     for sig, process in runs:
         wait_until(lambda: catches_sigterm(process.popen.pid), TIMEOUT, 'main() to begin')
-    time.sleep(1.0)  # into the parse (rclpy.init and the node's creation take ~0.3 s)
+    time.sleep(0.5)  # into the parse (rclpy.init and the node's creation take ~0.2 s)
     for sig, process in runs:
         assert process.popen.poll() is None, process.output
         code = process.stop(sig, timeout=TIMEOUT)
