@@ -33,3 +33,19 @@
     # perturbation message; a message beyond either is refused whole, not clamped.
     max_perturbation_position: 0.35
     max_perturbation_velocity: 2.0
+    # Walk from the start (false: publish the standing posture until ~/walk true).
+    # Read-only (start-up only).
+    start_walking: true
+    # Take the walking speed from cmd_vel (geometry_msgs/Twist linear.x [m/s], 0 stands);
+    # false: omega and hip_amplitude set the gait.
+    cmd_vel_enabled: false
+    # With cmd_vel_enabled, stand when no cmd_vel arrived for this long [s], 0.01 ... 60.
+    cmd_vel_timeout: 0.5
+    # Dimensionless walk ratio (L/l) / (c sqrt(l/g)) of the speed policy, 0.2 ... 5: step
+    # length L per cadence c at leg length l (1.43: human, 0.0065 m per step/min at 0.9 m).
+    walk_ratio: 1.43
+    # Fraction of the phase error a touchdown (touchdown/leg_a, touchdown/leg_b) corrects,
+    # 0 ... 1 (0: no phase resetting).
+    phase_reset_gain: 0.0
+    # Largest phase shift [rad] of one touchdown, 0.01 ... 3.14159.
+    max_phase_reset: 1.0

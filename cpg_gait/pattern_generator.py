@@ -292,7 +292,7 @@ class PatternGenerator:
 
     # -- phase shift -----------------------------------------------------------------------
 
-    SHIFT_STEPS_PER_CYCLE = 1024  # RK4 steps per hip cycle when moving along the orbit
+    SHIFT_STEPS_PER_CYCLE = 256  # RK4 steps per hip cycle along the orbit: 128 per knee cycle
 
     def shift_phase(self, delta):
         """
