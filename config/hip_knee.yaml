@@ -20,6 +20,9 @@ hip: theta9
 # wanted amplitude A and offset theta_o -- one value per half of the hip cycle:
 # [first half 0 < phi9 <= pi, second half pi < phi9 <= 2 pi] (Table 2). A signed amplitude is
 # the paper's way of writing phase alpha = pi; all phases alpha are 0 (eqs 17-19).
+# Optional, for every oscillator or for none: 'stand', its angle in the standing posture
+# (~/walk false); without it the hip stands at its offset and the knees at double support
+# (3 and -3 deg here).
 oscillators:
   - {name: theta3, joint: 3, multiple: 2, delta: 0.01, amplitude: [-29.0, -10.0], offset: [32.0, 13.0]}
   - {name: theta9, joint: 9, multiple: 1, delta: 0.1, amplitude: [50.0, 50.0], offset: [0.0, 0.0]}

@@ -290,7 +290,7 @@ def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node)
            f'{shift:+.4f} rad; {shifted[first]:+.4f} rad (its phase '
            f'{wrap(phase[after][first]):+.4f} rad, '
            f'{1e3 * (t[after][first] - fired):.1f} ms after the touchdown was sent)')
-    assert 0.1 < shift < 0.45
+    assert 0.05 < shift < 0.45   # 0.3 rad less the delay of the sleep and the delivery
     assert np.all(np.abs(unshifted[:first]) < 0.02), 'the phase moved before the touchdown'
     assert np.all(np.abs(shifted[first:first + 20]) < 0.02)
     # the whole network moved along its orbit: the hip's amplitude sqrt(θ9² + (θ̇9/ω)²)
@@ -309,14 +309,15 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
     from sensor_msgs.msg import JointState
     ns = '/skill_diag'
     diagnostics = Diagnostics(ros, f'{ns}/cpg_node')
-    start(ros, launch_node, ns, 'omega:=4.0', 'publish_rate:=50.0',
+    # ω = 2: the hip's velocity bound 3 · 50° · ω = 5.2 rad/s is below any 10 rad/s kick
+    start(ros, launch_node, ns, 'omega:=2.0', 'publish_rate:=50.0',
           'max_perturbation_velocity:=10.0')
     ok = diagnostics.wait_for(lambda s: s.level == DiagnosticStatus.OK, 'an OK status')
     keys = set(values(ok))
     assert {'achieved_rate_hz', 'omega_rad_s', 'hip_amplitude_rad', 'state', 'transition',
             'phase_rad', 'perturbations_applied', 'perturbations_refused',
             'touchdowns_used', 'guard_trips'} <= keys
-    assert values(ok)['state'] == 'walking' and float(values(ok)['omega_rad_s']) == 4.0
+    assert values(ok)['state'] == 'walking' and float(values(ok)['omega_rad_s']) == 2.0
     report('diagnostics: achieved rate at publish_rate 50 Hz',
            f'{values(ok)["achieved_rate_hz"]} Hz')
 
@@ -328,7 +329,7 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
                                 since=refused_at)
     assert 'refused' in warn.message and values(warn)['changes_refused'] == '1'
 
-    # 10 rad/s on the hip: beyond its velocity bound 3 · 50° · ω; the guard trips
+    # 10 rad/s on the hip: beyond its velocity bound at any phase; the guard trips
     publisher = ros.publisher(f'{ns}/perturbation', JointState)
     kicked_at = time.monotonic()
     publisher.publish(JointState(name=['hip'], velocity=[10.0]))
@@ -339,3 +340,17 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
     statuses = [s.level for _, s in diagnostics.statuses(since=kicked_at)]
     report('diagnostics levels seen', f'OK, WARN after a refused change, ERROR after a '
            f'guard trip ({len(statuses)} statuses since the kick)')
+
+
+def test_a_standing_posture_beyond_the_bounds_stops_the_start(launch_node, tmp_path):
+    import yaml
+    from cpg_gait.network import default_network_path
+    data = yaml.safe_load(default_network_path().read_text())
+    for osc, value in zip(data['oscillators'], (3.0, 400.0, -3.0)):
+        osc['stand'] = value
+    path = tmp_path / 'bad_stand.yaml'
+    path.write_text(yaml.safe_dump(data))
+    process = launch_node('--ros-args', '-r', '__ns:=/skill_bad_stand',
+                          '-p', f'network_file:={path}', label='bad_stand')
+    assert process.wait() == 1
+    assert 'stand angle of theta9' in process.stderr and 'Traceback' not in process.stderr
