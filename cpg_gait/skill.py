@@ -38,10 +38,14 @@ class GaitSkill:
     walking: start walking (True) or standing.
     speed_policy: a :class:`~cpg_gait.speed.SpeedPolicy` (default: the paper's legs).
     phase_reset: a :class:`~cpg_gait.phase_reset.PhaseReset` (default: gain 0, off).
+    gait_check: optional ``check(generator, omega, hip_amplitude_rad)`` raising ConfigError
+        for a gait the robot cannot do (e.g. ``RobotMap.check_gait``, its joint limits); a
+        speed command whose gait it refuses is refused.
 
     """
 
-    def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None):
+    def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None,
+                 gait_check=None):
         self.gen = generator
         self.network = generator.network
         self.unit = generator.unit
@@ -54,6 +58,7 @@ class GaitSkill:
         self.posture = WalkStand(stand, walking)
         self.speed_policy = speed_policy or SpeedPolicy()
         self.phase_reset = phase_reset or PhaseReset()
+        self.gait_check = gait_check
         self.requested = bool(walking)
         self.speed_stands = False  # the last speed command was 0, or speed commands timed out
         self.speed_command = None  # the last speed used [m/s]
@@ -156,6 +161,8 @@ class GaitSkill:
         if not (math.isclose(omega, target[0], rel_tol=1e-9)
                 and math.isclose(amplitude, target[1], rel_tol=1e-9)):
             try:
+                if self.gait_check is not None:
+                    self.gait_check(self.gen, omega, hip_amplitude)
                 self.gen.set_target(omega=omega, hip_amplitude=amplitude)
             except ConfigError as err:
                 raise SpeedRefused(f'speed {v!r} m/s: {err}') from None

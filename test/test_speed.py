@@ -4,7 +4,7 @@ import math
 
 from cpg_gait.analysis import cycle_table
 from cpg_gait.kinematics import LegModel, step_length
-from cpg_gait.network import load_network
+from cpg_gait.network import ConfigError, load_network
 from cpg_gait.pattern_generator import PatternGenerator
 from cpg_gait.simulation import simulate
 from cpg_gait.skill import GaitSkill, SpeedRefused
@@ -97,3 +97,14 @@ def test_the_speed_measured_from_the_references_is_the_command(v):
     table = cycle_table(traj.t, traj.theta, traj.dtheta)
     measured = step_length(table['hip_amplitude']) * 2 / table['period']
     np.testing.assert_allclose(measured, v, rtol=0.03)
+
+
+def test_a_gait_the_robot_cannot_do_refuses_the_speed():
+    def at_most_30_degrees(generator, omega, hip_amplitude):
+        if hip_amplitude > math.radians(30):
+            raise ConfigError(f'hip amplitude {hip_amplitude:.3f} rad beyond the hip limits')
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0), gait_check=at_most_30_degrees)
+    assert skill.command_speed(0.5)[0] == 0.5
+    with pytest.raises(SpeedRefused, match='beyond the hip limits'):
+        skill.command_speed(1.0)
+    assert skill.speed_command == 0.5
