@@ -179,6 +179,12 @@ def _gait_figure(plt, net, hip_amplitude, path, figures=13):
                 arrowprops={'arrowstyle': '<->', 'color': 'k', 'lw': 1.2})
     ax.text(0.5 * (x_a + x_b), y_mark - 0.015, f'step {abs(x_b - x_a):.2f} m',
             ha='center', va='top', fontsize=9)
+    dip = (np.minimum(points.ankle_a[:, 1], points.ankle_b[:, 1])).min()
+    ax.text(left + 0.02, bottom + 0.01,
+            f'The swing ankle dips to {-100 * dip:.1f} cm below the stance ankle: the paper '
+            'model has no ankle\n(its future work) and its knee sets do not lift the swing '
+            'foot; the foot is rigid at 90° to the shank.', fontsize=7.5, va='bottom',
+            color='0.25')
     ax.set_xlim(left, right)
     ax.set_ylim(bottom, top)
     ax.set_aspect('equal')
@@ -255,7 +261,7 @@ def _kick_runs(net, cycles=40.0, omega=1.0):
     period = 2 * math.pi / omega
     t_kick = KICK_CYCLES * period
     runs = []
-    for events in ((), [(t_kick, lambda g: g.perturb(3, 0.0, KICK_SIZE, unit='rad'))]):
+    for events in ((), [(t_kick, lambda g: g.perturb(net.index(3), 0.0, KICK_SIZE, unit='rad'))]):
         gen = PatternGenerator(net, omega=omega, start='limit-cycle')
         t, theta, dtheta = _sample(gen, cycles * period, events=events)
         runs.append((theta, dtheta))
@@ -370,6 +376,36 @@ def _skill_figure(plt, net, path):
     plt.close(fig)
 
 
+def _pyplot():
+    """Return matplotlib's pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_trajectory(traj, path, title='cpg_sim simulate'):
+    """
+    Write a PNG of every angle of a :class:`~cpg_gait.simulation.Trajectory` against time.
+
+    The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
+    file cannot be written.
+    """
+    plt = _pyplot()
+    traj = traj.in_unit('deg')
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=DPI)
+    try:
+        for k, name in enumerate(traj.names):
+            ax.plot(traj.t, traj.theta[:, k], label=name)
+        ax.set(xlabel='time [s]', ylabel='angle [deg]', title=title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper right')
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+
+
 def make_figures(outdir, network=None):
     """
     Write the figures of the paper's results into ``outdir`` and return their paths.
@@ -391,10 +427,7 @@ def make_figures(outdir, network=None):
         The written files, in the order of :data:`FIGURE_NAMES`.
 
     """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     net = load_network() if network is None else network

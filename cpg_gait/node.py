@@ -19,24 +19,32 @@ Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args 
 
 import argparse
 import math
+import re
 import signal
 import sys
 import threading
 import time
 
+from builtin_interfaces.msg import Duration
 from cpg_gait.inputs import check_parameter
+from cpg_gait.inputs import check_perturbation_size
 from cpg_gait.inputs import InputError
 from cpg_gait.inputs import JOINT_COUNT
 from cpg_gait.inputs import PARAMETERS
 from cpg_gait.inputs import parse_perturbation
+from cpg_gait.inputs import QUOTE_LENGTH
+from cpg_gait.inputs import quoted
 from cpg_gait.inputs import SPECS
+from cpg_gait.kinematics import DEFAULT_MODEL
 from cpg_gait.kinematics import step_length
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
 from cpg_gait.network import unit_factor
+from cpg_gait.pattern_generator import DEFAULT_MAX_GAP
 from cpg_gait.pattern_generator import PatternGenerator
 from cpg_gait.phase_reset import PhaseReset
+from cpg_gait.robot_map import load_robot_map
 from cpg_gait.skill import GaitSkill
 from cpg_gait.skill import SpeedRefused
 from cpg_gait.speed import SpeedPolicy
@@ -45,25 +53,35 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from diagnostic_msgs.msg import KeyValue
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_msgs.msg import Float64
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 PERTURBATION_TOPIC = 'perturbation'
+#: The robot's joints (with a robot map), published in the same tick as OUTPUT_TOPIC.
+COMMANDS_TOPIC = 'joint_commands'
 PHASE_TOPIC = 'gait_phase'
 CMD_VEL_TOPIC = 'cmd_vel'
 TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
@@ -73,12 +91,22 @@ DIAGNOSTICS_PERIOD = 1.0
 RATE_WARN_FRACTION = 0.9
 RECENT_S = 10.0
 QUEUE_DEPTH = 10
-#: Minimum interval [s] between two log lines of the same kind of refusal.
+#: Perturbation messages held when the node lags: kicks are events, not a stream to replay.
+PERTURBATION_DEPTH = 4
+#: Minimum interval [s] between two log lines of the same kind (a refusal, a change).
 THROTTLE_S = 1.0
+#: For how long [s] after its start a node looks for another of its fully-qualified name.
+DUPLICATE_WINDOW_S = 2.0
+#: Interval [s] of those looks.
+DUPLICATE_POLL_S = 0.1
+#: Hidden private topic whose name ends in the node's start time [ns since the epoch]: tells
+#: another node of the same name which of the two was there first.
+START_TOKEN = '_started_'
 EXECUTORS = ('single', 'events')
 
 _TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
+    'integer': ParameterType.PARAMETER_INTEGER,
     'bool': ParameterType.PARAMETER_BOOL,
     'string': ParameterType.PARAMETER_STRING,
     'string_array': ParameterType.PARAMETER_STRING_ARRAY,
@@ -100,22 +128,37 @@ def descriptor(spec):
             FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)]
         result.additional_constraints = (
             f'finite, {spec.low!r} <= value <= {spec.high!r} {spec.unit}'.rstrip())
+    elif spec.kind == 'integer':
+        result.integer_range = [IntegerRange(from_value=spec.low, to_value=spec.high, step=1)]
+        result.additional_constraints = f'{spec.low} <= value <= {spec.high}'
     elif spec.kind == 'string_array':
         result.additional_constraints = f'exactly {JOINT_COUNT} unique non-empty names'
     return result
 
 
 def _reason(error, name):
-    """Return the reason of an rclpy parameter exception without its wrapping."""
+    """Return the reason of an rclpy parameter exception without its wrapping, cut short."""
     text = str(error)
     if text.endswith(f': {name}'):
         text = text[:-len(name) - 2]
     marker = 'Reason: '
-    return text[text.index(marker) + len(marker):] if marker in text else text
+    text = text[text.index(marker) + len(marker):] if marker in text else text
+    wrong_type = _WRONG_TYPE.fullmatch(text)
+    if wrong_type:  # the value, whole in rclpy's text, may be a megabyte
+        value, got, expected = wrong_type.groups()
+        shown = quoted(value) if got == 'STRING' or len(value) > QUOTE_LENGTH else value
+        return f'must be of type {expected.lower()}, got the {got.lower()} {shown}'
+    return text if len(text) <= 4 * QUOTE_LENGTH else text[:4 * QUOTE_LENGTH] + '...'
 
 
-def _degrees(angle_rad):
-    return math.degrees(angle_rad)
+#: rclpy's InvalidParameterTypeException text (rclpy/exceptions.py).
+_WRONG_TYPE = re.compile(r"Trying to set parameter '.*?' to '(.*)' of type '(\w+)', "
+                         r"expecting type '(\w+)'", re.DOTALL)
+
+
+def _max_gap(publish_rate):
+    """Return the longest gap [s] between ticks the gait catches up on: beyond it, a stall."""
+    return max(DEFAULT_MAX_GAP, 5.0 / publish_rate)
 
 
 class CpgNode(Node):
@@ -128,7 +171,18 @@ class CpgNode(Node):
     """
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        try:
+            super().__init__(NODE_NAME, **kwargs)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+            # rclpy's own parameters (use_sim_time, start_type_description_service) are
+            # declared inside Node.__init__, from the same -p and --params-file values.
+            try:
+                self.destroy_node()
+            except Exception:  # noqa: B902 - half made: whatever is there goes at exit
+                pass
+            name = str(err).rpartition(': ')[2]
+            raise StartupError(f'invalid start-up parameter {name}: '
+                               f'{_reason(err, name)}') from None
         try:
             self._setup()
         except BaseException:
@@ -139,15 +193,25 @@ class CpgNode(Node):
 
     def _setup(self):
         self._gen = None
+        self._robot = None
+        self._leg_model = DEFAULT_MODEL
         self._timer = None
         self._t0_ns = None
+        self._last_tick_ns = None
+        self._stale_ns = None  # the simulated time shown before the first new /clock
         self._recoveries = 0
         self._refusal = None
         self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
         self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
+        # The values in effect, so that a parameter re-set to its value changes nothing.
+        self._values = {'use_sim_time': self.get_parameter('use_sim_time').value}
+        self._ros_time = self.get_clock().ros_time_is_active
+        self._started_ns = None
+        self._duplicate_timer = None
+        #: Why the node must stop (another node of its name was there first), or None.
+        self.failure = None
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
-        self.add_pre_set_parameters_callback(self._warn_refusals)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         for spec in PARAMETERS:
@@ -171,32 +235,38 @@ class CpgNode(Node):
                 f'network {self._network_path!r} has {self._network.size} oscillators '
                 f'{list(self._network.names)} and hip {self._network.hip!r}: cpg_node needs '
                 f'{JOINT_COUNT} (theta3, theta9, theta12) with a hip oscillator')
-        self._to_network = unit_factor('rad', self._network.unit)
         try:
             self._gen = PatternGenerator(
-                self._network, omega=value['omega'],
-                hip_amplitude=value['hip_amplitude'] * self._to_network,
-                dt=value['integration_step'], transition_time=value['transition_time'],
-                start='limit-cycle')
+                self._network, omega=value['omega'], hip_amplitude=value['hip_amplitude'],
+                unit='rad', dt=value['integration_step'],
+                transition_time=value['transition_time'], start='limit-cycle',
+                max_gap=_max_gap(value['publish_rate']))
         except ConfigError as err:
             raise StartupError(f'the pattern generator refuses the start-up gait: {err}') \
                 from None
-        try:
-            self._skill = GaitSkill(
-                self._gen, walking=value['start_walking'],
-                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio']),
-                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']))
-        except ConfigError as err:
-            raise StartupError(f'the standing posture cannot be used: {err}') from None
+        self._pending_gait = None
+        self._skipped_time = 0.0
         self._joint_names = list(value['joint_names'])
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
+        self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
         self._rate = value['publish_rate']
+        self._robot = RobotOutputs.from_parameters(self, value)
+        try:
+            self._skill = GaitSkill(
+                self._gen, walking=value['start_walking'],
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=self._leg_model),
+                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']),
+                gait_check=None if self._robot is None else self._robot.robot.check_gait)
+        except ConfigError as err:
+            raise StartupError(f'the standing posture cannot be used: {err}') from None
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
+        # Raw: the serialized length is checked before anything is deserialised.
         self._subscription = self.create_subscription(
-            JointState, PERTURBATION_TOPIC, self._on_perturbation, QUEUE_DEPTH)
+            JointState, PERTURBATION_TOPIC, self._on_perturbation_bytes, PERTURBATION_DEPTH,
+            raw=True)
         self._setup_skill(value)
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
@@ -208,12 +278,65 @@ class CpgNode(Node):
     def _gait_words(self, hip_amplitude_rad=None):
         amplitude = (self.get_parameter('hip_amplitude').value if hip_amplitude_rad is None
                      else hip_amplitude_rad)
-        return (f'hip amplitude {_degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
-                f'step length {step_length(amplitude):.3f} m')
+        return (f'hip amplitude {math.degrees(amplitude):.2f} deg ({amplitude:.4f} rad), '
+                f'step length {step_length(amplitude, model=self._leg_model):.3f} m')
 
     def start(self):
-        """Create the publishing timer (call after the node was added to its executor)."""
+        """
+        Create the publishing timer (call after the node was added to its executor).
+
+        Then, in the background for DUPLICATE_WINDOW_S, look for another node of this
+        fully-qualified name (see :meth:`_look_for_duplicates`).
+        """
         self._make_timer()
+        self._started_ns = time.time_ns()
+        self._start_token = self.create_publisher(
+            JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
+        self._duplicate_deadline = time.monotonic() + DUPLICATE_WINDOW_S
+        # On the steady clock: the ROS clock may be a simulated one that does not run yet.
+        self._duplicate_timer = self.create_timer(
+            DUPLICATE_POLL_S, self._look_for_duplicates,
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _look_for_duplicates(self):
+        """
+        Stop the node (:attr:`failure`) if another of its name was in the graph first.
+
+        Two nodes of one name on one topic would drive one robot with two gaits. Each node
+        publishes, on a hidden private topic, its start time (:data:`START_TOKEN`); a node
+        that sees another of its name in the graph stops if that one started first, or if
+        it has shown no start time by the end of the window (not a cpg_node, or one that
+        started long before). A node whose window has ended never stops for a newcomer: the
+        one that was there first goes on undisturbed.
+        """
+        me = (self.get_name(), self.get_namespace())
+        count = self.get_node_names_and_namespaces().count(me)
+        over = time.monotonic() >= self._duplicate_deadline
+        if count > 1:
+            prefix = f'{self.get_fully_qualified_name()}/{START_TOKEN}'
+            others = [int(name[len(prefix):]) for name, _ in self.get_topic_names_and_types()
+                      if name.startswith(prefix) and name[len(prefix):].isdigit()
+                      and int(name[len(prefix):]) != self._started_ns]
+            first = [t for t in others if t <= self._started_ns]
+            if first or (over and len(others) < count - 1):
+                since = (f'started {(self._started_ns - min(first)) * 1e-9:.3f} s before '
+                         'this one' if first else 'it shows no start time: it was first')
+                self._stop_for(
+                    f'another node named {self.get_fully_qualified_name()} is running '
+                    f'({since}): two pattern generators would publish on '
+                    f'{self._publisher.topic_name}; this one exits')
+                return
+        if over:
+            self.destroy_timer(self._duplicate_timer)
+            self._duplicate_timer = None
+
+    def _stop_for(self, reason):
+        """Stop publishing and looking; :func:`main` logs ``reason`` and exits with 1."""
+        self.failure = reason
+        for timer in (self._timer, self._duplicate_timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self._timer = self._duplicate_timer = None
 
     def _make_timer(self):
         if self._timer is not None:
@@ -222,102 +345,147 @@ class CpgNode(Node):
 
     # -- parameters ------------------------------------------------------------------------
 
-    def _warn_refusals(self, parameters):
+    def set_parameters_atomically(self, parameter_list):
         """
-        Log a WARN for each change that will be refused (pre-set callback); change nothing.
+        Set parameters as rclpy does; log a refusal with the very reason returned.
 
-        rclpy applies the descriptors (type, range, read-only) before the on-set callback and
-        refuses with its own reason without calling it: the warning is logged here, where
-        every requested change passes. The core's refusals are logged by the on-set callback.
+        The parameter services call this for every set (``set_parameters`` one parameter at a
+        time): logged here, what the log says is what the caller got, whichever check refused
+        (rclpy's descriptors: type, range, read-only; or :meth:`_check_parameters`).
         """
-        for parameter in parameters:
-            if parameter.name not in SPECS:
-                continue
-            if SPECS[parameter.name].read_only:
-                reason = f'{parameter.name} is read-only (set it at start-up)'
-            else:
-                try:
-                    check_parameter(parameter.name, parameter.value)
-                    continue
-                except InputError as err:
-                    reason = str(err)
+        result = super().set_parameters_atomically(parameter_list)
+        if not result.successful:
             self._note_refusal()
-            self.get_logger().warning(f'parameter change refused: {reason}')
-        return parameters
+            names = ', '.join(dict.fromkeys(p.name for p in parameter_list))
+            suffix = self._throttled(f'refused {parameter_list[0].name}')
+            if suffix is not None:
+                self.get_logger().warning(
+                    f'parameter change refused ({quoted(names)}): {result.reason}{suffix}')
+        return result
 
     def _check_parameters(self, parameters):
-        """Validate a set of parameters as a whole (on-set callback); change nothing."""
+        """
+        Validate a set of parameters as a whole (on-set callback); change nothing.
+
+        A call that names a parameter twice is refused: rclpy keeps the last value while its
+        TimeSource switches the clock on the first use_sim_time, so no one value could be
+        reported. The clock itself switches after this callback (rclpy's TimeSource registered
+        its on-set callback first, and those run last-registered first): a real change of
+        use_sim_time brings the gait to the old clock's now here, and the post-set callback
+        re-bases it on the new clock.
+        """
+        names = [p.name for p in parameters]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            reason = f'parameters named more than once in one call: {quoted(twice)}'
+            self._refusal = reason
+            return SetParametersResult(successful=False, reason=reason)
         own = {p.name: p.value for p in parameters if p.name in SPECS}
         try:
             for name, value in own.items():
                 check_parameter(name, value)
-        except InputError as err:  # already logged by _warn_refusals (or at start-up)
+        except InputError as err:
             self._refusal = str(err)
             return SetParametersResult(successful=False, reason=str(err))
         if self._gen is not None and ('omega' in own or 'hip_amplitude' in own):
             try:
-                self._gen.check_target(omega=own.get('omega'),
-                                       hip_amplitude=own.get('hip_amplitude'), unit='rad')
+                self._pending_gait = self._gen.resolve(
+                    omega=own.get('omega'), hip_amplitude=own.get('hip_amplitude'), unit='rad')
             except ConfigError as err:
                 reason = f'the pattern generator refuses this gait: {err}'
-                self._note_refusal()
-                self.get_logger().warning(f'parameter change refused: {reason}')
                 return SetParametersResult(successful=False, reason=reason)
+            reason = None if self._robot is None else self._robot.refusal(
+                own.get('omega'), own.get('hip_amplitude'))
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        sim = next((p.value for p in parameters if p.name == 'use_sim_time'), None)
+        if self._gen is not None and isinstance(sim, bool) and sim != self._ros_time:
+            self._advance()  # on the clock still in use
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters):
-        """Apply accepted parameters (post-set callback); nothing to do while declaring."""
-        if self._gen is None:
+        """
+        Apply accepted parameters (post-set callback); nothing to do while declaring.
+
+        Only real changes act: a parameter re-set to the value in effect changes nothing (a
+        re-made timer, a re-based clock each cost the time since the last tick). INFO lines
+        are throttled per parameter (THROTTLE_S), each says how many were held back.
+        """
+        values = {p.name: p.value for p in parameters}
+        changed = {name: value for name, value in values.items()
+                   if name not in self._values or self._values[name] != value}
+        self._values.update(values)
+        if self._gen is None or not changed:
             return
-        changed = {p.name: p.value for p in parameters}
-        log = self.get_logger()
-        if 'use_sim_time' in changed:
-            self._t0_ns = None  # re-base on the next tick: the gait continues, no jump
-            log.info(f'use_sim_time {changed["use_sim_time"]}: clock re-based')
+
+        def info(kind, text):
+            suffix = self._throttled(f'set {kind}')
+            if suffix is not None:
+                self.get_logger().info(text + suffix)
+
+        clock = self.get_clock()
+        if clock.ros_time_is_active != self._ros_time:
+            # Brought to the old clock's now by _check_parameters: on from the new clock's
+            # now. The system clock's is at hand; a simulated clock shows the last /clock it
+            # had (zero, or stale from its last use) until a new one comes: from that one.
+            self._ros_time = clock.ros_time_is_active
+            now_ns = clock.now().nanoseconds
+            self._stale_ns = now_ns if self._ros_time else None
+            self._t0_ns = None if self._ros_time else now_ns - round(self._gen.t * 1e9)
+            self._last_tick_ns = None
+            info('use_sim_time', f'use_sim_time {self._ros_time}: the gait goes on on the '
+                 f'{"simulated (/clock)" if self._ros_time else "system"} clock')
         if 'transition_time' in changed:
             self._gen.transition_time = changed['transition_time']
-            log.info(f'transition_time {changed["transition_time"]:g} s')
+            info('transition_time', f'transition_time {changed["transition_time"]:g} s')
         self._apply_skill_parameters(changed)
-        target = {k: changed[k] for k in ('omega', 'hip_amplitude') if k in changed}
-        if target and self._cmd_vel_enabled:
-            log.info('omega/hip_amplitude stored: cmd_vel sets the gait while '
-                     'cmd_vel_enabled is true')
-        elif target:
-            try:
-                self._gen.set_target(unit='rad', **target)
-            except ConfigError as err:  # checked in _check_parameters: should not happen
-                log.error(f'gait change failed after it was accepted: {err}')
-            else:
-                omega = self.get_parameter('omega').value
-                log.info(
-                    f'gait change to omega {omega:.4g} rad/s (hip period about '
-                    f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
-                    f'{self._gen.transition_time:g} s')
+        if ('omega' in changed or 'hip_amplitude' in changed) and self._cmd_vel_enabled:
+            info('gait', 'omega/hip_amplitude stored: cmd_vel sets the gait while '
+                 'cmd_vel_enabled is true')
+        elif 'omega' in changed or 'hip_amplitude' in changed:
+            self._gen.retarget(self._pending_gait)  # resolved by _check_parameters
+            omega = self.get_parameter('omega').value
+            info('gait', f'gait change to omega {omega:.4g} rad/s (hip period about '
+                 f'{2.0 * math.pi / omega:.3f} s), {self._gait_words()}, over '
+                 f'{self._gen.transition_time:g} s')
         if 'publish_rate' in changed:
             self._rate = changed['publish_rate']
+            self._gen.max_gap = _max_gap(self._rate)
+            # The new timer's first tick is one new period away; if one is overdue already,
+            # publish it now (repeated changes must not starve the topic).
+            now_ns = clock.now().nanoseconds
+            due = (self._last_tick_ns is not None and now_ns
+                   and now_ns - self._last_tick_ns >= 1e9 / self._rate)
             self._make_timer()
-            log.info(f'publish_rate {self._rate:g} Hz')
+            if due:
+                self._tick()
+            info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
-            log.info(f'joint_names {self._joint_names}')
+            info('joint_names', f'joint_names {self._joint_names}')
         if 'perturbation_enabled' in changed:
             self._perturbation_enabled = changed['perturbation_enabled']
-            log.info(f'perturbation_enabled {self._perturbation_enabled}')
+            info('perturbation_enabled', f'perturbation_enabled {self._perturbation_enabled}')
         if 'max_perturbation_position' in changed:
             self._max_position = changed['max_perturbation_position']
-            log.info(f'max_perturbation_position {self._max_position:g} rad')
+            self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
+            info('max_perturbation_position',
+                 f'max_perturbation_position {self._max_position:g} rad')
         if 'max_perturbation_velocity' in changed:
             self._max_velocity = changed['max_perturbation_velocity']
-            log.info(f'max_perturbation_velocity {self._max_velocity:g} rad/s')
+            self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
+            info('max_perturbation_velocity',
+                 f'max_perturbation_velocity {self._max_velocity:g} rad/s')
 
     # -- publishing ------------------------------------------------------------------------
 
-    def _tick(self):
-        """Advance the core to the clock's now and publish the references."""
+    def _advance(self):
+        """Advance the core to the clock's now; return that now (None before sim time)."""
         now = self.get_clock().now()
         now_ns = now.nanoseconds
-        if now_ns == 0:
-            return  # simulated time before the first /clock message
+        if now_ns == 0 or now_ns == self._stale_ns:
+            return None  # simulated time before the first (new) /clock message
+        self._stale_ns = None
         gen = self._gen
         if self._t0_ns is None:
             self._t0_ns = now_ns - round(gen.t * 1e9)
@@ -330,16 +498,30 @@ class CpgNode(Node):
             self._t0_ns = now_ns - round(gen.t * 1e9)
             elapsed = gen.t
         gen.advance_to(elapsed)
-        self._ticks += 1
-        if self._cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
-                and not self._skill.speed_stands:
-            self._speed_timed_out()
+        if gen.skipped_time != self._skipped_time:
+            self.get_logger().warning(
+                f'stalled: {gen.skipped_time - self._skipped_time:.3f} s of the gait skipped '
+                f'(a gap longer than {gen.max_gap:g} s is not caught up)')
+            self._skipped_time = gen.skipped_time
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
             self._trip_ns = now_ns
             self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
+        return now
+
+    def _tick(self):
+        """Advance the core to the clock's now and publish the references."""
+        now = self._advance()
+        if now is None:
+            return
+        now_ns = self._last_tick_ns = now.nanoseconds
+        gen = self._gen
+        self._ticks += 1
+        if self._cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
+                and not self._skill.speed_stands:
+            self._speed_timed_out()
         position, velocity = self._skill.output_in('rad')
         if not all(math.isfinite(v) for v in position + velocity):
             self.get_logger().error(
@@ -358,6 +540,8 @@ class CpgNode(Node):
         phase = self._phase_msg
         phase.data = gen.phase
         self._phase_publisher.publish(phase)
+        if self._robot is not None:
+            self._robot.publish(msg.header.stamp, self._last_tick_ns, position, velocity)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -377,6 +561,20 @@ class CpgNode(Node):
             return None
         self._throttle[kind] = (now, 0)
         return f' ({held} more since the last such line)' if held else ''
+
+    def _on_perturbation_bytes(self, data):
+        """Refuse an oversized serialized perturbation from its length, else handle it."""
+        try:
+            check_perturbation_size(len(data))
+            msg = deserialize_message(data, JointState)
+        except (InputError, Exception) as err:  # noqa: B902 - any undecodable bytes too
+            self._perturbations_refused += 1
+            self._note_refusal()
+            suffix = self._throttled('oversized')
+            if suffix is not None:
+                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            return
+        self._on_perturbation(msg)
 
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
@@ -399,8 +597,18 @@ class CpgNode(Node):
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
             return
-        for index, dtheta, ddtheta in kicks:
-            self._gen.perturb(self._network.names[index], dtheta, ddtheta, unit='rad')
+        before = self._gen.y
+        try:
+            for index, delta_theta, delta_theta_dot in kicks:
+                self._gen.perturb(index, delta_theta, delta_theta_dot, unit='rad')
+        except ValueError as err:
+            self._gen.set_state(before[:3], before[3:])  # refused whole
+            self._perturbations_refused += 1
+            self._note_refusal()
+            suffix = self._throttled('refused')
+            if suffix is not None:
+                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            return
         self._perturbations_applied += 1 if kicks else 0
         suffix = self._throttled('applied') if kicks else None
         if suffix is not None:
@@ -413,6 +621,7 @@ class CpgNode(Node):
 
     def _setup_skill(self, value):
         """Create the skill's service, topics and diagnostics timer (from the start values)."""
+        self._to_rad = unit_factor(self._network.unit, 'rad')
         self._ticks = 0
         self._trip_ns = None
         self._guard_resets = 0
@@ -440,7 +649,8 @@ class CpgNode(Node):
         """Apply accepted changes of the skill's parameters (post-set callback)."""
         log = self.get_logger()
         if 'walk_ratio' in changed:
-            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'])
+            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'],
+                                                   model=self._leg_model)
             log.info(f'walk_ratio {changed["walk_ratio"]:g}')
         if 'phase_reset_gain' in changed:
             self._skill.phase_reset.gain = changed['phase_reset_gain']
@@ -467,7 +677,7 @@ class CpgNode(Node):
 
     def _note_refusal(self):
         """Count a refused change and note when (diagnostics WARN for RECENT_S)."""
-        self._refusals += 1
+        self._refusals = getattr(self, '_refusals', 0) + 1
         self._refusal_ns = self.get_clock().now().nanoseconds
 
     def _on_walk(self, request, response):
@@ -508,10 +718,10 @@ class CpgNode(Node):
         elif used != before:
             suffix = self._throttled('cmd_vel speed')
             if suffix is not None:
-                omega, amplitude = self._gen.target
+                omega, amplitude = self._gen.target.omega, self._gen.target.hip_amplitude
                 self.get_logger().info(
                     f'cmd_vel {used:.4g} m/s: omega {omega:.4g} rad/s, '
-                    f'{self._gait_words(amplitude / self._to_network)}{suffix}')
+                    f'{self._gait_words(amplitude * self._to_rad)}{suffix}')
 
     def _speed_timed_out(self):
         words = self._skill.speed_timeout()
@@ -525,11 +735,8 @@ class CpgNode(Node):
 
     def _on_touchdown(self, leg, loaded):
         """Take a leg's contact state; a false -> true edge moves the phase."""
-        gen = self._gen
         if self._t0_ns is not None:  # reset at the time of the touchdown, not of the last tick
-            elapsed = (self.get_clock().now().nanoseconds - self._t0_ns) * 1e-9
-            if elapsed > gen.t:
-                gen.advance_to(elapsed)
+            self._advance()
         shift = self._skill.contact(leg, bool(loaded))
         if shift is not None:
             suffix = self._throttled('touchdown')
@@ -569,7 +776,7 @@ class CpgNode(Node):
         values = (
             ('achieved_rate_hz', f'{rate:.2f}'), ('publish_rate_hz', f'{self._rate:g}'),
             ('omega_rad_s', f'{self._gen.omega:.6g}'),
-            ('hip_amplitude_rad', f'{self._gen.hip_amplitude / self._to_network:.6g}'),
+            ('hip_amplitude_rad', f'{self._gen.hip_amplitude * self._to_rad:.6g}'),
             ('state', state), ('transition', str(skill.in_transition).lower()),
             ('phase_rad', f'{skill.phase:.6f}'),
             ('speed_command_m_s', '' if skill.speed_command is None
@@ -585,6 +792,124 @@ class CpgNode(Node):
         self._diagnostics.publish(array)
 
 
+class RobotOutputs:
+    """
+    The robot's joints on ``joint_commands`` and in ros2_control's formats, for a CpgNode.
+
+    Built from the start-up parameters by :meth:`from_parameters` (None without a robot
+    map). Each tick, :meth:`publish` maps the network's state through the robot map
+    (:mod:`cpg_gait.robot_map`) and sends ``joint_commands`` (JointState), the positions on
+    ``forward_commands_topic`` (Float64MultiArray) and, at ``trajectory_rate``, the gait's own
+    future on ``trajectory_topic`` (JointTrajectory), all stamped with the tick's time.
+    Nothing is published beyond a joint's limits: a saturated joint is logged (throttled
+    WARN). The mathematics (map, saturation, limit-cycle check, look-ahead) is the core's.
+    """
+
+    def __init__(self, node, value):
+        self._node = node
+        try:
+            self.robot = load_robot_map(value['robot_file'], node._network.names)
+        except ConfigError as err:
+            raise StartupError(f'cannot load the robot map: {err}') from None
+        try:
+            self.robot.check_gait(node._gen)
+        except ConfigError as err:
+            raise StartupError(f'the robot map refuses the start-up gait: {err}') from None
+        self._names = list(self.robot.joint_names)
+        self._commands = node.create_publisher(JointState, COMMANDS_TOPIC, QUEUE_DEPTH)
+        self._forward = self._trajectory = None
+        for name, msg_type in (('forward_commands_topic', Float64MultiArray),
+                               ('trajectory_topic', JointTrajectory)):
+            if not value[name]:
+                continue
+            try:
+                publisher = node.create_publisher(msg_type, value[name], QUEUE_DEPTH)
+            except InvalidTopicNameException as err:  # rclpy's reason without its caret
+                reason = str(err).splitlines()[0].rstrip(':')
+                raise StartupError(f'{name} {value[name]!r}: {reason}') from None
+            if name == 'trajectory_topic':
+                self._trajectory = publisher
+            else:
+                self._forward = publisher
+        points = value['trajectory_points']
+        horizon_ns = round(value['trajectory_horizon'] * 1e9)
+        offsets_ns = [round(k * horizon_ns / (points - 1)) for k in range(points)]
+        self._offsets = [ns * 1e-9 for ns in offsets_ns]
+        self._durations = [Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                           for ns in offsets_ns]
+        self._period_ns = round(1e9 / value['trajectory_rate'])
+        self._slot = None
+        self._command_msg = JointState(name=self._names)
+        self._forward_msg = Float64MultiArray()
+        self._trajectory_msg = JointTrajectory(
+            joint_names=self._names,
+            points=[JointTrajectoryPoint(time_from_start=d) for d in self._durations])
+        node._leg_model = self.robot.leg_model
+        words = [f'{len(self._names)} joints {self._names} on {self._commands.topic_name}']
+        if self._forward is not None:
+            words.append(f'positions on {self._forward.topic_name}')
+        if self._trajectory is not None:
+            words.append(f'{points}-point trajectories over {horizon_ns * 1e-9:g} s at '
+                         f'{value["trajectory_rate"]:g} Hz on {self._trajectory.topic_name}')
+        node.get_logger().info(f'robot map {self.robot.name}: ' + ', '.join(words))
+
+    @classmethod
+    def from_parameters(cls, node, value):
+        """Return the outputs the start-up parameters ask for, or None without a map."""
+        if value['robot_file']:
+            return cls(node, value)
+        for name in ('forward_commands_topic', 'trajectory_topic'):
+            if value[name]:
+                raise StartupError(f'{name} {value[name]!r} needs a robot map (robot_file)')
+        return None
+
+    def refusal(self, omega=None, hip_amplitude=None):
+        """Return why the robot map refuses the gait (ω [rad/s], A_h [rad]), or None."""
+        try:
+            self.robot.check_gait(self._node._gen, omega, hip_amplitude)
+        except ConfigError as err:
+            return f'the robot map refuses this gait: {err}'
+        return None
+
+    def _saturated(self, names):
+        suffix = self._node._throttled('saturated')
+        if suffix is not None:
+            self._node.get_logger().warning(
+                f'joint commands saturated at the robot map\'s limits: {", ".join(names)} '
+                f'(a transient, e.g. after a perturbation){suffix}')
+
+    def publish(self, stamp, now_ns, theta, dtheta):
+        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s] lists)."""
+        position, velocity, saturated = self.robot.map_lists(theta, dtheta)
+        if saturated:
+            self._saturated(saturated)
+        # the messages are reused: publish serialises them at once, and the names are set
+        # (and checked by rclpy) only once
+        msg = self._command_msg
+        msg.header.stamp = stamp
+        msg.position = position
+        msg.velocity = velocity
+        self._commands.publish(msg)
+        if self._forward is not None:
+            self._forward_msg.data = position
+            self._forward.publish(self._forward_msg)
+        if self._trajectory is not None:
+            # the first tick in each period of the clock: trajectory_rate on average, without
+            # drift, through stalls and jumps of the clock
+            slot = now_ns // self._period_ns
+            if slot != self._slot:
+                self._slot = slot
+                self._publish_trajectory(stamp)
+
+    def _publish_trajectory(self, stamp):
+        theta, dtheta = self._node._skill.predict(self._offsets, unit='rad')
+        msg = self._trajectory_msg
+        msg.header.stamp = stamp
+        for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
+            point.positions, point.velocities, _ = self.robot.map_lists(th, dth)
+        self._trajectory.publish(msg)
+
+
 def _parse_options(argv):
     parser = argparse.ArgumentParser(
         prog=NODE_NAME, description='Publish hip and knee joint references of the coupled '
@@ -595,14 +920,23 @@ def _parse_options(argv):
     return parser.parse_args(remove_ros_args(argv)[1:])
 
 
+class _Stopped(BaseException):
+    """Raised by the stop signal handler during start-up (see :func:`main`)."""
+
+
 class _Stop:
     """The stop signals (SIGINT, SIGTERM) that :func:`main` has received."""
 
     received = []
+    #: Raise _Stopped from the handler (once): set while the node starts, before spinning.
+    starting = False
 
     @classmethod
     def handler(cls, signum, frame):
         cls.received.append(signum)
+        if cls.starting:
+            cls.starting = False
+            raise _Stopped()
 
 
 def main(args=None):
@@ -618,6 +952,12 @@ def main(args=None):
     a half-made rclpy ``Task``. A SIGTERM before ``rclpy.init`` no longer kills the process
     (exit -15). An error of a node being created or a message being published on the context
     a signal has just shut down (``RCLError``) is the shutdown, not a failure.
+
+    Start-up (the node's creation: its network file, its gait) may take long, and nothing
+    there spins: while it runs, the first signal also raises ``_Stopped`` (not a
+    KeyboardInterrupt: no one catches it by accident), which ends it at once; should it be
+    swallowed all the same, the signal is still noted and the loop never starts. A node that
+    finds another of its name already running (:attr:`CpgNode.failure`) exits with 1.
     """
     _Stop.received.clear()
     if threading.current_thread() is threading.main_thread():
@@ -633,20 +973,27 @@ def main(args=None):
         except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
             print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
             return 2
-        if not _Stop.received:
-            if options.executor == 'events':
-                from rclpy.experimental import EventsExecutor
-                executor = EventsExecutor()
-            else:
-                executor = SingleThreadedExecutor()
-            node = CpgNode()
-            executor.add_node(node)
-            node.start()
-            # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
-            timeout = 0.1 if options.executor == 'events' else None
-            while rclpy.ok() and not _Stop.received:
-                executor.spin_once(timeout_sec=timeout)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        _Stop.starting = not _Stop.received
+        try:
+            if not _Stop.received:
+                if options.executor == 'events':
+                    from rclpy.experimental import EventsExecutor
+                    executor = EventsExecutor()
+                else:
+                    executor = SingleThreadedExecutor()
+                node = CpgNode()
+                executor.add_node(node)
+                node.start()
+        finally:
+            _Stop.starting = False
+        # EventsExecutor.spin() is unreliable here (platform notes): poll spin_once.
+        timeout = 0.1 if options.executor == 'events' else None
+        while node is not None and rclpy.ok() and not _Stop.received and not node.failure:
+            executor.spin_once(timeout_sec=timeout)
+        if node is not None and node.failure and not _Stop.received:
+            node.get_logger().error(node.failure)
+            code = 1
+    except (KeyboardInterrupt, ExternalShutdownException, _Stopped):
         pass
     except StartupError as err:
         get_logger(NODE_NAME).error(str(err))

@@ -5,15 +5,17 @@ The gait as a walking skill: walk and stand, speed commands, gait phase, touchdo
 walk/stand blend (:mod:`cpg_gait.posture`), the speed policy (:mod:`cpg_gait.speed`) and
 phase resetting (:mod:`cpg_gait.phase_reset`); the node and ``cpg_sim simulate`` drive the
 same object, so a replay is what the node does. It has the generator's running interface
-(``t``, ``advance_to``, ``y``, ``perturb``, ``set_target``, ``check_target``), with ``y`` the
-*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs it
-as it runs a generator.
+(``t``, ``advance_to``, ``y``, ``perturb``, ``set_target``, ``resolve``), with ``y`` the
+*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs
+it as it runs a generator.
 
 Walking needs both a walk request (:meth:`walk`) and, once speed commands are in use, a speed
 above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
 """
 
 import math
+
+import numpy as np
 
 from .network import ConfigError
 from .network import unit_factor
@@ -50,8 +52,8 @@ class GaitSkill:
         self.network = generator.network
         self.unit = generator.unit
         stand = stand_posture(self.network)
-        center, half_width, _ = generator.bounds()
-        for name, value, c, w in zip(self.network.names, stand, center, half_width):
+        center, _, guard = generator.bounds()
+        for name, value, c, w in zip(self.network.names, stand, center, guard):
             if not abs(value - c) <= w:
                 raise ConfigError(f'stand angle of {name} ({value:g} {self.unit}) is outside '
                                   f'the bounds {c - w:g} .. {c + w:g} {self.unit}')
@@ -88,9 +90,9 @@ class GaitSkill:
         """Retarget the generator (see ``PatternGenerator.set_target``)."""
         self.gen.set_target(*args, **kwargs)
 
-    def check_target(self, *args, **kwargs):
-        """Check a target with the generator (see ``PatternGenerator.check_target``)."""
-        self.gen.check_target(*args, **kwargs)
+    def resolve(self, *args, **kwargs):
+        """Resolve a gait with the generator (see ``PatternGenerator.resolve``)."""
+        return self.gen.resolve(*args, **kwargs)
 
     # -- output ----------------------------------------------------------------------------
 
@@ -105,6 +107,27 @@ class GaitSkill:
         positions, velocities = self.output()
         factor = unit_factor(self.unit, unit)
         return [p * factor for p in positions], [v * factor for v in velocities]
+
+    def predict(self, offsets, unit=None):
+        """
+        Return (θ, θ̇) of the output's future at ``t + offsets[k]``, shape (k, n) each.
+
+        The generator's own future (``PatternGenerator.predict``) blended as the output will
+        be: the posture while standing, the blend while stopping or starting. Angles come in
+        ``unit`` (default the network's).
+        """
+        theta, dtheta = self.gen.predict(offsets, unit=unit)
+        posture = self.posture
+        if not posture.in_transition and posture.weight == 1.0:
+            return theta, dtheta
+        factor = 1.0 if unit is None else unit_factor(self.unit, unit)
+        stand = np.asarray(posture.stand) * factor
+        t0 = self.gen.t
+        for k, offset in enumerate(offsets):
+            s, rate = posture.weight_at(t0 + offset)
+            away = theta[k] - stand
+            theta[k], dtheta[k] = stand + s * away, s * dtheta[k] + rate * away
+        return theta, dtheta
 
     @property
     def phase(self):
@@ -158,8 +181,8 @@ class GaitSkill:
         omega, hip_amplitude, used = self.speed_policy.split(float(v))
         amplitude = hip_amplitude * unit_factor('rad', self.unit)
         target = self.gen.target
-        if not (math.isclose(omega, target[0], rel_tol=1e-9)
-                and math.isclose(amplitude, target[1], rel_tol=1e-9)):
+        if not (math.isclose(omega, target.omega, rel_tol=1e-9)
+                and math.isclose(amplitude, target.hip_amplitude, rel_tol=1e-9)):
             try:
                 if self.gait_check is not None:
                     self.gait_check(self.gen, omega, hip_amplitude)

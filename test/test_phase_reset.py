@@ -25,7 +25,7 @@ def settled(phase, omega=OMEGA):
     """Return a generator on its limit cycle after a few cycles, at about hip phase ``phase``."""
     gen = PatternGenerator(NET, omega=omega, dt=DT)
     end = (3 + phase / TWO_PI) * TWO_PI / omega
-    while gen.t < end:   # in pieces: one advance_to integrates at most max_substeps steps
+    while gen.t < end:   # in pieces: a gap longer than max_gap would be skipped
         gen.advance_to(min(gen.t + 1.0, end))
     return gen
 

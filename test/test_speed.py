@@ -77,7 +77,8 @@ def test_a_bad_speed_command_changes_nothing(bad):
     skill = GaitSkill(PatternGenerator(NET, omega=4.0))
     with pytest.raises(SpeedRefused, match='speed'):
         skill.command_speed(bad)
-    assert skill.gen.target == (4.0, 50.0) and skill.walking
+    target = skill.gen.target
+    assert (target.omega, target.hip_amplitude) == (4.0, 50.0) and skill.walking
 
 
 @pytest.mark.parametrize('bad', [{'walk_ratio': 0.0}, {'walk_ratio': math.nan},
