@@ -363,3 +363,24 @@ def test_a_standing_posture_beyond_the_bounds_stops_the_start(launch_node, tmp_p
                           '-p', f'network_file:={path}', label='bad_stand')
     assert process.wait() == 1
     assert 'stand angle of theta9' in process.stderr and 'Traceback' not in process.stderr
+
+
+def test_with_a_robot_map_the_robot_stands_too(ros, launch_node):
+    from trajectory_msgs.msg import JointTrajectory
+    ns = '/skill_robot'
+    commands = ros.recorder(f'{ns}/joint_commands')
+    trajectories = ros.recorder(f'{ns}/walker_trajectory', JointTrajectory)
+    start(ros, launch_node, ns, 'robot_file:=walker', 'start_walking:=false',
+          'trajectory_topic:=walker_trajectory')
+    commands.wait_for(20)
+    trajectories.wait_for(3)
+    _, position, velocity = arrays(commands.messages())
+    assert np.all(position == position[0]) and np.all(velocity == 0.0)
+    for trajectory in trajectories.messages():   # the look-ahead stands as well
+        for point in trajectory.points:
+            np.testing.assert_allclose(point.positions, position[0], atol=1e-12)
+            np.testing.assert_allclose(point.velocities, 0.0, atol=1e-12)
+    called, response = call_walk(ros, ns, True)
+    assert response.success
+    t, position, _ = wait_span(commands, called, 1.0)
+    assert np.ptp(position, axis=0).max() > 0.1   # walking again
