@@ -109,3 +109,15 @@ def test_a_gait_the_robot_cannot_do_refuses_the_speed():
     with pytest.raises(SpeedRefused, match='beyond the hip limits'):
         skill.command_speed(1.0)
     assert skill.speed_command == 0.5
+
+
+def test_speed_zero_and_the_timeout_stand_and_a_speed_walks_again():
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0, transition_time=0.2))
+    assert skill.command_speed(0.0) == (0.0, 'stopping')
+    simulate(skill, 1.5, sample=0.01)
+    assert skill.posture.standing
+    assert skill.command_speed(0.5)[1] == 'starting to walk'
+    assert skill.speed_timeout() == 'reversed: stopping'
+    assert 'standing until a speed > 0' in skill.walk(True)
+    assert skill.command_speed(0.5)[1] == 'reversed: walking again'
+    assert skill.speed_commands_off() == 'already starting to walk'
