@@ -317,6 +317,36 @@ def _perturbation_figure(plt, net, path, cycles=40.0):
     return results
 
 
+def _pyplot():
+    """Return matplotlib's pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_trajectory(traj, path, title='cpg_sim simulate'):
+    """
+    Write a PNG of every angle of a :class:`~cpg_gait.simulation.Trajectory` against time.
+
+    The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
+    file cannot be written.
+    """
+    plt = _pyplot()
+    traj = traj.in_unit('deg')
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=DPI)
+    try:
+        for k, name in enumerate(traj.names):
+            ax.plot(traj.t, traj.theta[:, k], label=name)
+        ax.set(xlabel='time [s]', ylabel='angle [deg]', title=title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper right')
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+
+
 def skill_runs(net, duration=20.0):
     """
     Return the skill figure's runs: t, the output with and without the touchdown, the phases.
@@ -374,36 +404,6 @@ def _skill_figure(plt, net, path):
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
-
-
-def _pyplot():
-    """Return matplotlib's pyplot on the Agg backend (no display needed)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def plot_trajectory(traj, path, title='cpg_sim simulate'):
-    """
-    Write a PNG of every angle of a :class:`~cpg_gait.simulation.Trajectory` against time.
-
-    The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
-    file cannot be written.
-    """
-    plt = _pyplot()
-    traj = traj.in_unit('deg')
-    fig, ax = plt.subplots(figsize=(10, 4), dpi=DPI)
-    try:
-        for k, name in enumerate(traj.names):
-            ax.plot(traj.t, traj.theta[:, k], label=name)
-        ax.set(xlabel='time [s]', ylabel='angle [deg]', title=title)
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc='upper right')
-        fig.tight_layout()
-        fig.savefig(path)
-    finally:
-        plt.close(fig)
 
 
 def make_figures(outdir, network=None):

@@ -7,6 +7,8 @@ parameters change the gait while it runs; ``perturbation`` messages kick the osc
 The walking skill (:class:`~cpg_gait.skill.GaitSkill`) adds the service ``~/walk``, the
 ``cmd_vel`` speed command, ``gait_phase``, touchdown phase resetting
 (``touchdown/leg_a``, ``touchdown/leg_b``) and a 1 Hz status on ``/diagnostics``.
+With a robot map (``robot_file``) :class:`RobotOutputs` also publishes the robot's joints and
+the formats of ros2_control's forward_command_controller and joint_trajectory_controller.
 All the mathematics is in the core, all the checks of what comes in are in
 :mod:`cpg_gait.inputs`.
 
@@ -26,6 +28,7 @@ import threading
 import time
 
 from builtin_interfaces.msg import Duration
+from cpg_gait.diagnostics import gait_status
 from cpg_gait.inputs import check_parameter
 from cpg_gait.inputs import check_perturbation_size
 from cpg_gait.inputs import InputError
@@ -86,10 +89,8 @@ PHASE_TOPIC = 'gait_phase'
 CMD_VEL_TOPIC = 'cmd_vel'
 TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
 DIAGNOSTICS_TOPIC = '/diagnostics'
-#: Diagnostics: period [s], the rate below which it warns, how long a refusal or trip counts.
+#: Period [s] of /diagnostics.
 DIAGNOSTICS_PERIOD = 1.0
-RATE_WARN_FRACTION = 0.9
-RECENT_S = 10.0
 QUEUE_DEPTH = 10
 #: Perturbation messages held when the node lags: kicks are events, not a stream to replay.
 PERTURBATION_DEPTH = 4
@@ -202,7 +203,6 @@ class CpgNode(Node):
         self._recoveries = 0
         self._refusal = None
         self._throttle = {}  # kind of log line -> (time of the last one, lines held back)
-        self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
         # The values in effect, so that a parameter re-set to its value changes nothing.
         self._values = {'use_sim_time': self.get_parameter('use_sim_time').value}
         self._ros_time = self.get_clock().ros_time_is_active
@@ -210,6 +210,7 @@ class CpgNode(Node):
         self._duplicate_timer = None
         #: Why the node must stop (another node of its name was there first), or None.
         self.failure = None
+        self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
         # Registered before the declarations, so that start-up values (-p, --params-file)
         # are checked exactly as later changes are.
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -516,12 +517,12 @@ class CpgNode(Node):
         now = self._advance()
         if now is None:
             return
-        now_ns = self._last_tick_ns = now.nanoseconds
-        gen = self._gen
+        self._last_tick_ns = now_ns = now.nanoseconds
         self._ticks += 1
         if self._cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
                 and not self._skill.speed_stands:
             self._speed_timed_out()
+        gen = self._gen
         position, velocity = self._skill.output_in('rad')
         if not all(math.isfinite(v) for v in position + velocity):
             self.get_logger().error(
@@ -676,8 +677,8 @@ class CpgNode(Node):
                          f'{self._gait_words(amplitude)} ({words})')
 
     def _note_refusal(self):
-        """Count a refused change and note when (diagnostics WARN for RECENT_S)."""
-        self._refusals = getattr(self, '_refusals', 0) + 1
+        """Count a refused change and note when (a recent one makes the diagnostics WARN)."""
+        self._refusals += 1
         self._refusal_ns = self.get_clock().now().nanoseconds
 
     def _on_walk(self, request, response):
@@ -718,10 +719,10 @@ class CpgNode(Node):
         elif used != before:
             suffix = self._throttled('cmd_vel speed')
             if suffix is not None:
-                omega, amplitude = self._gen.target.omega, self._gen.target.hip_amplitude
+                target = self._gen.target
                 self.get_logger().info(
-                    f'cmd_vel {used:.4g} m/s: omega {omega:.4g} rad/s, '
-                    f'{self._gait_words(amplitude * self._to_rad)}{suffix}')
+                    f'cmd_vel {used:.4g} m/s: omega {target.omega:.4g} rad/s, '
+                    f'{self._gait_words(target.hip_amplitude * self._to_rad)}{suffix}')
 
     def _speed_timed_out(self):
         words = self._skill.speed_timeout()
@@ -752,21 +753,13 @@ class CpgNode(Node):
         if last is None or now_ns <= last[0]:
             return
         rate = (self._ticks - last[1]) / ((now_ns - last[0]) * 1e-9)
-        recent = round(RECENT_S * 1e9)
         skill = self._skill
-        status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id='')
-        reasons = []
-        if self._trip_ns is not None and now_ns - self._trip_ns <= recent:
-            status.level = DiagnosticStatus.ERROR
-            reasons.append(f'bounds guard tripped in the last {RECENT_S:g} s')
-        if rate < RATE_WARN_FRACTION * self._rate:
-            reasons.append(f'publishing at {rate:.1f} Hz of {self._rate:g} Hz')
-        if self._refusal_ns is not None and now_ns - self._refusal_ns <= recent:
-            reasons.append(f'a change was refused in the last {RECENT_S:g} s')
-        if not reasons:
-            status.level = DiagnosticStatus.OK
-        elif status.level != DiagnosticStatus.ERROR:
-            status.level = DiagnosticStatus.WARN
+        level, reasons = gait_status(
+            rate, self._rate,
+            None if self._refusal_ns is None else (now_ns - self._refusal_ns) * 1e-9,
+            None if self._trip_ns is None else (now_ns - self._trip_ns) * 1e-9)
+        status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id='',
+                                  level=getattr(DiagnosticStatus, level))
         status.message = '; '.join(reasons) or ('walking' if skill.walking else 'standing')
         if skill.in_transition:
             state = 'starting' if skill.walking else 'stopping'

@@ -6,8 +6,8 @@ walk/stand blend (:mod:`cpg_gait.posture`), the speed policy (:mod:`cpg_gait.spe
 phase resetting (:mod:`cpg_gait.phase_reset`); the node and ``cpg_sim simulate`` drive the
 same object, so a replay is what the node does. It has the generator's running interface
 (``t``, ``advance_to``, ``y``, ``perturb``, ``set_target``, ``resolve``), with ``y`` the
-*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs
-it as it runs a generator.
+*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs it
+as it runs a generator.
 
 Walking needs both a walk request (:meth:`walk`) and, once speed commands are in use, a speed
 above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
@@ -91,7 +91,7 @@ class GaitSkill:
         self.gen.set_target(*args, **kwargs)
 
     def resolve(self, *args, **kwargs):
-        """Resolve a gait with the generator (see ``PatternGenerator.resolve``)."""
+        """Resolve a target with the generator (see ``PatternGenerator.resolve``)."""
         return self.gen.resolve(*args, **kwargs)
 
     # -- output ----------------------------------------------------------------------------

@@ -38,8 +38,9 @@ def test_every_default_passes_its_own_check():
         'integration_step', 'transition_time', 'perturbation_enabled',
         'max_perturbation_position', 'max_perturbation_velocity', 'robot_file',
         'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
-        'trajectory_horizon', 'trajectory_rate', 'start_walking', 'cmd_vel_enabled',
-        'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain', 'max_phase_reset']
+        'trajectory_horizon', 'trajectory_rate', 'start_walking',
+        'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
+        'max_phase_reset']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 

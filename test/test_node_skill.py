@@ -329,11 +329,18 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
                                 since=refused_at)
     assert 'refused' in warn.message and values(warn)['changes_refused'] == '1'
 
+    # A kick the guard could not hold is refused up front.
+    publisher = ros.publisher(f'{ns}/perturbation', JointState)
+    publisher.publish(JointState(name=['hip'], velocity=[10.0]))
+    refused = diagnostics.wait_for(lambda s: values(s)['perturbations_refused'] == '1',
+                                   'the refused kick counted')
+    assert refused.level == DiagnosticStatus.WARN
+    assert values(refused)['guard_trips'] == '0'
+
     # A guard trip for real: a +4 rad/s hip kick at full speed (allowed by
     # max_perturbation_velocity 4, which widens the guard to hold it) swings the hip to
     # about 160 deg in its phase plane; taking the kick limits back to 0 narrows the guard to
     # 3 x 50 deg = 150 deg, and the next tick finds the state beyond it.
-    publisher = ros.publisher(f'{ns}/perturbation', JointState)
     wait_until(lambda: recorder.messages()[-1:] and
                recorder.messages()[-1].velocity[HIP] > 0.9 * 0.8727 * 2.0,
                TIMEOUT, 'the hip at full speed', poll=0.001)
