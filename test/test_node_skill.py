@@ -78,10 +78,17 @@ def call_walk(ros, namespace, walking):
     return called, response
 
 
-def hip_amplitude_and_period(t, position, velocity):
-    """Return the hip amplitudes and periods [rad, s] of the complete cycles."""
+def hip_amplitude_and_period(t, position, velocity, max_gap=0.05):
+    """
+    Return the hip amplitudes and periods [rad, s] of the complete cycles received whole.
+
+    A cycle with a gap of more than ``max_gap`` s between received messages (a recorder
+    starved on a loaded machine) is left out: its extremes may be among the missing.
+    """
     table = cycle_table(t, position, velocity)
-    return table['hip_amplitude'], table['period']
+    whole = [k for k, (a, T) in enumerate(zip(table['start'], table['period']))
+             if np.diff(t[(t >= a - 0.05) & (t <= a + T + 0.05)]).max() <= max_gap]
+    return table['hip_amplitude'][whole], table['period'][whole]
 
 
 class Diagnostics:
