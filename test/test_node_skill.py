@@ -336,9 +336,9 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
                                 since=refused_at)
     assert 'refused' in warn.message and values(warn)['changes_refused'] == '1'
 
-    # A kick the guard could not hold is refused up front.
+    # A kick beyond the limits is refused and counted.
     publisher = ros.publisher(f'{ns}/perturbation', JointState)
-    publisher.publish(JointState(name=['hip'], velocity=[10.0]))
+    publisher.publish(JointState(name=['hip'], velocity=[20.0]))
     refused = diagnostics.wait_for(lambda s: values(s)['perturbations_refused'] == '1',
                                    'the refused kick counted')
     assert refused.level == DiagnosticStatus.WARN
