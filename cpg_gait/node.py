@@ -262,6 +262,7 @@ class CpgNode(Node):
         self._pending_gait = None
         self._skipped_time = 0.0
         self._joint_names = list(value['joint_names'])
+        self._msg = JointState(name=self._joint_names)
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
@@ -480,6 +481,7 @@ class CpgNode(Node):
             info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
+            self._msg.name = self._joint_names
             info('joint_names', f'joint_names {self._joint_names}')
         if 'perturbation_enabled' in changed:
             self._perturbation_enabled = changed['perturbation_enabled']
@@ -549,9 +551,9 @@ class CpgNode(Node):
             self._trip_ns = now_ns
             self._guard_resets += 1
             position, velocity = self._skill.output_in('rad')
-        msg = JointState()
-        msg.header.stamp = now.to_msg()
-        msg.name = self._joint_names
+        msg = self._msg  # one message, refilled: publish() serialises it at once
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(now_ns, 1_000_000_000)
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)
