@@ -4,6 +4,9 @@ The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern gene
 A thin shell around :class:`~cpg_gait.pattern_generator.PatternGenerator`: a timer advances the
 core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
 parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
+The walking skill (:class:`~cpg_gait.skill.GaitSkill`) adds the service ``~/walk``, the
+``cmd_vel`` speed command, ``gait_phase``, touchdown phase resetting
+(``touchdown/leg_a``, ``touchdown/leg_b``) and a 1 Hz status on ``/diagnostics``.
 With a robot map (``robot_file``) :class:`RobotOutputs` also publishes the robot's joints and
 the formats of ros2_control's forward_command_controller and joint_trajectory_controller.
 All the mathematics is in the core, all the checks of what comes in are in
@@ -263,14 +266,6 @@ class CpgNode(Node):
                 from None
         self._pending_gait = None
         self._skipped_time = 0.0
-        self._to_rad = unit_factor(self._network.unit, 'rad')  # for log lines and diagnostics
-        try:
-            self._skill = GaitSkill(
-                self._gen, walking=value['start_walking'],
-                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio']),
-                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']))
-        except ConfigError as err:
-            raise StartupError(f'the standing posture cannot be used: {err}') from None
         self._joint_names = list(value['joint_names'])
         self._msg = JointState(name=self._joint_names)
         self._perturbation_enabled = value['perturbation_enabled']
@@ -279,6 +274,14 @@ class CpgNode(Node):
         self._gen.set_kick_limits(self._max_position, self._max_velocity, unit='rad')
         self._rate = value['publish_rate']
         self._robot = RobotOutputs.from_parameters(self, value)
+        try:
+            self._skill = GaitSkill(
+                self._gen, walking=value['start_walking'],
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=self._leg_model),
+                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']),
+                gait_check=None if self._robot is None else self._robot.robot.check_gait)
+        except ConfigError as err:
+            raise StartupError(f'the standing posture cannot be used: {err}') from None
 
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         # Raw: the serialized length is checked before anything is deserialised.
@@ -564,11 +567,11 @@ class CpgNode(Node):
         msg.position = position
         msg.velocity = velocity
         self._publisher.publish(msg)
-        if self._robot is not None:
-            self._robot.publish(msg.header.stamp, self._last_tick_ns, position, velocity)
         phase = self._phase_msg
         phase.data = gen.phase
         self._phase_publisher.publish(phase)
+        if self._robot is not None:
+            self._robot.publish(msg.header.stamp, self._last_tick_ns, position, velocity)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -596,6 +599,8 @@ class CpgNode(Node):
             check_perturbation_size(len(data))
             msg = deserialize_message(data, JointState)
         except (InputError, Exception) as err:  # noqa: B902 - any undecodable bytes too
+            self._perturbations_refused += 1
+            self._note_refusal()
             suffix = self._throttled('oversized')
             if suffix is not None:
                 self.get_logger().warning(f'perturbation refused: {err}{suffix}')
@@ -647,6 +652,7 @@ class CpgNode(Node):
 
     def _setup_skill(self, value):
         """Create the skill's service, topics and diagnostics timer (from the start values)."""
+        self._to_rad = unit_factor(self._network.unit, 'rad')
         self._ticks = 0
         self._trip_ns = None
         self._guard_resets = 0
@@ -674,7 +680,8 @@ class CpgNode(Node):
         """Apply accepted changes of the skill's parameters (post-set callback)."""
         log = self.get_logger()
         if 'walk_ratio' in changed:
-            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'])
+            self._skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'],
+                                                   model=self._leg_model)
             log.info(f'walk_ratio {changed["walk_ratio"]:g}')
         if 'phase_reset_gain' in changed:
             self._skill.phase_reset.gain = changed['phase_reset_gain']
@@ -762,11 +769,8 @@ class CpgNode(Node):
     @_locked
     def _on_touchdown(self, leg, loaded):
         """Take a leg's contact state; a false -> true edge moves the phase."""
-        gen = self._gen
         if self._t0_ns is not None:  # reset at the time of the touchdown, not of the last tick
-            elapsed = (self.get_clock().now().nanoseconds - self._t0_ns) * 1e-9
-            if elapsed > gen.t:
-                gen.advance_to(elapsed)
+            self._advance()
         shift = self._skill.contact(leg, bool(loaded))
         if shift is not None:
             suffix = self._throttled('touchdown')
@@ -925,7 +929,7 @@ class RobotOutputs:
                 self._publish_trajectory(stamp)
 
     def _publish_trajectory(self, stamp):
-        theta, dtheta = self._node._gen.predict(self._offsets, unit='rad')
+        theta, dtheta = self._node._skill.predict(self._offsets, unit='rad')
         msg = self._trajectory_msg
         msg.header.stamp = stamp
         for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):

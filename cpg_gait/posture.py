@@ -104,23 +104,31 @@ class WalkStand:
             return 'reversed: walking again' if reversed_ else 'starting to walk'
         return 'reversed: stopping' if reversed_ else 'stopping'
 
-    def update(self, t):
-        """Move s along the blend to time ``t`` [s]; end the blend at its end."""
+    def weight_at(self, t):
+        """Return (s, ṡ [1/s]) at time ``t`` [s] on the current blend (changes nothing)."""
         ramp = self._ramp
         if ramp is None:
-            return
+            return self._s, 0.0
         start, duration, s0, m0, s1 = ramp
         u = (t - start) / duration
         if u >= 1.0:
-            self._s, self._rate, self._ramp = s1, 0.0, None
-            return
+            return s1, 0.0
         u = max(u, 0.0)
         uu = u * u
         # cubic Hermite from (s0, ṡ0) to (s1, 0): continuous s and ṡ even on a reversal
         s = (2 * uu * u - 3 * uu + 1) * s0 + (uu * u - 2 * uu + u) * m0 \
             + (3 * uu - 2 * uu * u) * s1
         rate = ((6 * uu - 6 * u) * (s0 - s1) + (3 * uu - 4 * u + 1) * m0) / duration
-        self._s, self._rate = min(max(s, 0.0), 1.0), rate
+        return min(max(s, 0.0), 1.0), rate
+
+    def update(self, t):
+        """Move s along the blend to time ``t`` [s]; end the blend at its end."""
+        ramp = self._ramp
+        if ramp is None:
+            return
+        self._s, self._rate = self.weight_at(t)
+        if t >= ramp[0] + ramp[1]:
+            self._ramp = None
 
     def output(self, t, positions, velocities):
         """

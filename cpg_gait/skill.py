@@ -15,6 +15,8 @@ above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
 
 import math
 
+import numpy as np
+
 from .network import ConfigError
 from .network import unit_factor
 from .phase_reset import PhaseReset
@@ -38,10 +40,14 @@ class GaitSkill:
     walking: start walking (True) or standing.
     speed_policy: a :class:`~cpg_gait.speed.SpeedPolicy` (default: the paper's legs).
     phase_reset: a :class:`~cpg_gait.phase_reset.PhaseReset` (default: gain 0, off).
+    gait_check: optional ``check(generator, omega, hip_amplitude_rad)`` raising ConfigError
+        for a gait the robot cannot do (e.g. ``RobotMap.check_gait``, its joint limits); a
+        speed command whose gait it refuses is refused.
 
     """
 
-    def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None):
+    def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None,
+                 gait_check=None):
         self.gen = generator
         self.network = generator.network
         self.unit = generator.unit
@@ -54,6 +60,7 @@ class GaitSkill:
         self.posture = WalkStand(stand, walking)
         self.speed_policy = speed_policy or SpeedPolicy()
         self.phase_reset = phase_reset or PhaseReset()
+        self.gait_check = gait_check
         self.requested = bool(walking)
         self.speed_stands = False  # the last speed command was 0, or speed commands timed out
         self.speed_command = None  # the last speed used [m/s]
@@ -100,6 +107,27 @@ class GaitSkill:
         positions, velocities = self.output()
         factor = unit_factor(self.unit, unit)
         return [p * factor for p in positions], [v * factor for v in velocities]
+
+    def predict(self, offsets, unit=None):
+        """
+        Return (θ, θ̇) of the output's future at ``t + offsets[k]``, shape (k, n) each.
+
+        The generator's own future (``PatternGenerator.predict``) blended as the output will
+        be: the posture while standing, the blend while stopping or starting. Angles come in
+        ``unit`` (default the network's).
+        """
+        theta, dtheta = self.gen.predict(offsets, unit=unit)
+        posture = self.posture
+        if not posture.in_transition and posture.weight == 1.0:
+            return theta, dtheta
+        factor = 1.0 if unit is None else unit_factor(self.unit, unit)
+        stand = np.asarray(posture.stand) * factor
+        t0 = self.gen.t
+        for k, offset in enumerate(offsets):
+            s, rate = posture.weight_at(t0 + offset)
+            away = theta[k] - stand
+            theta[k], dtheta[k] = stand + s * away, s * dtheta[k] + rate * away
+        return theta, dtheta
 
     @property
     def phase(self):
@@ -156,6 +184,8 @@ class GaitSkill:
         if not (math.isclose(omega, target.omega, rel_tol=1e-9)
                 and math.isclose(amplitude, target.hip_amplitude, rel_tol=1e-9)):
             try:
+                if self.gait_check is not None:
+                    self.gait_check(self.gen, omega, hip_amplitude)
                 self.gen.set_target(omega=omega, hip_amplitude=amplitude)
             except ConfigError as err:
                 raise SpeedRefused(f'speed {v!r} m/s: {err}') from None

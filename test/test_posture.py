@@ -62,7 +62,7 @@ def test_a_bad_posture_in_the_file_is_refused(values, match):
 
 def test_a_posture_outside_the_bounds_is_refused():
     data = network_data()
-    for osc, value in zip(data['oscillators'], (3.0, 500.0, -3.0)):
+    for osc, value in zip(data['oscillators'], (3.0, 1000.0, -3.0)):
         osc['stand'] = value
     with pytest.raises(ConfigError, match='stand angle of theta9'):
         GaitSkill(PatternGenerator(network_from_dict(data)))
@@ -121,3 +121,18 @@ def test_the_blend_lasts_at_least_three_and_a_half_radians_of_hip():
     assert blend_duration(0.0, 4.0) == pytest.approx(3.5 / 4.0)
     assert blend_duration(2.0, 4.0) == 2.0
     assert blend_duration(0.0, 4.0) < TWO_PI / 4.0
+
+
+def test_the_prediction_of_the_output_is_the_output():
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0, transition_time=0.5))
+    run(skill, 1.0, [(0.5, lambda s: s.walk(False))])
+    offsets = [0.0, 0.1, 0.3, 0.6, 1.2]
+    theta, dtheta = skill.predict(offsets, unit='rad')
+    t0, got = skill.t, []
+    for offset in offsets:
+        skill.advance_to(t0 + offset)
+        got.append(skill.output_in('rad'))
+    np.testing.assert_allclose(theta, [g[0] for g in got], atol=1e-12)
+    np.testing.assert_allclose(dtheta, [g[1] for g in got], atol=1e-12)
+    assert skill.posture.standing
+    np.testing.assert_allclose(theta[-1], np.radians(stand_posture(NET)))
