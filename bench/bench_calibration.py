@@ -22,7 +22,8 @@ import time
 import timeit
 
 import benchlib
-from cpg_gait.calibration import calibrate, errors, measure, table_for
+from cpg_gait.calibration import calibrate, errors, measure
+from cpg_gait.calibration_table import table_for
 from cpg_gait.inputs import SPECS
 from cpg_gait.network import load_network
 from cpg_gait.pattern_generator import PatternGenerator

@@ -6,7 +6,6 @@ kinematics) and ``figures`` (the paper's Figs 10-16 and a perturbation-recovery 
 Wrong input exits with status 2 and one line naming the bad value.
 """
 
-import argparse
 import json
 import math
 from pathlib import Path
@@ -14,48 +13,16 @@ import sys
 
 import numpy as np
 
-from .inputs import SPECS
+from .arguments import hip_amplitude_deg as _hip_amplitude
+from .arguments import number as _number
+from .arguments import omega as _omega
+from .arguments import Parser as _Parser
+from .arguments import UsageError
 from .network import ConfigError, load_network
 from .pattern_generator import PatternGenerator, STARTS
 from .phase_reset import check_gain, check_max_step, PhaseReset, TOUCHDOWN_PHASE
 from .simulation import perturbation, retarget, simulate
 from .skill import GaitSkill, SpeedRefused
-
-# the node's ranges (cpg_gait.inputs), where the gait is calibrated to its targets
-OMEGA_RANGE = (SPECS['omega'].low, SPECS['omega'].high)
-HIP_AMPLITUDE_DEG_RANGE = tuple(round(math.degrees(v), 6) for v in (
-    SPECS['hip_amplitude'].low, SPECS['hip_amplitude'].high))
-
-
-class UsageError(Exception):
-    """A bad command-line value; the message names it."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
-def _number(text, name, low=None, high=None, low_open=False):
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise UsageError(f'{name} must be a number, got {text!r}') from None
-    if not math.isfinite(value):
-        raise UsageError(f'{name} must be finite, got {text!r}')
-    if low is not None and (value < low or (low_open and value == low)):
-        raise UsageError(f'{name} must be {">" if low_open else ">="} {low:g}, got {text!r}')
-    if high is not None and value > high:
-        raise UsageError(f'{name} must be <= {high:g}, got {text!r}')
-    return value
-
-
-def _omega(text):
-    return _number(text, 'omega', *OMEGA_RANGE)
-
-
-def _hip_amplitude(text):
-    return _number(text, 'hip amplitude [deg]', *HIP_AMPLITUDE_DEG_RANGE)
 
 
 def parse_perturb(text, network):
@@ -255,6 +222,7 @@ def _figures(args):
 
 def _calibrate(args):
     from . import calibration
+    from .calibration_table import write_table
     network = load_network(args.config)
     omegas = [_number(v, 'omega', 0.0, None, low_open=True)
               for v in (args.omega or calibration.GRID_OMEGA)]
@@ -267,7 +235,7 @@ def _calibrate(args):
               f'{100 * float(np.max(np.abs(np.expm1(residual)))):.3f} %', flush=True)
     table = calibration.build_table(network, omegas, amplitudes, jobs=jobs, progress=progress)
     try:
-        calibration.write_table(table, args.output)
+        write_table(table, args.output)
     except OSError as err:
         raise UsageError(f'cannot write {args.output!r}: {err.strerror}') from None
     print(f'wrote {args.output}')

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from .calibration import table_for
+from .calibration_table import table_for
 from .dynamics import check_integrable
 from .dynamics import make_dynamics
 from .harmonic_balance import oscillator_parameters

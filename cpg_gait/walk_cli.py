@@ -9,7 +9,10 @@ The ``cpg_sim`` sub-commands of the physical client: ``walk`` and ``walk-preset`
 import json
 import math
 
-from .cli import _hip_amplitude, _number, _omega, UsageError
+from .arguments import hip_amplitude_deg as _hip_amplitude
+from .arguments import number as _number
+from .arguments import omega as _omega
+from .arguments import UsageError
 from .network import config_dir, load_network
 
 MAX_DURATION = 3600.0

@@ -2,9 +2,9 @@
 
 import math
 
-from cpg_gait.calibration import calibrate, CalibrationTable, Correction, errors
-from cpg_gait.calibration import fingerprint, identity, load_table, measure, table_for
-from cpg_gait.calibration import write_table
+from cpg_gait.calibration import calibrate, errors, measure
+from cpg_gait.calibration_table import CalibrationTable, Correction, fingerprint, identity
+from cpg_gait.calibration_table import load_table, table_for, write_table
 from cpg_gait.cli import main
 from cpg_gait.harmonic_balance import oscillator_parameters
 from cpg_gait.inputs import SPECS
