@@ -1,7 +1,7 @@
 """
 Rate, jitter, CPU, latency, start-up and memory of ``cpg_node`` against a bare publisher.
 
-For each rate (100, 500, 1000 Hz), executor (``single``, ``events``) and process
+For each rate (100, 500, 1000, 2000 Hz), executor (``single``, ``events``) and process
 (``cpg_node``, ``bare_publisher.py``): the publisher runs in its own process, and
 ``subscriber.py`` (another process, events executor) records every message of a window
 (8 s after 1 s of warm-up; 2 s after 0.5 s with ``--quick``). From it: the achieved rate,
@@ -10,7 +10,7 @@ of ``/proc/PID/stat``, % of one core) and per message, stamp-to-receive latency 
 and the ticks the publisher skipped (header-stamp gaps over 1.5 periods). Target at 1 kHz:
 the node achieves >= 97 % of the best bare rate with <= 1.5x the bare CPU (same executor).
 
-Start-up (100 Hz, single executor, 3 runs each, median): process start to the first message
+Start-up (100 Hz, single executor, 10 runs each, median): process start to the first message
 at an already running subscriber, with the bench's fast-discovery Fast DDS profile and with
 Fast DDS's defaults, and VmRSS (``/proc/PID/status``) 5 s after the start.
 
@@ -38,13 +38,13 @@ import time
 
 import benchlib
 
-RATES = (100, 500, 1000)
+RATES = (100, 500, 1000, 2000)
 EXECUTORS = ('single', 'events')
 KINDS = ('node', 'bare')
 TARGET_RATE_SHARE = 0.97
 TARGET_CPU_RATIO = 1.5
 STARTUP_RATE = 100.0
-STARTUP_RUNS = 3
+STARTUP_RUNS = 10
 RSS_AFTER_S = 5.0
 PROFILE = benchlib.BENCH_DIR.parent / 'config' / 'fastdds_fast_discovery.xml'
 SUBSCRIBER = benchlib.BENCH_DIR / 'subscriber.py'

@@ -599,34 +599,29 @@ class CpgNode(Node):
             check_perturbation_size(len(data))
             msg = deserialize_message(data, JointState)
         except (InputError, Exception) as err:  # noqa: B902 - any undecodable bytes too
-            self._perturbations_refused += 1
-            self._note_refusal()
-            suffix = self._throttled('oversized')
-            if suffix is not None:
-                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            self._refuse_perturbation('oversized', err)
             return
         self._on_perturbation(msg)
+
+    def _refuse_perturbation(self, kind, reason):
+        """Count a refused perturbation and say why (one line a second per ``kind``)."""
+        self._perturbations_refused += 1
+        self._note_refusal()
+        suffix = self._throttled(kind)
+        if suffix is not None:
+            self.get_logger().warning(f'perturbation refused: {reason}{suffix}')
 
     def _on_perturbation(self, msg):
         """Apply a perturbation message whole, or refuse it whole."""
         if not self._perturbation_enabled:
-            self._perturbations_refused += 1
-            self._note_refusal()
-            suffix = self._throttled('disabled')
-            if suffix is not None:
-                self.get_logger().warning(
-                    f'perturbation refused: perturbation_enabled is false{suffix}')
+            self._refuse_perturbation('disabled', 'perturbation_enabled is false')
             return
         try:
             kicks = parse_perturbation(msg.name, msg.position, msg.velocity,
                                        self._joint_names, self._max_position,
                                        self._max_velocity)
         except InputError as err:
-            self._perturbations_refused += 1
-            self._note_refusal()
-            suffix = self._throttled('refused')
-            if suffix is not None:
-                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            self._refuse_perturbation('refused', err)
             return
         before = self._gen.y
         try:
@@ -634,11 +629,7 @@ class CpgNode(Node):
                 self._gen.perturb(index, delta_theta, delta_theta_dot, unit='rad')
         except ValueError as err:
             self._gen.set_state(before[:3], before[3:])  # refused whole
-            self._perturbations_refused += 1
-            self._note_refusal()
-            suffix = self._throttled('refused')
-            if suffix is not None:
-                self.get_logger().warning(f'perturbation refused: {err}{suffix}')
+            self._refuse_perturbation('refused', err)
             return
         self._perturbations_applied += 1 if kicks else 0
         suffix = self._throttled('applied') if kicks else None
