@@ -386,7 +386,10 @@ class CpgNode(Node):
         time): logged here, what the log says is what the caller got, whichever check refused
         (rclpy's descriptors: type, range, read-only; or :meth:`_check_parameters`).
         """
-        result = super().set_parameters_atomically(parameter_list)
+        # Under the lock from the on-set to the post-set callback: between them rclpy switches
+        # the clock of a use_sim_time change, and a tick there would integrate across clocks.
+        with self._lock:
+            result = super().set_parameters_atomically(parameter_list)
         if not result.successful:
             self._note_refusal()
             names = ', '.join(dict.fromkeys(p.name for p in parameter_list))

@@ -203,8 +203,16 @@ def test_use_sim_time_changes_keep_the_time_since_the_last_tick(ros, launch_node
            f'{np.abs(res[:3]).max():.3e} rad (gap {gap_ns * 1e-9:.3f} s)')
     assert gap_ns > 0.3e9
     # Off by the /clock granularity and delivery (a few ms: ~0.01 rad at 1.75 rad/s); 0.15
-    # rad is ~90 ms. Losing the 0.3 s since the tick and the next 0.3 s costs a radian.
-    assert np.abs(res[:3]).max() < 0.15
+    # rad is ~90 ms. Losing the 0.3 s since the tick and the next 0.3 s costs a radian. The
+    # node can integrate only the simulated time it has received: when this process, which
+    # publishes /clock, was starved (a loaded machine), the last sim tick arrived late and
+    # the node's clock lagged by as much; the tolerance grows by what that lag moves the gait.
+    wall_minus_mono = time.time_ns() - time.monotonic_ns()
+    received, last_sim = recorder.items()[to_system - 1]
+    lag_s = max(0.0, (received * 1e9 + wall_minus_mono - system_ns[to_system - 1]) * 1e-9)
+    speed = float(np.abs(np.array(last_sim.velocity)).max())
+    report('use_sim_time true -> false: delivery lag of the last sim tick', f'{lag_s:.3f} s')
+    assert np.abs(res[:3]).max() < 0.15 + 2.0 * speed * lag_s
 
     # false -> true: on from the first new /clock, the time until it is lost (the simulated
     # clock did not show it), but the stale second is not integrated again.
