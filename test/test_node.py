@@ -145,12 +145,25 @@ def check_timer_period(messages, rate):
     assert np.median(intervals) <= 5.0 / rate, f'far slower than {rate} Hz'
 
 
-def measured_rate(recorder, duration):
-    start_time = time.monotonic()
-    time.sleep(duration)
-    end_time = time.monotonic()
-    messages = recorder.messages(since=start_time, until=end_time)
-    return len(messages) / (end_time - start_time), messages
+def measured_rate(recorder, duration, start_ns=None):
+    """
+    Return (rate [Hz], messages) of the messages stamped within ``duration`` s of ``start_ns``.
+
+    ``start_ns`` defaults to now (the node's clock is the system clock). The window is one of
+    stamps, not of arrival times: it waits until a message stamped after its end has arrived,
+    so a subscriber lagging behind a loaded machine still sees the whole window, and
+    messages of an old rate that are still arriving after a change are not in it.
+    """
+    start_ns = time.time_ns() if start_ns is None else start_ns
+    end_ns = start_ns + round(duration * 1e9)
+
+    def last_stamp():
+        messages = recorder.messages()
+        return bool(messages) and stamps_ns(messages[-1:])[0] >= end_ns
+
+    wait_until(last_stamp, timeout=duration + TIMEOUT, what=f'{duration:g} s of messages')
+    messages = [m for m in recorder.messages() if start_ns <= stamps_ns([m])[0] < end_ns]
+    return len(messages) / duration, messages
 
 
 def set_ok(ros, client, values, atomic=False):
@@ -262,8 +275,8 @@ class TestRate:
 
     def test_1000hz_set_at_runtime(self, ros, fast_node):
         set_ok(ros, fast_node['client'], {'publish_rate': 1000.0})
-        time.sleep(0.2)
-        rate, window = measured_rate(fast_node['recorder'], 2.0)
+        changed_ns = time.time_ns()  # the node's clock is the system clock
+        rate, window = measured_rate(fast_node['recorder'], 2.0, changed_ns + 200_000_000)
         report(f'achieved rate at 1000 Hz ({fast_node["executor"]} executor)',
                f'{rate:.1f} Hz')
         check_messages(window)
@@ -273,8 +286,8 @@ class TestRate:
 
     def test_back_to_100hz(self, ros, fast_node):
         set_ok(ros, fast_node['client'], {'publish_rate': 100.0})
-        time.sleep(0.2)
-        _, window = measured_rate(fast_node['recorder'], 1.0)
+        changed_ns = time.time_ns()
+        _, window = measured_rate(fast_node['recorder'], 1.0, changed_ns + 200_000_000)
         check_timer_period(window, 100.0)
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip('mujoco')
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 WALKER_SIM = Path(sys.executable).parent / 'walker_sim'
 
