@@ -41,6 +41,9 @@ from cpg_gait.inputs import quoted
 from cpg_gait.inputs import SPECS
 from cpg_gait.kinematics import DEFAULT_MODEL
 from cpg_gait.kinematics import step_length
+from cpg_gait.message_layout import float64_array_layout
+from cpg_gait.message_layout import float64_layout
+from cpg_gait.message_layout import joint_state_layout
 from cpg_gait.network import ConfigError
 from cpg_gait.network import default_network_path
 from cpg_gait.network import load_network
@@ -267,7 +270,7 @@ class CpgNode(Node):
         self._pending_gait = None
         self._skipped_time = 0.0
         self._joint_names = list(value['joint_names'])
-        self._msg = JointState(name=self._joint_names)
+        self._layout = joint_state_layout(self._joint_names)
         self._perturbation_enabled = value['perturbation_enabled']
         self._max_position = value['max_perturbation_position']
         self._max_velocity = value['max_perturbation_velocity']
@@ -494,7 +497,7 @@ class CpgNode(Node):
             info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
-            self._msg.name = self._joint_names
+            self._layout = joint_state_layout(self._joint_names)
             info('joint_names', f'joint_names {self._joint_names}')
         if 'perturbation_enabled' in changed:
             self._perturbation_enabled = changed['perturbation_enabled']
@@ -564,17 +567,12 @@ class CpgNode(Node):
             self._trip_ns = now_ns
             self._guard_resets += 1
             position, velocity = self._skill.output_in('rad')
-        msg = self._msg  # one message, refilled: publish() serialises it at once
-        stamp = msg.header.stamp
-        stamp.sec, stamp.nanosec = divmod(now_ns, 1_000_000_000)
-        msg.position = position
-        msg.velocity = velocity
-        self._publisher.publish(msg)
-        phase = self._phase_msg
-        phase.data = gen.phase
-        self._phase_publisher.publish(phase)
+        # serialized once, refilled in place (cpg_gait.message_layout)
+        stamp = divmod(now_ns, 1_000_000_000)
+        self._publisher.publish(self._layout.pack(stamp, position, velocity))
+        self._phase_publisher.publish(self._phase_layout.pack((gen.phase,)))
         if self._robot is not None:
-            self._robot.publish(msg.header.stamp, self._last_tick_ns, position, velocity)
+            self._robot.publish(stamp, now_ns, position, velocity)
 
     # -- perturbations ---------------------------------------------------------------------
 
@@ -656,7 +654,7 @@ class CpgNode(Node):
         self._cmd_vel_timeout_ns = round(value['cmd_vel_timeout'] * 1e9)
         self._cmd_vel_ns = self.get_clock().now().nanoseconds
         self._diag_last = None  # (clock ns, tick count) of the last diagnostics
-        self._phase_msg = Float64()
+        self._phase_layout = float64_layout()
         self._phase_publisher = self.create_publisher(Float64, PHASE_TOPIC, QUEUE_DEPTH)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                   QUEUE_DEPTH)
@@ -860,8 +858,8 @@ class RobotOutputs:
                            for ns in offsets_ns]
         self._period_ns = round(1e9 / value['trajectory_rate'])
         self._slot = None
-        self._command_msg = JointState(name=self._names)
-        self._forward_msg = Float64MultiArray()
+        self._commands_layout = joint_state_layout(self._names)
+        self._forward_layout = float64_array_layout(len(self._names))
         self._trajectory_msg = JointTrajectory(
             joint_names=self._names,
             points=[JointTrajectoryPoint(time_from_start=d) for d in self._durations])
@@ -900,20 +898,17 @@ class RobotOutputs:
                 f'(a transient, e.g. after a perturbation){suffix}')
 
     def publish(self, stamp, now_ns, theta, dtheta):
-        """Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s] lists)."""
+        """
+        Publish this tick's outputs for the network state (θ [rad], θ̇ [rad/s] lists).
+
+        ``stamp`` is the tick's time as (sec, nanosec), ``now_ns`` the same in nanoseconds.
+        """
         position, velocity, saturated = self.robot.map_lists(theta, dtheta)
         if saturated:
             self._saturated(saturated)
-        # the messages are reused: publish serialises them at once, and the names are set
-        # (and checked by rclpy) only once
-        msg = self._command_msg
-        msg.header.stamp = stamp
-        msg.position = position
-        msg.velocity = velocity
-        self._commands.publish(msg)
+        self._commands.publish(self._commands_layout.pack(stamp, position, velocity))
         if self._forward is not None:
-            self._forward_msg.data = position
-            self._forward.publish(self._forward_msg)
+            self._forward.publish(self._forward_layout.pack(position))
         if self._trajectory is not None:
             # the first tick in each period of the clock: trajectory_rate on average, without
             # drift, through stalls and jumps of the clock
@@ -925,7 +920,7 @@ class RobotOutputs:
     def _publish_trajectory(self, stamp):
         theta, dtheta = self._node._skill.predict(self._offsets, unit='rad')
         msg = self._trajectory_msg
-        msg.header.stamp = stamp
+        msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
         for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
             point.positions, point.velocities, _ = self.robot.map_lists(th, dth)
         self._trajectory.publish(msg)
