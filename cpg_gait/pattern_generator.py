@@ -29,6 +29,7 @@ import numpy as np
 from .calibration_table import table_for
 from .dynamics import check_integrable
 from .dynamics import make_dynamics
+from .dynamics import oscillator_rates
 from .harmonic_balance import oscillator_parameters
 from .network import ConfigError, unit_factor
 from .phase_reset import check_gain, check_max_step
@@ -37,6 +38,14 @@ from .transition import map_state, Ramp
 STARTS = ('limit-cycle', 'rest', 'table2')
 #: A gap longer than this [s] between two ``advance_to`` targets is a stall (see max_gap).
 DEFAULT_MAX_GAP = 5.0
+#: The look-ahead of :meth:`PatternGenerator.predict` steps at this over the fastest
+#: oscillator's rate (never finer than ``dt``): about 5 ms at ω = 1, where ``advance_to``
+#: takes 1 ms steps, and within 1e-8 rad of it (test_pattern_generator).
+PREDICT_RATE_STEP = 0.02
+#: Through a ramp the look-ahead re-resolves the gait this often [s] (``advance_to``: every
+#: RAMP_UPDATE): each resolve costs a calibration lookup, and a 0.1 s look-ahead at 50 Hz
+#: re-resolving every 2 ms took more than a core for as long as a ramp lasted.
+PREDICT_RAMP_UPDATE = 0.02
 
 
 def half_of(displacement, velocity):
@@ -123,6 +132,7 @@ class PatternGenerator:
         self._ramp = None
         self.correction = table_for(network) if correction == 'auto' else correction
         self.target = None
+        self._predict_cache = None  # (gait, target, look-ahead step) of the last predict
         self.gait = self.target = self.resolve(omega, hip_amplitude, unit)
         self._update_bounds()
         self.t = 0.0
@@ -267,12 +277,16 @@ class PatternGenerator:
         Return (θ, θ̇) of the gait's own future at ``t + offsets[k]``, shape (k, n) each.
 
         A copy of the state (not of the object graph: the network, the dynamics and the
-        coefficients are shared and never changed in place) is integrated ahead exactly as
-        :meth:`advance_to` would integrate this generator, through ramps and half switches;
-        this generator is left unchanged. ``offsets`` [s] must not decrease. Angles come in
-        ``unit`` (default the network's).
+        coefficients are shared and never changed in place) is integrated ahead as
+        :meth:`advance_to` integrates this generator, through ramps and half switches, but
+        with steps of up to ``PREDICT_RATE_STEP`` over the fastest oscillator's rate (within
+        1e-8 rad of 1 ms ticks) and, through a ramp, a new gait every
+        ``PREDICT_RAMP_UPDATE``; this generator is left unchanged. ``offsets`` [s] must not
+        decrease. Angles come in ``unit`` (default the network's).
         """
         ahead = copy.copy(self)
+        ahead.dt = self._predict_step()
+        ahead.RAMP_UPDATE = max(self.RAMP_UPDATE, PREDICT_RAMP_UPDATE)
         factor = 1.0 if unit is None else unit_factor(self.unit, unit)
         n = self._n
         out = np.empty((len(offsets), 2 * n))
@@ -282,6 +296,16 @@ class PatternGenerator:
             out[k] = ahead.y
         out *= factor
         return out[:, :n], out[:, n:]
+
+    def _predict_step(self):
+        # cached per (gait, target): a ramp resolves a new gait every RAMP_UPDATE
+        gait, target = self.gait, self.target
+        cached = self._predict_cache
+        if cached is None or cached[0] is not gait or cached[1] is not target:
+            rate = max(float(np.max(oscillator_rates(self.network, g.parameters)))
+                       for g in (gait, target))
+            cached = self._predict_cache = (gait, target, max(self.dt, PREDICT_RATE_STEP / rate))
+        return cached[2]
 
     def reset(self, start='limit-cycle', phase=0.0):
         """

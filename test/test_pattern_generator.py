@@ -341,20 +341,34 @@ def test_target_cycle_is_the_limit_cycle_state_sampled():
     assert (gen.target.omega, gen.target.hip_amplitude) == (2.0, 40.0) and gen.omega == 2.0
 
 
+def ticked(gen, t_end, tick=1e-3):
+    """Advance ``gen`` to ``t_end`` in ticks of ``tick`` s, as the node's timer does."""
+    while gen.t < t_end - 1e-12:
+        gen.advance_to(min(t_end, gen.t + tick))
+
+
+@pytest.mark.parametrize('omega', [0.5, 3.0, 20.0])
 @pytest.mark.parametrize('change', [False, True])
-def test_predict_is_the_generator_own_future(change):
-    gen = PatternGenerator(NET, omega=3.0)
+def test_predict_is_the_generator_own_future(change, omega):
+    """
+    The look-ahead is what 1 ms ticks give: within 1e-8 rad on a gait, close through a ramp.
+
+    It steps at PREDICT_RATE_STEP over the fastest rate (5 ms at omega 0.5) and, through a
+    ramp, re-resolves the gait every PREDICT_RAMP_UPDATE instead of every RAMP_UPDATE.
+    """
+    gen = PatternGenerator(NET, omega=omega)
     gen.advance_to(1.234)
     if change:  # through a ramp and, at omega 3, a half switch
-        gen.set_target(omega=4.0, hip_amplitude=40.0)
+        gen.set_target(omega=min(20.0, 1.5 * omega), hip_amplitude=40.0)
     before = (gen.y, gen.t, gen.half, gen.omega, gen.hip_amplitude, gen.in_transition)
     offsets = np.linspace(0.0, 0.5, 11)
     theta, dtheta = gen.predict(offsets, unit='rad')
     assert (gen.y, gen.t, gen.half, gen.omega, gen.hip_amplitude, gen.in_transition) == before
     np.testing.assert_allclose(theta[0], gen.state_in('rad')[0], atol=0)
     t0 = gen.t
+    tolerance = (0.01, 0.1) if change else (1e-8, 1e-7)   # rad, rad/s
     for k, offset in enumerate(offsets):
-        gen.advance_to(t0 + offset)
+        ticked(gen, t0 + offset)
         position, velocity = gen.state_in('rad')
-        np.testing.assert_allclose(theta[k], position, atol=1e-12)
-        np.testing.assert_allclose(dtheta[k], velocity, atol=1e-12)
+        np.testing.assert_allclose(theta[k], position, atol=tolerance[0])
+        np.testing.assert_allclose(dtheta[k], velocity, atol=tolerance[1])
