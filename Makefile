@@ -6,6 +6,8 @@ VENV ?= .venv
 VENV_FLAGS ?=
 REQUIREMENTS ?= requirements-ros.txt requirements-test.txt
 PYTEST_ARGS ?=
+# test-core runs its tests in parallel, one worker per CPU (pytest-xdist)
+TEST_CORE_WORKERS ?= auto
 
 VENV_PY := $(VENV)/bin/python
 STAMP := $(VENV)/.stamp
@@ -58,7 +60,7 @@ test-core: export AMENT_PREFIX_PATH := $(VENV_PREFIX_PATH)
 test-core: venv
 	mkdir -p $(ROS_LOG_DIR)
 	$(VENV_PY) -m pytest test -q -p no:cacheprovider -m "not ros and not linter and not colcon" \
-		$(PYTEST_ARGS)
+		-n $(TEST_CORE_WORKERS) $(PYTEST_ARGS)
 
 lint: venv
 	$(VENV_PY) -m pytest test/test_flake8.py test/test_pep257.py -q -p no:cacheprovider

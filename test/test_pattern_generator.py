@@ -35,6 +35,7 @@ def check_on_target(table, omega, hip_amplitude):
 
 
 PAIRS = [(0.5, 20.0), (1.0, 50.0), (2.0, 35.0), (4.0, 60.0), (3.0, 25.0)]
+COARSE_DT = 5e-3  # s: long settling runs, whose question is the model's, not the step's
 
 
 @pytest.mark.parametrize('omega, hip_amplitude', PAIRS)
@@ -48,7 +49,10 @@ def test_limit_cycle_start_is_the_gait_from_the_first_cycle(omega, hip_amplitude
 
 @pytest.mark.parametrize('omega, hip_amplitude', PAIRS)
 def test_rest_start_finds_the_limit_cycle(omega, hip_amplitude):
-    gen = PatternGenerator(NET, omega=omega, hip_amplitude=hip_amplitude, start='rest')
+    # 300 s: the knees grow at their δ = 0.01 per second, whatever ω; in 5 ms steps (the
+    # 1 ms step's accuracy is test_fixed_step_matches_solve_ivp's question, not this one's)
+    gen = PatternGenerator(NET, omega=omega, hip_amplitude=hip_amplitude, start='rest',
+                           dt=COARSE_DT)
     assert not np.any(gen.positions) and not np.any(gen.velocities)
     traj = simulate(gen, 300.0, sample=0.005)
     early = cycle_table(traj.t[:2000], traj.theta[:2000], traj.dtheta[:2000])
@@ -58,7 +62,7 @@ def test_rest_start_finds_the_limit_cycle(omega, hip_amplitude):
 
 
 def test_table2_start_reads_table_2_as_initial_values_and_converges():
-    gen = PatternGenerator(NET, start='table2')
+    gen = PatternGenerator(NET, start='table2', dt=COARSE_DT)
     np.testing.assert_allclose(gen.positions, [-29.0, 50.0, 10.0])
     np.testing.assert_allclose(gen.velocities, 0.0)
     traj = simulate(gen, 150.0, sample=0.005)
@@ -167,7 +171,7 @@ def test_states_given_in_rad_are_converted_into_the_network_unit():
 
 def omega_step(preserve_phase, phase):
     t_change = (3 + phase) * TWO_PI
-    gen = PatternGenerator(NET, preserve_phase=preserve_phase)
+    gen = PatternGenerator(NET, preserve_phase=preserve_phase, dt=COARSE_DT)  # 2 ms samples
     traj = simulate(gen, t_change + 8 * math.pi, sample=0.002,
                     events=[(t_change, retarget(omega=2.0))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
@@ -197,7 +201,7 @@ def test_naive_omega_step_collapses_the_hip():
 @pytest.mark.parametrize('phase', [0.0, 0.3, 0.6])
 def test_hip_amplitude_change_settles_in_three_cycles_without_overshoot(new_amplitude, phase):
     t_change = (3 + phase) * TWO_PI
-    gen = PatternGenerator(NET)
+    gen = PatternGenerator(NET, dt=COARSE_DT)  # steps of the 2 ms samples
     traj = simulate(gen, t_change + 6 * TWO_PI, sample=0.002,
                     events=[(t_change, retarget(hip_amplitude=new_amplitude))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
@@ -231,14 +235,15 @@ def test_an_invalid_target_is_refused_and_changes_nothing():
 @functools.lru_cache(maxsize=None)
 def unperturbed_run(scale):
     """Return (t, θ, θ̇) of the unkicked network, coupling scaled by ``scale``."""
-    ref = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 16 * TWO_PI, sample=0.01)
+    ref = simulate(PatternGenerator(NET.with_coupling_scale(scale), dt=COARSE_DT), 16 * TWO_PI,
+                   sample=0.01)
     return ref.t, ref.theta, ref.dtheta
 
 
 def recovery_cycles(scale, joint, phase):
     """Return hip cycles after the kick until every half-cycle amplitude is within 5 %."""
     t_kick = (3 + phase) * TWO_PI
-    kicked = simulate(PatternGenerator(NET.with_coupling_scale(scale)), 16 * TWO_PI,
+    kicked = simulate(PatternGenerator(NET.with_coupling_scale(scale), dt=COARSE_DT), 16 * TWO_PI,
                       sample=0.01,
                       events=[(t_kick, perturbation(NET.index(joint), 0.0, 0.35, unit='rad'))])
     t, theta, dtheta = unperturbed_run(scale)
