@@ -74,6 +74,7 @@ class _Fixed:
         self.correction = correction
 
     def correct(self, params, omega, hip_amplitude):
+        """Return ``params`` corrected by the fixed factors, whatever the gait."""
         return self.correction.apply(params)
 
 

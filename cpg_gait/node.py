@@ -949,6 +949,7 @@ class _Stop:
 
     @classmethod
     def handler(cls, signum, frame):
+        """Note the signal; during start-up raise _Stopped (once)."""
         cls.received.append(signum)
         if cls.starting:
             cls.starting = False

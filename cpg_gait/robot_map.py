@@ -359,7 +359,6 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
     ``oscillators`` are the network's oscillator names in its order; a joint naming any other
     oscillator is refused. Raises ConfigError naming the bad value.
     """
-    map_name = name
     if not isinstance(data, dict):
         raise ConfigError('a robot map must be a mapping')
     unknown = set(data) - {'unit', 'leg', 'joints', 'description'}
@@ -369,7 +368,31 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
     if 'unit' not in data:
         raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
     factor = unit_factor(str(data['unit']), 'rad')
-    leg = data.get('leg')
+    leg_model = _leg_model(data.get('leg'))
+    joints = data.get('joints')
+    names = _joint_names(joints)
+    kind, coefficients, offset, lower, upper, velocity_limit, foot = [], [], [], [], [], [], []
+    for j, joint in enumerate(joints):
+        joint_kind, low, high, vmax = _joint_header(joint, names[j])
+        row, value = np.zeros(len(oscillators)), 0.0
+        if joint_kind == 'oscillators':
+            row, value = _oscillators_joint(joint, names[j], oscillators)
+        elif joint_kind == 'fixed':
+            value = _fixed_joint(joint, names[j], low, high)
+        else:
+            foot.append((j, *_foot_rule(joint, names[j], joints, names, factor)))
+        kind.append(joint_kind)
+        coefficients.append(row)
+        offset.append(value * factor)
+        lower.append(low * factor)
+        upper.append(high * factor)
+        velocity_limit.append(vmax * factor)
+    return RobotMap(name, oscillators, names, kind, coefficients, offset, lower, upper,
+                    velocity_limit, foot, leg_model)
+
+
+def _leg_model(leg):
+    """Return the LegModel of the map's ``leg`` mapping (thigh, shank, optional foot [m])."""
     if not isinstance(leg, dict) or not {'thigh', 'shank'} <= set(leg):
         raise ConfigError("a robot map needs 'leg' with 'thigh' and 'shank' lengths [m]")
     extra = set(leg) - {'thigh', 'shank', 'foot'}
@@ -380,9 +403,12 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
     for k, v in lengths.items():
         if not (v > 0 or (k == 'foot' and v == 0)):
             raise ConfigError(f'leg.{k} must be > 0 m, got {v!r}')
-    leg_model = LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
-                         foot=lengths.get('foot', 0.0))
-    joints = data.get('joints')
+    return LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
+                    foot=lengths.get('foot', 0.0))
+
+
+def _joint_names(joints):
+    """Return the joints' names, checking the list, each entry's form and uniqueness."""
     if not isinstance(joints, list) or not joints:
         raise ConfigError("a robot map needs a non-empty list 'joints'")
     if len(joints) > MAX_JOINTS:
@@ -397,76 +423,78 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
         if joint_name in names:
             raise ConfigError(f'joint {joint_name!r} is named twice')
         names.append(joint_name)
-    n = len(oscillators)
-    kind, coefficients, offset, lower, upper, velocity_limit, foot = [], [], [], [], [], [], []
-    for j, joint in enumerate(joints):
-        name = names[j]
-        allowed = {'name', 'limits', 'velocity_limit', 'offset', *KINDS}
-        if set(joint) - allowed:
-            raise ConfigError(f'joint {name!r}: unknown key(s) '
-                              f'{sorted(map(str, set(joint) - allowed))}')
-        kinds = [k for k in KINDS if k in joint]
-        if len(kinds) != 1:
-            raise ConfigError(f'joint {name!r} needs exactly one of {list(KINDS)}, got '
-                              f'{kinds or "none"}')
-        if 'limits' not in joint or 'velocity_limit' not in joint:
-            raise ConfigError(f'joint {name!r} needs limits [lower, upper] and velocity_limit')
-        low, high = _pair(joint['limits'], f'joint {name!r} limits')
-        vmax = _number(joint['velocity_limit'], f'joint {name!r} velocity_limit')
-        if vmax <= 0:
-            raise ConfigError(f'joint {name!r} velocity_limit must be > 0, got {vmax!r}')
-        row = np.zeros(n)
-        value = 0.0
-        if 'offset' in joint and kinds[0] != 'oscillators':
-            raise ConfigError(f'joint {name!r}: offset belongs to an oscillators joint')
-        if kinds[0] == 'oscillators':
-            terms = joint['oscillators']
-            if not isinstance(terms, dict) or not terms:
-                raise ConfigError(f'joint {name!r} oscillators must map oscillator names to '
-                                  f'coefficients, got {terms!r}')
-            for osc, c in terms.items():
-                if osc not in oscillators:
-                    raise ConfigError(f'joint {name!r}: unknown oscillator {osc!r} (the '
-                                      f'network has {list(oscillators)})')
-                row[oscillators.index(osc)] = _number(c, f'joint {name!r} coefficient of {osc}')
-            value = _number(joint.get('offset', 0.0), f'joint {name!r} offset')
-        elif kinds[0] == 'fixed':
-            value = _number(joint['fixed'], f'joint {name!r} fixed')
-            if not low <= value <= high:
-                raise ConfigError(f'joint {name!r}: fixed angle {value!r} is outside its '
-                                  f'limits {[low, high]!r}')
-        else:
-            rule = joint['foot']
-            keys = {'thigh', 'knee', 'angle', 'axes'}
-            if not isinstance(rule, dict) or not {'thigh', 'knee'} <= set(rule) \
-                    or set(rule) - keys:
-                raise ConfigError(f'joint {name!r} foot must be a mapping with thigh, knee '
-                                  f'and optional angle, axes; got {rule!r}')
-            refs = []
-            for role in ('thigh', 'knee'):
-                ref = rule[role]
-                if ref not in names:
-                    raise ConfigError(f'joint {name!r}: foot {role} {ref!r} is not a joint '
-                                      f'of this map')
-                if 'foot' in joints[names.index(ref)]:
-                    raise ConfigError(f'joint {name!r}: foot {role} {ref!r} must be an '
-                                      'oscillators or fixed joint, not another foot')
-                refs.append(names.index(ref))
-            angle = _number(rule.get('angle', 0.0), f'joint {name!r} foot angle') * factor
-            axes = rule.get('axes', [1, 1, 1])
-            if not isinstance(axes, list) or len(axes) != 3 or any(
-                    a not in (1, -1) or isinstance(a, bool) for a in axes):
-                raise ConfigError(f'joint {name!r} foot axes must be three signs (1 or -1) '
-                                  f'for thigh, knee, ankle; got {axes!r}')
-            foot.append((j, refs[0], refs[1], angle, tuple(float(a) for a in axes)))
-        kind.append(kinds[0])
-        coefficients.append(row)
-        offset.append(value * factor)
-        lower.append(low * factor)
-        upper.append(high * factor)
-        velocity_limit.append(vmax * factor)
-    return RobotMap(map_name, oscillators, names, kind, coefficients, offset, lower, upper,
-                    velocity_limit, foot, leg_model)
+    return names
+
+
+def _joint_header(joint, name):
+    """Return (kind, lower, upper, velocity limit) of a joint, in the map's unit."""
+    allowed = {'name', 'limits', 'velocity_limit', 'offset', *KINDS}
+    if set(joint) - allowed:
+        raise ConfigError(f'joint {name!r}: unknown key(s) '
+                          f'{sorted(map(str, set(joint) - allowed))}')
+    kinds = [k for k in KINDS if k in joint]
+    if len(kinds) != 1:
+        raise ConfigError(f'joint {name!r} needs exactly one of {list(KINDS)}, got '
+                          f'{kinds or "none"}')
+    if 'limits' not in joint or 'velocity_limit' not in joint:
+        raise ConfigError(f'joint {name!r} needs limits [lower, upper] and velocity_limit')
+    low, high = _pair(joint['limits'], f'joint {name!r} limits')
+    vmax = _number(joint['velocity_limit'], f'joint {name!r} velocity_limit')
+    if vmax <= 0:
+        raise ConfigError(f'joint {name!r} velocity_limit must be > 0, got {vmax!r}')
+    if 'offset' in joint and kinds[0] != 'oscillators':
+        raise ConfigError(f'joint {name!r}: offset belongs to an oscillators joint')
+    return kinds[0], low, high, vmax
+
+
+def _oscillators_joint(joint, name, oscillators):
+    """Return (coefficient row, offset) of a joint that follows the oscillators linearly."""
+    terms = joint['oscillators']
+    if not isinstance(terms, dict) or not terms:
+        raise ConfigError(f'joint {name!r} oscillators must map oscillator names to '
+                          f'coefficients, got {terms!r}')
+    row = np.zeros(len(oscillators))
+    for osc, c in terms.items():
+        if osc not in oscillators:
+            raise ConfigError(f'joint {name!r}: unknown oscillator {osc!r} (the '
+                              f'network has {list(oscillators)})')
+        row[oscillators.index(osc)] = _number(c, f'joint {name!r} coefficient of {osc}')
+    return row, _number(joint.get('offset', 0.0), f'joint {name!r} offset')
+
+
+def _fixed_joint(joint, name, low, high):
+    """Return the angle of a fixed joint, which must lie within its limits."""
+    value = _number(joint['fixed'], f'joint {name!r} fixed')
+    if not low <= value <= high:
+        raise ConfigError(f'joint {name!r}: fixed angle {value!r} is outside its '
+                          f'limits {[low, high]!r}')
+    return value
+
+
+def _foot_rule(joint, name, joints, names, factor):
+    """Return (thigh index, knee index, angle [rad], axes) of a foot-keeping joint."""
+    rule = joint['foot']
+    keys = {'thigh', 'knee', 'angle', 'axes'}
+    if not isinstance(rule, dict) or not {'thigh', 'knee'} <= set(rule) or set(rule) - keys:
+        raise ConfigError(f'joint {name!r} foot must be a mapping with thigh, knee '
+                          f'and optional angle, axes; got {rule!r}')
+    refs = []
+    for role in ('thigh', 'knee'):
+        ref = rule[role]
+        if ref not in names:
+            raise ConfigError(f'joint {name!r}: foot {role} {ref!r} is not a joint '
+                              f'of this map')
+        if 'foot' in joints[names.index(ref)]:
+            raise ConfigError(f'joint {name!r}: foot {role} {ref!r} must be an '
+                              'oscillators or fixed joint, not another foot')
+        refs.append(names.index(ref))
+    angle = _number(rule.get('angle', 0.0), f'joint {name!r} foot angle') * factor
+    axes = rule.get('axes', [1, 1, 1])
+    if not isinstance(axes, list) or len(axes) != 3 or any(
+            a not in (1, -1) or isinstance(a, bool) for a in axes):
+        raise ConfigError(f'joint {name!r} foot axes must be three signs (1 or -1) '
+                          f'for thigh, knee, ankle; got {axes!r}')
+    return refs[0], refs[1], angle, tuple(float(a) for a in axes)
 
 
 def robot_map_path(name_or_path):

@@ -191,6 +191,7 @@ class _Stop:
 
     @classmethod
     def handler(cls, signum, frame):
+        """Note the signal: the spin loop ends on it."""
         cls.received.append(signum)
 
 
