@@ -246,27 +246,7 @@ class CpgNode(Node):
                 raise StartupError(f'invalid start-up parameter {spec.name}: {reason}') \
                     from None
         value = {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
-
-        path = value['network_file'] or None
-        try:
-            self._network_path = str(path or default_network_path())
-            self._network = load_network(path)
-        except ConfigError as err:
-            raise StartupError(f'cannot load the network: {err}') from None
-        if self._network.size != JOINT_COUNT or self._network.hip is None:
-            raise StartupError(
-                f'network {self._network_path!r} has {self._network.size} oscillators '
-                f'{list(self._network.names)} and hip {self._network.hip!r}: cpg_node needs '
-                f'{JOINT_COUNT} (theta3, theta9, theta12) with a hip oscillator')
-        try:
-            self._gen = PatternGenerator(
-                self._network, omega=value['omega'], hip_amplitude=value['hip_amplitude'],
-                unit='rad', dt=value['integration_step'],
-                transition_time=value['transition_time'], start='limit-cycle',
-                max_gap=_max_gap(value['publish_rate']))
-        except ConfigError as err:
-            raise StartupError(f'the pattern generator refuses the start-up gait: {err}') \
-                from None
+        self._setup_generator(value)
         self._pending_gait = None
         self._skipped_time = 0.0
         self._joint_names = list(value['joint_names'])
@@ -298,6 +278,29 @@ class CpgNode(Node):
             f'{self._rate:g} Hz on {self._publisher.topic_name}, network '
             f'{self._network_path} (integrated in {self._network.unit}, published in rad), '
             f'joints {self._joint_names}')
+
+    def _setup_generator(self, value):
+        """Load the network and start its pattern generator from the start-up ``value``s."""
+        path = value['network_file'] or None
+        try:
+            self._network_path = str(path or default_network_path())
+            self._network = load_network(path)
+        except ConfigError as err:
+            raise StartupError(f'cannot load the network: {err}') from None
+        if self._network.size != JOINT_COUNT or self._network.hip is None:
+            raise StartupError(
+                f'network {self._network_path!r} has {self._network.size} oscillators '
+                f'{list(self._network.names)} and hip {self._network.hip!r}: cpg_node needs '
+                f'{JOINT_COUNT} (theta3, theta9, theta12) with a hip oscillator')
+        try:
+            self._gen = PatternGenerator(
+                self._network, omega=value['omega'], hip_amplitude=value['hip_amplitude'],
+                unit='rad', dt=value['integration_step'],
+                transition_time=value['transition_time'], start='limit-cycle',
+                max_gap=_max_gap(value['publish_rate']))
+        except ConfigError as err:
+            raise StartupError(f'the pattern generator refuses the start-up gait: {err}') \
+                from None
 
     def _gait_words(self, hip_amplitude_rad=None):
         amplitude = (self.get_parameter('hip_amplitude').value if hip_amplitude_rad is None
