@@ -105,7 +105,7 @@ def in_process(domain, quick):
             outputs, gen = node._robot, node._gen
             gen.advance_to(1.0)
             theta, dtheta = gen.state_in('rad')
-            stamp = node.get_clock().now().to_msg()
+            stamp = divmod(node.get_clock().now().nanoseconds, 1_000_000_000)
             outputs._trajectory, trajectory = None, outputs._trajectory  # the tick part only
             tick = benchlib.per_call_us(
                 lambda: outputs.publish(stamp, 0, theta, dtheta), number, 5)

@@ -53,7 +53,7 @@ class MessageLayout:
     def pack(self, *values):
         """Return the message's bytes with each slot's values (a sequence per slot)."""
         buffer = self._buffer
-        for (layout, offset), slot in zip(self._slots, values):
+        for (layout, offset), slot in zip(self._slots, values, strict=True):
             layout.pack_into(buffer, offset, *slot)
         return bytes(buffer)
 

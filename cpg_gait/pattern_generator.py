@@ -132,7 +132,7 @@ class PatternGenerator:
         self._ramp = None
         self.correction = table_for(network) if correction == 'auto' else correction
         self.target = None
-        self._predict_cache = None  # (gait, target, look-ahead step) of the last predict
+        self._predict_cache = None  # (gait, target, dt, look-ahead step) of the last predict
         self.gait = self.target = self.resolve(omega, hip_amplitude, unit)
         self._update_bounds()
         self.t = 0.0
@@ -281,8 +281,9 @@ class PatternGenerator:
         :meth:`advance_to` integrates this generator, through ramps and half switches, but
         with steps of up to ``PREDICT_RATE_STEP`` over the fastest oscillator's rate (within
         1e-8 rad of 1 ms ticks) and, through a ramp, a new gait every
-        ``PREDICT_RAMP_UPDATE``; this generator is left unchanged. ``offsets`` [s] must not
-        decrease. Angles come in ``unit`` (default the network's).
+        ``PREDICT_RAMP_UPDATE`` (so within about 4e-3 rad over 0.1 s, 6e-3 rad over 0.5 s,
+        of what the ramp gives in ticks); this generator is left unchanged. ``offsets`` [s]
+        must not decrease. Angles come in ``unit`` (default the network's).
         """
         ahead = copy.copy(self)
         ahead.dt = self._predict_step()
@@ -299,13 +300,15 @@ class PatternGenerator:
 
     def _predict_step(self):
         # cached per (gait, target): a ramp resolves a new gait every RAMP_UPDATE
-        gait, target = self.gait, self.target
+        gait, target, dt = self.gait, self.target, self.dt
         cached = self._predict_cache
-        if cached is None or cached[0] is not gait or cached[1] is not target:
+        if cached is None or cached[0] is not gait or cached[1] is not target \
+                or cached[2] != dt:
             rate = max(float(np.max(oscillator_rates(self.network, g.parameters)))
                        for g in (gait, target))
-            cached = self._predict_cache = (gait, target, max(self.dt, PREDICT_RATE_STEP / rate))
-        return cached[2]
+            cached = self._predict_cache = (gait, target, dt,
+                                            max(dt, PREDICT_RATE_STEP / rate))
+        return cached[3]
 
     def reset(self, start='limit-cycle', phase=0.0):
         """

@@ -78,6 +78,11 @@ class Recorder:
         return [(t, m) for t, m in items
                 if (since is None or t >= since) and (until is None or t <= until)]
 
+    def last(self):
+        """Return the last message received, or None (cheap: no copy of the list)."""
+        with self._lock:
+            return self._items[-1][1] if self._items else None
+
     def messages(self, since=None, until=None):
         """Return the messages received in ``[since, until]``."""
         return [m for _, m in self.items(since, until)]

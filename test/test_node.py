@@ -158,8 +158,8 @@ def measured_rate(recorder, duration, start_ns=None):
     end_ns = start_ns + round(duration * 1e9)
 
     def last_stamp():
-        messages = recorder.messages()
-        return bool(messages) and stamps_ns(messages[-1:])[0] >= end_ns
+        last = recorder.last()
+        return last is not None and stamps_ns([last])[0] >= end_ns
 
     wait_until(last_stamp, timeout=duration + TIMEOUT, what=f'{duration:g} s of messages')
     messages = [m for m in recorder.messages() if start_ns <= stamps_ns([m])[0] < end_ns]

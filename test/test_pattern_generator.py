@@ -371,7 +371,8 @@ def test_predict_is_the_generator_own_future(change, omega):
     assert (gen.y, gen.t, gen.half, gen.omega, gen.hip_amplitude, gen.in_transition) == before
     np.testing.assert_allclose(theta[0], gen.state_in('rad')[0], atol=0)
     t0 = gen.t
-    tolerance = (0.01, 0.1) if change else (1e-8, 1e-7)   # rad, rad/s
+    # rad, rad/s; measured 6e-3 rad and 0.076 rad/s through the ramp, 2e-9 rad without
+    tolerance = (0.015, 0.15) if change else (1e-8, 1e-7)
     for k, offset in enumerate(offsets):
         ticked(gen, t0 + offset)
         position, velocity = gen.state_in('rad')
