@@ -115,7 +115,14 @@ def start(ros, launch, namespace, *ros_args, executor=None, label=None):
     args = ['--executor', executor] if executor else []
     args += ['--ros-args', '-r', f'__ns:={namespace}', *ros_args]
     process = launch(*args, label=label or namespace.strip('/').replace('/', '_'))
-    received, _ = recorder.wait_for(1)
+    try:
+        received, _ = recorder.wait_for(1)
+    except pytest.fail.Exception as failure:  # say what the node and discovery were doing
+        state = 'running' if process.popen.poll() is None else f'exit {process.popen.returncode}'
+        found = ros.node.count_publishers(recorder.topic)
+        pytest.fail(f'{failure}: {process.label} {state}, {found} publisher(s) of '
+                    f'{recorder.topic} known to the test process; its stderr:\n'
+                    f'{process.stderr[-3000:]}')
     process.first_message_after = received - process.started_at
     return process, recorder
 

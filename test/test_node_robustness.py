@@ -341,10 +341,16 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
     for names in (['knee_a', 'hip', 'knee_b'], ['knee_a', 'pelvis', 'knee_b']):
         part = [m for m in flood_window if list(m.name) == names]
         res = np.abs(residuals(part, 4.0, HIP_AMPLITUDE))
-        others = np.delete(res, 3, axis=1).max()
+        others = np.delete(res, 3, axis=1)
         report(f'flood ({executor} executor): residual against the core, knee_a velocity '
-               f'/ the rest', f'{res[:, 3].max():.2e} rad/s / {others:.2e}')
-        assert res[:, 3].max() < 0.01 and others < 1e-5 + 0.02 * res[:, 3].max()
+               f'/ the rest', f'{res[:, 3].max():.2e} rad/s / {others.max():.2e}')
+        assert res[:, 3].max() < 0.01
+        # a kick of dv at most one stamp gap before the message moves the rest (knee_a's
+        # angle most: dv times the time since the kick) by dv times the gap, or less; a
+        # loaded machine stretches gaps, so the bound is per message
+        gaps = np.diff(stamps_ns(part)) * 1e-9
+        bound = 1e-5 + res[:, 3] * (gaps + 0.02)
+        assert np.all(others.max(axis=1) < bound), (others.max(axis=1) - bound).max()
     # Still publishing the gait after the flood.
     check_messages(wait_for_span(recorder, time.monotonic(), 0.5),
                    ['knee_a', 'pelvis', 'knee_b'])
