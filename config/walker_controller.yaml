@@ -13,12 +13,27 @@ gains:
 # the hanging leg's bias would push it the wrong way.
 bias_feedforward: true
 
+# Add, on the hip and knee of each loaded leg, the static torques that hold the body's weight
+# (28.5 kg x g, shared between the feet by their measured normal forces) as an upward force at
+# its ankle: -J^T F with J the ankle's vertical Jacobian over the leg's joints, plus the joints'
+# own gravity bias (cpg_gait/walker.py, WalkerSim.stance_torques). Without it the stance hip's
+# PD only pushes once the body has fallen behind the reference (100 N*m needs 9.5 deg of error
+# at kp 600): at omega 2 the body stalled over the front foot and rolled back. Still clipped
+# to the actuator limits with everything else.
+stance_feedforward: true
+
 # Torso pitch [deg] the boom holds and the free-mode balance term aims at (+ leans forward).
-# The robot map's hips carry a 10 deg lean; with the torso at 5 deg the thigh pair is biased
-# 5 deg forward of the vertical (lambda = lean - pitch), which lets the front foot land after
+# The robot map's hips carry a 10 deg lean; with the torso upright the thigh pair is biased
+# lambda = lean - pitch = 10 deg forward of the vertical, which lets the front foot land after
 # the hip's extreme instead of before it (see cpg_gait/walk_preset.py). The ankles add the
 # pitch to the map's level-foot rule (which assumes an upright torso) so the soles stay level.
-torso_pitch_deg: 5.0
+# Was 5 deg (lambda 5). With the stance feed-forward below, 12 s boom runs from rest at
+# (omega, A_h) = (2, 30) (2, 40) (2, 50) (3, 50) (4, 50) reached 75 -39 22 34 - % of the
+# predicted speed at lambda 5; 103 75 -30 117 14 % at lambda 8; 100 120 -23 126 112 % at
+# lambda 10; 102 -31 9 19 86 % at lambda 13. At lambda 5 the front foot lands early (knee
+# still flexed ~30 deg at 0.85 of the swing) and the stance knee buckles; at 13 the front leg
+# lands too far ahead for the 100 N*m hip to pull the body over it.
+torso_pitch_deg: 0.0
 
 # boom: a pitch servo on the root hinge (rooty), height and forward motion free.
 boom: {kp: 2000.0, kd: 200.0}

@@ -69,6 +69,8 @@ class ControllerConfig:
     ----------
     gains: {'hip'|'knee'|'ankle': (kp [N·m/rad], kd [N·m·s/rad])}.
     bias_feedforward: add MuJoCo's bias forces on joints of unloaded legs.
+    stance_feedforward: add, on the hip and knee of loaded legs, the static torques that
+        hold the body's weight at the ankle (shared by the feet's measured normal forces).
     torso_pitch: the pitch target [rad] (+ forward).
     boom, balance: (kp, kd) of the boom's pitch servo and of the free-mode balance term.
     loaded_force: normal force [N] above which a foot becomes loaded.
@@ -81,6 +83,7 @@ class ControllerConfig:
 
     gains: dict
     bias_feedforward: bool
+    stance_feedforward: bool
     torso_pitch: float
     boom: tuple
     balance: tuple
@@ -129,6 +132,7 @@ def load_controller(path=None):
     return ControllerConfig(
         gains={k: _pd(gains[k], f'{path}: gains.{k}') for k in JOINT_KINDS},
         bias_feedforward=bool(data.get('bias_feedforward', False)),
+        stance_feedforward=bool(data.get('stance_feedforward', False)),
         torso_pitch=math.radians(pitch),
         boom=_pd(data.get('boom'), f'{path}: boom'),
         balance=_pd(data.get('balance'), f'{path}: balance'),
@@ -177,6 +181,8 @@ class WalkerSim:
         gear = model.actuator_gear[self._act, 0]
         self._gear = gear
         self._full_m = np.zeros((model.nv, model.nv))
+        self._jac = np.zeros((3, model.nv))
+        self.weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
         self._joint_block = np.ix_(self._vadr, self._vadr)
         self.torque_limit = gear * model.actuator_ctrlrange[self._act, 1]
         kinds = [n.rsplit('_', 1)[-1] for n in names]
@@ -197,6 +203,9 @@ class WalkerSim:
         self._floor = model.geom('floor').id
         self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
         self._foot_body = {side: model.body(f'{side}_foot').id for side in ('right', 'left')}
+        self._ankle_joint = {side: model.joint(f'{side}_ankle').id for side in ('right', 'left')}
+        self._carrying = {side: np.array([n.split('_', 1)[0] == side and not n.endswith('ankle')
+                                          for n in names]) for side in ('right', 'left')}
         self._geom_side = {}
         for side in ('right', 'left'):
             for part in ('thigh', 'leg', 'foot'):
@@ -295,7 +304,8 @@ class WalkerSim:
 
         PD on q_ref [rad], dq_ref [rad/s]; with ``bias_feedforward``, the joints of unloaded
         legs (all when hung) add MuJoCo's bias force and, given ``ddq_ref`` [rad/s²], the
-        joints' mass matrix (root held still) times it.
+        joints' mass matrix (root held still) times it; with ``stance_feedforward`` (boom,
+        free), the loaded legs add :meth:`stance_torques`.
         """
         data = self.data
         tau = (self.kp * (q_ref - data.qpos[self._qadr])
@@ -311,6 +321,8 @@ class WalkerSim:
                 for side, mask in self._side_mask.items():
                     if not self._loaded[side]:
                         tau[mask] += bias[mask]
+        if self.controller.stance_feedforward and self.mode != 'hung':
+            tau = tau + self.stance_torques()
         if self.mode == 'free':
             _, _, pitch, _, _, rate = self.torso()
             kp, kd = self.controller.balance
@@ -321,6 +333,30 @@ class WalkerSim:
         self.last_saturated = np.abs(tau) >= self.torque_limit
         self.last_torque = np.clip(tau, -self.torque_limit, self.torque_limit)
         return self.last_torque
+
+    def stance_torques(self):
+        """
+        Return the static torques [N·m] (map order) of the loaded legs' hips and knees.
+
+        Each loaded leg carries the body's weight times its share of the feet's normal
+        forces, as an upward force at its ankle: its hip and knee get −Jᵀ·F (J: the ankle's
+        vertical Jacobian over the leg's joints) plus their own gravity bias. The ankle gets
+        none (the sole, flat on the floor, carries the rest).
+        """
+        out = np.zeros(len(self._vadr))
+        total = self.forces['right'] + self.forces['left']
+        if total <= 0.0:
+            return out
+        data, mj = self.data, self._mj
+        for side, mask in self._carrying.items():
+            if not self._loaded[side]:
+                continue
+            point = data.xanchor[self._ankle_joint[side]]
+            mj.mj_jac(self.model, data, self._jac, None, point, self._foot_body[side])
+            dofs = self._vadr[mask]
+            load = self.weight * self.forces[side] / total
+            out[mask] = data.qfrc_bias[dofs] - self._jac[2, dofs] * load
+        return out
 
     def step(self, q_ref, dq_ref, ddq_ref=None):
         """Apply the PD torques for the references, the mode's hold and any push; step 1 ms."""

@@ -104,3 +104,25 @@ def test_predicted_speed_is_step_length_times_omega_over_pi(parts):
     speed = predicted_speed(network, robot, 3.0, 50.0)
     knees_straightish = 2 * 0.95 * math.sin(math.radians(25.0)) * 3.0 / math.pi
     assert speed == pytest.approx(knees_straightish, rel=0.02)
+
+
+def test_stance_feedforward_holds_the_weight_at_the_ankle(parts):
+    _, robot, controller = parts
+    assert controller.stance_feedforward
+    sim = WalkerSim(robot, controller, 'boom')
+    pose = np.radians([30.0, 0.0, -30.0, -10.0, -90.0, 45.0])  # right leg ahead, left folded
+    sim.reset(pose)
+    for _ in range(10):  # the body settles onto the front foot
+        sim.step(pose, np.zeros(6))
+    assert sim.loaded('leg_b') and not sim.loaded('leg_a')
+    tau = sim.stance_torques()
+    hip = sim.data.xanchor[sim.model.joint('right_hip').id]
+    ankle = sim.data.xanchor[sim.model.joint('right_ankle').id]
+    # the body behind the front foot: the hip pulls it forward with the weight x the lever
+    # arm, less what holds the leg's own weight up
+    lever = ankle[0] - hip[0]
+    assert lever > 0.4
+    own = sim.data.qfrc_bias[sim.model.joint('right_hip').dofadr[0]]
+    assert 0.0 < own < 0.3 * sim.weight * lever
+    assert tau[0] == pytest.approx(own - sim.weight * lever, rel=0.02)
+    assert tau[2] == 0.0 and not tau[3:].any()  # no ankle term, nothing on the lifted leg

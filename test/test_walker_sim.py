@@ -113,7 +113,12 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
                       f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
                       'use_sim_time:=true', '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
                       '-p', 'publish_rate:=1000.0', label='cpg_node')
-    first = odom.wait_for(1, timeout=2 * TIMEOUT)[1]
+    start = odom.wait_for(1, timeout=2 * TIMEOUT)[1]
+    # the body is put down at the first command's pose, at whatever phase cpg_node is in
+    # (often mid-swing, not at double support as in process): let it find its feet first
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(start) + 4.0, 4 * TIMEOUT,
+               '4 s of start-up')
+    first = odom.messages()[-1]
     wait_until(lambda: stamp(odom.messages()[-1]) > stamp(first) + 6.0, 4 * TIMEOUT,
                '6 s of simulated walking')
     last = odom.messages()[-1]
