@@ -44,6 +44,9 @@ def add_parsers(sub):
                                                             '45', '50'], help='A_h [deg]')
     preset.add_argument('--knee-torque-fraction', default='0.25',
                         help="stance knee's static torque budget, fraction of the limit")
+    preset.add_argument('--thigh-bias-deg', default=None,
+                        help='forward bias of the thigh pair [deg] (default: robot map lean - '
+                             'controller torso pitch)')
     preset.set_defaults(run=_walk_preset)
 
 
@@ -104,8 +107,10 @@ def _walk_preset(args):
     amplitudes = [_hip_amplitude(a) for a in args.amplitudes]
     fraction = _number(args.knee_torque_fraction, 'knee torque fraction', 0.0, 1.0,
                        low_open=True)
+    bias = (None if args.thigh_bias_deg is None
+            else _number(args.thigh_bias_deg, 'thigh bias [deg]', -20.0, 20.0))
     try:
-        search_preset(args.output, omega, amplitudes, fraction)
+        search_preset(args.output, omega, amplitudes, fraction, thigh_bias_deg=bias)
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
     print(f'wrote {args.output}')

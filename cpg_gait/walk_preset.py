@@ -40,6 +40,13 @@ is closer to the vertical than the stance shank, which a 2ω cosine knee cannot 
 walker the forward bias λ of the thigh pair lifts the front foot at double support instead
 (by 2 · leg · sin(A_h/2) · sin λ), so it lands after the hip's extreme.
 
+The shipped preset was searched with λ = 5° (``--thigh-bias-deg 5``: the controller's torso
+pitch was 5° then). The controller now holds the torso upright, λ = 10° (see
+``config/walker_controller.yaml``: at λ = 5 the boom walk stalled at ω = 2 and at A_h = 50°);
+the search rerun at λ = 10 gives d, S, s = 4.9, 99.2, 13.0, which on the boom walked worse
+(ω = 2, A_h = 40: 37 % of the predicted speed; ω = 4, A_h = 50: stalled) than the shipped
+1.9, 98.6, 5.8 at the same λ, so the shipped numbers stay.
+
 The score of (d, S, s) is the worst walker speed ceiling over the amplitudes (:func:
 `speed_ceiling`, the lowest-ankle stance rule, capped at 1), minus 5 per metre of clearance
 missing from 1 cm in the swing interior in either geometry, minus 0.001 per degree of
@@ -266,7 +273,7 @@ HEADER = """\
 # omega = {omega:g} rad/s for A_h in {amps} deg. Paper: d, S, s = 3, 61, 23 deg; here
 # {d:g}, {S:g}, {s:g} deg. The stance knee is capped at {cap:.1f} deg (static torque within
 # {fraction:g} of the walker's {limit:g} N*m knee). The walker's thigh pair is biased
-# {bias:.1f} deg forward (robot map lean - controller torso pitch).
+# {bias:.1f} deg forward ({bias_source}).
 # Per A_h: lowest mid-swing clearance [mm] in the paper's kinematics / the walker's, and the
 # walker's kinematic speed ceiling (fraction of step length x omega / pi):
 {table}
@@ -289,7 +296,8 @@ def _network_text(data):
     return '\n'.join(lines) + '\n'
 
 
-def write_preset(path, base, x, search, clearances, args_text, fraction):
+def write_preset(path, base, x, search, clearances, args_text, fraction,
+                 bias_source='robot map lean - controller torso pitch'):
     """Write the preset YAML with a header saying how it was found."""
     d, swing, stance = x
     data = preset_dict(base, d, swing, stance)
@@ -301,7 +309,7 @@ def write_preset(path, base, x, search, clearances, args_text, fraction):
                          amps=', '.join(f'{a:g}' for a in search.amplitudes), d=d, S=swing,
                          s=stance, cap=search.max_stance, fraction=fraction,
                          limit=search.walker[3], bias=math.degrees(search.walker[2]),
-                         table=rows)
+                         bias_source=bias_source, table=rows)
     body = _network_text(data)
     Path(path).write_text(text + body)
 
@@ -327,17 +335,25 @@ def walker_parameters(robot, controller, model):
             limit, mass)
 
 
+def _walker_parts():
+    """Return the robot map ``walker``, the controller and the MuJoCo model (walker extra)."""
+    from .robot_map import load_robot_map
+    from .walker import load_controller, load_model
+    return load_robot_map('walker'), load_controller(), load_model()
+
+
 def search_preset(output, omega=3.0, amplitudes_deg=(20, 25, 30, 35, 40, 45, 50),
-                  knee_torque_fraction=0.25, log=print):
+                  knee_torque_fraction=0.25, log=print, thigh_bias_deg=None):
     """
     Run the search and write the walking preset to ``output``; return (d, S, s), metrics.
 
     Needs the walker extra (MuJoCo): the walker's numbers come from its model.
+    ``thigh_bias_deg`` replaces the bias λ of the robot map and the controller (None: theirs).
     """
-    from .robot_map import load_robot_map
-    from .walker import load_controller, load_model
     base = default_base()
-    walker = walker_parameters(load_robot_map('walker'), load_controller(), load_model())
+    walker = walker_parameters(*_walker_parts())
+    if thigh_bias_deg is not None:
+        walker = (walker[0], walker[1], math.radians(thigh_bias_deg), *walker[3:])
     search = PresetSearch(base, amplitudes_deg, walker, knee_torque_fraction, omega)
     log(f'walker: thigh {walker[0]} m, shank {walker[1]} m, thigh bias '
         f'{math.degrees(walker[2]):.1f} deg, knee limit {walker[3]:g} N*m, '
@@ -350,5 +366,10 @@ def search_preset(output, omega=3.0, amplitudes_deg=(20, 25, 30, 35, 40, 45, 50)
     metrics = search.metrics(*x)
     args = (f'--omega {omega:g} --amplitudes {" ".join(f"{a:g}" for a in amplitudes_deg)} '
             f'--knee-torque-fraction {knee_torque_fraction:g}')
-    write_preset(output, base, x, search, metrics, args, knee_torque_fraction)
+    if thigh_bias_deg is not None:
+        args += f' --thigh-bias-deg {thigh_bias_deg:g}'
+    source = ('robot map lean - controller torso pitch' if thigh_bias_deg is None
+              else 'given; the controller now holds lean - pitch = '
+              f'{math.degrees(walker_parameters(*_walker_parts())[2]):g} deg')
+    write_preset(output, base, x, search, metrics, args, knee_torque_fraction, source)
     return x, metrics

@@ -10,7 +10,7 @@ from cpg_gait.walk_preset import (clearance, default_base, knee_sets, limit_cycl
 import numpy as np
 import pytest
 
-BIAS = math.radians(5.0)  # robot map lean 10 deg - controller torso pitch 5 deg
+BIAS = math.radians(5.0)  # the shipped preset was searched at --thigh-bias-deg 5
 WALKER = ('walker', 0.45, 0.50, BIAS)
 PAPER = ('paper', DEFAULT_MODEL)
 
