@@ -5,7 +5,9 @@ from pathlib import Path
 import sys
 import threading
 
+from conftest import report
 from conftest import TIMEOUT, wait_until
+from test_node_skill import call_walk
 from cpg_gait.network import config_dir, load_network
 from cpg_gait.pattern_generator import PatternGenerator
 from cpg_gait.robot_map import load_robot_map
@@ -113,12 +115,18 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p',
                       f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
                       'use_sim_time:=true', '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
-                      '-p', 'publish_rate:=1000.0', label='cpg_node')
+                      '-p', 'publish_rate:=1000.0', '-p', 'start_walking:=false',
+                      label='cpg_node')
+    # As a robot starts: the body is put down at the first command's pose, the standing
+    # posture (both feet down; a gait's pose at a random phase often has one foot in the
+    # air), and walks on ~/walk; the skill blends from the stand into the gait.
     start = odom.wait_for(1, timeout=2 * TIMEOUT)[1]
-    # the body is put down at the first command's pose, at whatever phase cpg_node is in
-    # (often mid-swing, not at double support as in process): let it find its feet first
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(start) + 1.0, 4 * TIMEOUT,
+               '1 s of standing')
+    _, response = call_walk(ros, '', True)
+    assert response.success, response.message
     wait_until(lambda: stamp(odom.messages()[-1]) > stamp(start) + 4.0, 4 * TIMEOUT,
-               '4 s of start-up')
+               '3 s of start-up')
     first = odom.messages()[-1]
     wait_until(lambda: stamp(odom.messages()[-1]) > stamp(first) + 6.0, 4 * TIMEOUT,
                '6 s of simulated walking')
@@ -126,6 +134,9 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     advance = last.pose.pose.position.x - first.pose.pose.position.x
     elapsed = stamp(last) - stamp(first)
     predicted = 2 * 0.95 * math.sin(math.radians(20.0)) * 3.0 / math.pi  # m/s
+    report('walker_sim loop over DDS: torso speed, stood then walked on ~/walk',
+           f'{advance / elapsed:.3f} m/s ({100 * advance / elapsed / predicted:.0f} % of '
+           f'the predicted {predicted:.3f})')
     assert advance > 0.4 * predicted * elapsed, (advance, elapsed)
     assert last.pose.pose.position.z > 1.0  # walking, not sitting
     cpg.check_clean_exit(cpg.stop())
