@@ -7,12 +7,12 @@ import threading
 
 from conftest import report
 from conftest import TIMEOUT, wait_until
-from test_node_skill import call_walk
 from cpg_gait.network import config_dir, load_network
 from cpg_gait.pattern_generator import PatternGenerator
 from cpg_gait.robot_map import load_robot_map
 import numpy as np
 import pytest
+from test_node_skill import call_walk
 
 pytest.importorskip('mujoco')
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
