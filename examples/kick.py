@@ -12,6 +12,7 @@ import argparse
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 
 
@@ -38,7 +39,11 @@ def main():
                          velocity=[args.velocity])
         msg.header.stamp = node.get_clock().now().to_msg()
         publisher.publish(msg)
-        time.sleep(0.2)  # let the reliable writer deliver before the process ends
+        # a reliable message is the subscriber's once it is acknowledged: wait for that,
+        # not for a fixed time (0.2 s lost the kick on a loaded machine)
+        if not publisher.wait_for_all_acked(Duration(nanoseconds=int(args.timeout * 1e9))):
+            print(f'the kick was not acknowledged within {args.timeout:g} s')
+            return 1
         print(f'kicked {args.joint}: {args.position:+g} rad, {args.velocity:+g} rad/s')
         return 0
     finally:

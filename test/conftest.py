@@ -137,12 +137,19 @@ class RosHarness:
         self._thread.start()
 
     def _spin(self):
+        from rclpy._rclpy_pybind11 import InvalidHandle
         from rclpy.executors import ExternalShutdownException
-        try:
-            while not self._stop.is_set() and self.context.ok():
+        while not self._stop.is_set() and self.context.ok():
+            try:
                 self.executor.spin_once(timeout_sec=0.05)
-        except ExternalShutdownException:
-            pass
+            except ExternalShutdownException:
+                return
+            except InvalidHandle:
+                # A test destroyed a client, publisher or subscription of the probe while
+                # the executor was adding it to its wait set (rclpy does not guard that
+                # race). Seen under load: the thread died, and every later test received
+                # nothing. The next wait set no longer holds the entity.
+                continue
 
     def close(self):
         """Stop spinning, destroy the probe node and shut the context down."""
