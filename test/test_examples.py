@@ -59,3 +59,12 @@ def test_kick_is_applied(node):
                             '/ex/perturbation')
     assert code == 0, out
     wait_until(lambda: 'perturbation applied' in node.stderr, TIMEOUT, 'the kick applied')
+
+
+def test_walk_stops_and_starts_the_gait(node):
+    code, out = run_example('walk.py', 'false', '--node', '/ex/cpg_node')
+    assert code == 0 and 'standing: ok' in out, out
+    code, out = run_example('walk.py', 'true', '--node', '/ex/cpg_node')
+    assert code == 0 and 'walking: ok' in out, out
+    code, out = run_example('walk.py', 'true', '--node', '/nobody/cpg_node', '--timeout', '1')
+    assert code == 1 and 'no service' in out, out
