@@ -519,13 +519,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         over the second and third cycles of the start gait (None: start at the gait).
 
     """
-    from .pattern_generator import PatternGenerator
     to_unit = unit_factor('deg', network.unit)
-    first = (omega, hip_amplitude_deg) if start_gait is None else start_gait
-    period = 2.0 * math.pi / first[0]
-    gen = PatternGenerator(network, omega=first[0], hip_amplitude=first[1] * to_unit,
-                           dt=TIMESTEP, max_gap=math.inf, transition_time=2.0 * period)
-    ramp_at = period if start_gait is not None else None
+    gen, ramp_at = _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait)
     reset = None
     if phase_reset_gain > 0.0:
         from .phase_reset import PhaseReset
@@ -541,13 +536,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     standing = sim.standing_height()
     x0 = sim.torso()[0]
     steps = int(round(duration / TIMESTEP))
-    n = len(robot.joint_names)
-    saturated = np.zeros(n)
+    metrics = _WalkMetrics(len(robot.joint_names))
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
-    err_sq, err_count = np.zeros(n), 0
-    scuff, mid_swing = 0, 0
-    slips = []
-    boom_sq = 0.0
     every = int(round(RECORD_INTERVAL / TIMESTEP))
     rec = {k: [] for k in ('t', 'torso', 'points', 'q_ref', 'q', 'phase', 'loaded')}
     fell, fall_time = False, None
@@ -576,34 +566,14 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         if k == half_step:
             half_x = x
         if t >= settle:
-            err_sq += (q_cmd - sim.positions) ** 2
-            err_count += 1
-            saturated += sim.last_saturated
-            boom_sq += sim.root_torque ** 2
-            if mode != 'hung':
-                phase = gen.phase
-                fraction = (phase % math.pi) / math.pi
-                swing = 'left' if math.sin(phase) > 0 else 'right'  # leg A swings in half 0
-                stance = 'right' if swing == 'left' else 'left'
-                if 0.25 <= fraction <= 0.75:
-                    mid_swing += 1
-                    touch = sim.forces[swing] + sim.leg_contacts[swing]
-                    scuff += touch > controller.scuff_force
-                for side in (stance,):
-                    if sim._loaded[side]:
-                        slips.append(sim.foot_speed(side))
+            metrics.add(sim, gen.phase, q_cmd, controller.scuff_force)
         if record and k % every == 0:
-            rec['t'].append(t)
-            rec['torso'].append((x, z, pitch))
-            rec['points'].append(_body_points(sim))
-            rec['q_ref'].append(q_cmd)
-            rec['q'].append(sim.positions)
-            rec['phase'].append(gen.phase)
-            rec['loaded'].append((sim.loaded('leg_b'), sim.loaded('leg_a')))
+            for key, value in (('t', t), ('torso', (x, z, pitch)), ('points', _body_points(sim)),
+                               ('q_ref', q_cmd), ('q', sim.positions), ('phase', gen.phase),
+                               ('loaded', (sim.loaded('leg_b'), sim.loaded('leg_a')))):
+                rec[key].append(value)
     wall = time.perf_counter() - wall
     x_end = sim.torso()[0]
-    names = robot.joint_names
-    rms = np.degrees(np.sqrt(err_sq / max(err_count, 1)))
     half_time = duration - half_step * TIMESTEP
     return WalkResult(
         mode=mode, duration_s=float(duration), fell=bool(fell),
@@ -611,12 +581,55 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         distance_m=float(x_end - x0),
         speed_mps=float((x_end - half_x) / half_time) if half_time > 0 else 0.0,
         predicted_speed_mps=float(predicted_speed(network, robot, omega, hip_amplitude_deg)),
-        tracking_rms_deg={nm: float(v) for nm, v in zip(names, rms)},
-        torque_saturation_fraction={nm: float(v) for nm, v in
-                                    zip(names, saturated / max(err_count, 1))},
-        swing_scuff_fraction=float(scuff / mid_swing) if mid_swing else 0.0,
-        stance_slip_mps=float(np.median(slips)) if slips else 0.0,
+        **metrics.figures(robot.joint_names),
         real_time_factor=float(duration / wall),
         record={k: np.array(v) for k, v in rec.items()} if record else None,
-        phase_resets=0 if reset is None else reset.used,
-        boom_torque_rms=float(math.sqrt(boom_sq / max(err_count, 1))))
+        phase_resets=0 if reset is None else reset.used)
+
+
+def _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait):
+    """Return the walk's PatternGenerator and when to ramp it to the gait (None: no ramp)."""
+    from .pattern_generator import PatternGenerator
+    first = (omega, hip_amplitude_deg) if start_gait is None else start_gait
+    period = 2.0 * math.pi / first[0]
+    gen = PatternGenerator(network, omega=first[0], hip_amplitude=first[1] * to_unit,
+                           dt=TIMESTEP, max_gap=math.inf, transition_time=2.0 * period)
+    return gen, (period if start_gait is not None else None)
+
+
+class _WalkMetrics:
+    """What a walk measures after it settles: tracking, saturation, scuffing, slip, boom."""
+
+    def __init__(self, joints):
+        self.err_sq, self.saturated, self.count = np.zeros(joints), np.zeros(joints), 0
+        self.scuff, self.mid_swing, self.slips, self.boom_sq = 0, 0, [], 0.0
+
+    def add(self, sim, phase, q_cmd, scuff_force):
+        """Add one step of ``sim`` at gait phase ``phase`` [rad] with command ``q_cmd``."""
+        self.err_sq += (q_cmd - sim.positions) ** 2
+        self.count += 1
+        self.saturated += sim.last_saturated
+        self.boom_sq += sim.root_torque ** 2
+        if sim.mode == 'hung':
+            return
+        fraction = (phase % math.pi) / math.pi
+        swing = 'left' if math.sin(phase) > 0 else 'right'  # leg A swings in half 0
+        stance = 'right' if swing == 'left' else 'left'
+        if 0.25 <= fraction <= 0.75:
+            self.mid_swing += 1
+            self.scuff += sim.forces[swing] + sim.leg_contacts[swing] > scuff_force
+        if sim._loaded[stance]:
+            self.slips.append(sim.foot_speed(stance))
+
+    def figures(self, names):
+        """Return the WalkResult fields these measures give, per joint name where per joint."""
+        count = max(self.count, 1)
+        rms = np.degrees(np.sqrt(self.err_sq / count))
+        return {
+            'tracking_rms_deg': {nm: float(v) for nm, v in zip(names, rms)},
+            'torque_saturation_fraction': {nm: float(v) for nm, v in
+                                           zip(names, self.saturated / count)},
+            'swing_scuff_fraction': (float(self.scuff / self.mid_swing) if self.mid_swing
+                                     else 0.0),
+            'stance_slip_mps': float(np.median(self.slips)) if self.slips else 0.0,
+            'boom_torque_rms': float(math.sqrt(self.boom_sq / count))}
