@@ -240,6 +240,10 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
             break
     assert 'saturated' in process.stderr, process.stderr
     commands.wait_for(commands.count() + 20)
+    # each command's reference comes on another topic, maybe later (a loaded machine)
+    last_ns = ns(commands.messages()[-1].header.stamp)
+    wait_until(lambda: ns(references.last().header.stamp) >= last_ns, TIMEOUT,
+               'the references of the commands received')
     by_ref = by_stamp(references.messages())
     saturated = 0
     for command in commands.messages():

@@ -237,7 +237,8 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
     At omega 2 the hip moves at up to 1.75 rad/s: a +2 rad/s kick at full speed (inside the
     default max_perturbation_velocity) used to be logged "applied" and then undone by the
     guard. With the limit raised to 10 rad/s, a 10 rad/s kick would swing the hip beyond
-    +-pi: it is refused up front and the gait goes on untouched.
+    +-pi, or, still swinging from the first two, beyond what the guard holds: it is refused
+    up front and the gait goes on untouched.
     """
     omega = 2.0
     process, recorder = start(ros, launch_node, '/guard', '-p', f'omega:={omega}')
@@ -271,7 +272,11 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
     assert result.successful, result.reason
     kicked_at = time.monotonic()
     publisher.publish(joint_state(['hip'], velocity=[10.0]))
-    wait_until(lambda: 'would swing beyond' in process.stderr, TIMEOUT, 'the refusal')
+    # which of the two reasons comes first depends on the phase the kick meets (seen under
+    # load: the guard's hold, 'would swing 387 deg about its centre, beyond the 381 deg')
+    refused = re.compile(r'perturbation refused: theta9 would swing (beyond|[0-9.]+ deg)')
+    wait_until(lambda: refused.search(process.stderr), TIMEOUT,
+               f'the refusal; stderr: {process.stderr[-2000:]}')
     window = wait_for_span(recorder, kicked_at, 1.0)
     check_messages(window)
     assert 'left its bounds' not in process.stderr
