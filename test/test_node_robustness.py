@@ -255,15 +255,19 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
         publisher.publish(joint_state(['hip'], velocity=[velocity]))
         return kicked_at
 
-    for velocity in (2.0, -2.0):
+    for kick in (2.0, -2.0):
         lines = process.stderr.count('perturbation applied')
-        kicked_at = kick_at_full_speed(velocity)
+        kicked_at = kick_at_full_speed(kick)
         wait_until(lambda: process.stderr.count('perturbation applied') > lines, TIMEOUT,
                    'the kick applied')
         window = wait_for_span(recorder, kicked_at - 0.1, 1.5)
         check_messages(window)
-        _, position, hip_velocity, _ = arrays(window)
-        assert np.abs(hip_velocity[:, HIP]).max() > 2.5, 'the kick was undone'
+        _, position, velocity, _ = arrays(window)
+        # applied whole and kept: one tick's jump of the kick's size (the gait itself moves
+        # the hip's velocity by < 0.04 rad/s a tick at 100 Hz); a loaded machine may deliver
+        # the kick after the hip has slowed, so the peak velocity alone says less
+        jump = np.max(np.diff(velocity[:, HIP]) * math.copysign(1.0, kick))
+        assert 1.9 < jump < 2.1, f'no kick of 2 rad/s on the hip: largest jump {jump:.3f}'
         assert np.abs(position).max() < math.pi
     assert 'left its bounds' not in process.stderr
 
@@ -304,14 +308,16 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
     try:
         flood.wait_started()
         time.sleep(1.0)  # fixed-length flood window: one second into it
-        asked = time.monotonic()
+        asked, asked_ns = time.monotonic(), time.time_ns()
         (result,) = ros.set_parameters(client, {'joint_names': ['knee_a', 'pelvis', 'knee_b']})
         answered = time.monotonic() - asked
         assert result.successful, result.reason
-        renamed = wait_until(
-            lambda: next((t for t, m in recorder.items(since=asked)
+        # by stamp: this process's own subscriber lags behind the flood on a loaded machine
+        renamed_ns = wait_until(
+            lambda: next((stamps_ns([m])[0] for _, m in recorder.items(since=asked)
                           if list(m.name) == ['knee_a', 'pelvis', 'knee_b']), None),
             TIMEOUT, 'references with the new joint names')
+        renamed = (renamed_ns - asked_ns) * 1e-9
         stats = flood.result()
     finally:
         flood.stop()
@@ -330,12 +336,12 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
            f'{rate:.1f} Hz (target {RATE:g}), interval p50 / p99 / max '
            f'{np.percentile(intervals, 50):.1f} / {np.percentile(intervals, 99):.1f} / '
            f'{intervals.max():.1f} ms')
-    report(f'flood ({executor} executor): SetParameters answered / visible',
-           f'{answered * 1e3:.0f} ms / {(renamed - asked) * 1e3:.0f} ms after the call')
+    report(f'flood ({executor} executor): SetParameters answered / in effect (stamp)',
+           f'{answered * 1e3:.0f} ms / {renamed * 1e3:.0f} ms after the call')
     # still publishing at its timer's rate: the achieved rate is bench/'s figure
     assert 0.5e3 / RATE <= np.median(intervals) <= 5e3 / RATE
-    assert answered < 2.0 and renamed - asked < 2.0
-    assert renamed < stats['end_monotonic'], 'the change took effect during the flood'
+    assert answered < 2.0 and renamed < 2.0
+    assert renamed_ns < stats['end_ns'], 'the change took effect during the flood'
     stderr = process.stderr
     assert 'perturbation refused' in stderr and 'perturbation applied' in stderr
     # Throttled: at most about one line of each kind per second, not one per message.
