@@ -9,6 +9,7 @@ limits as refusals of gaits at start-up and at runtime and as saturation of a tr
 """
 
 import math
+import re
 import time
 
 from conftest import report
@@ -229,16 +230,19 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
     from sensor_msgs.msg import JointState
     # θ3 (knee of leg A, the left leg) is below 0.15 rad in the second half of the hip
     # cycle: kicked by -0.35 rad, left_knee = -θ3 would be positive, beyond its 0 limit
-    for attempt in range(5):  # a kick delivered late (loaded machine) may miss the window
+    # the knee's own saturation: a kick delivered late (loaded machine) misses the knee's
+    # window but may still push a level-foot ankle past its clip, which also warns
+    knee = re.compile(r"saturated at the robot map's limits: [^\n]*left_knee")
+    for attempt in range(5):
         wait_until(lambda: references.messages()[-1].position[0] < 0.12, TIMEOUT,
                    'theta3 below 0.12 rad')
         kick.publish(JointState(name=['knee_a'], position=[-0.35]))
         deadline = time.monotonic() + 3.0
-        while 'saturated' not in process.stderr and time.monotonic() < deadline:
+        while not knee.search(process.stderr) and time.monotonic() < deadline:
             time.sleep(0.01)
-        if 'saturated' in process.stderr:
+        if knee.search(process.stderr):
             break
-    assert 'saturated' in process.stderr, process.stderr
+    assert knee.search(process.stderr), process.stderr
     commands.wait_for(commands.count() + 20)
     # each command's reference comes on another topic, maybe later (a loaded machine)
     last_ns = ns(commands.messages()[-1].header.stamp)
