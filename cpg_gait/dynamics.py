@@ -19,6 +19,7 @@ Two classes evaluate it with the same arithmetic:
 floats on the scalar path, a numpy array on the vector path.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -143,6 +144,15 @@ def _generate_scalar_step(n, same_pairs, cross_pairs):
     return '\n'.join(body) + '\n'
 
 
+@functools.lru_cache(maxsize=64)
+def _compiled_scalar_step(n, same_pairs, cross_pairs):
+    """Return the compiled step of this coupling structure, shared by every network with it."""
+    source = _generate_scalar_step(n, same_pairs, cross_pairs)
+    namespace = {}
+    exec(compile(source, f'<cpg_gait step n={n}>', 'exec'), namespace)  # noqa: S102
+    return namespace['step']
+
+
 def make_dynamics(network, vectorised=None):
     """
     Return the equations of motion of ``network`` on the path that suits its size.
@@ -184,10 +194,8 @@ class ScalarDynamics(_Dynamics):
 
     def __init__(self, network):
         super().__init__(network)
-        source = _generate_scalar_step(self.size, self._same_pairs, self._cross_pairs)
-        namespace = {}
-        exec(compile(source, f'<cpg_gait step n={self.size}>', 'exec'), namespace)  # noqa: S102
-        self.step = namespace['step']
+        self.step = _compiled_scalar_step(self.size, tuple(self._same_pairs),
+                                          tuple(self._cross_pairs))
 
     def coefficients(self, network, params):
         """
