@@ -42,6 +42,8 @@ from .skill import GaitSkill
 DPI = 110
 #: Sampling interval of the figures' trajectories [s].
 SAMPLE_DT = 0.01
+#: Integration step of the figures' runs [s]: the node's default.
+STEP = 1e-3
 #: One colour per joint, in the network's order (θ3, θ9, θ12).
 COLORS = ('tab:blue', 'tab:green', 'tab:red')
 #: Axis labels of the joints, in the network's order.
@@ -69,9 +71,9 @@ def _sample(gen, duration, dt=SAMPLE_DT, events=()):
     return traj.t, traj.theta, traj.dtheta
 
 
-def _rest_run(net, duration=150.0):
+def _rest_run(net, step, duration=150.0):
     """Return (t, θ, θ̇) of the network started at rest, ω = 1 rad/s."""
-    return _sample(PatternGenerator(net, omega=1.0, start='rest'), duration)
+    return _sample(PatternGenerator(net, omega=1.0, start='rest', dt=step), duration)
 
 
 def _angles_figure(plt, t, theta, path):
@@ -129,9 +131,10 @@ def _phase_figure(plt, t, theta, dtheta, path):
     plt.close(fig)
 
 
-def _one_hip_cycle(net, hip_amplitude, omega=1.0):
+def _one_hip_cycle(net, hip_amplitude, step, omega=1.0):
     """Return (t, θ, θ̇) [s, deg, deg/s] of one hip cycle, hip maximum to hip maximum."""
-    gen = PatternGenerator(net, omega=omega, hip_amplitude=hip_amplitude, start='limit-cycle')
+    gen = PatternGenerator(net, omega=omega, hip_amplitude=hip_amplitude, start='limit-cycle',
+                           dt=step)
     period = 2 * math.pi / omega
     t, theta, dtheta = _sample(gen, 6 * period, dt=SAMPLE_DT / 4)
     table = cycle_table(t, theta, dtheta, hip=net.hip)
@@ -140,9 +143,9 @@ def _one_hip_cycle(net, hip_amplitude, omega=1.0):
     return t[keep], theta[keep], dtheta[keep]
 
 
-def _gait_figure(plt, net, hip_amplitude, path, figures=13):
+def _gait_figure(plt, net, hip_amplitude, path, step, figures=13):
     """Figs 12-14: stick figures of one hip cycle (two steps) at the hip amplitude A_h."""
-    t, theta, _ = _one_hip_cycle(net, hip_amplitude)
+    t, theta, _ = _one_hip_cycle(net, hip_amplitude, step)
     rad = np.radians(theta)
     points = walk(t, rad[:, 0], rad[:, 1], rad[:, 2], stance='hip')
     expected = step_length(math.radians(hip_amplitude))
@@ -207,8 +210,8 @@ def _gait_figure(plt, net, hip_amplitude, path, figures=13):
     return expected, simulated
 
 
-def _frequency_run(net, t_change=30.0, duration=60.0):
-    gen = PatternGenerator(net, omega=1.0, start='limit-cycle')
+def _frequency_run(net, step, t_change=30.0, duration=60.0):
+    gen = PatternGenerator(net, omega=1.0, start='limit-cycle', dt=step)
     events = [(t_change, lambda g: g.set_target(omega=2.0))]
     t, theta, dtheta = _sample(gen, duration, events=events)
     return t, theta, dtheta, gen.transition_time
@@ -238,9 +241,9 @@ def _frequency_plot(plt, t, theta, joints, change, ylim, ncol, path, title):
     plt.close(fig)
 
 
-def _frequency_figures(plt, net, hip_path, knee_path, t_change=30.0):
+def _frequency_figures(plt, net, hip_path, knee_path, step, t_change=30.0):
     """Figs 15 and 16: the hip and the knees while ω changes from 1 to 2 rad/s."""
-    t, theta, dtheta, ramp = _frequency_run(net, t_change)
+    t, theta, dtheta, ramp = _frequency_run(net, step, t_change)
     table = cycle_table(t, theta, dtheta, hip=net.hip)
     before = table['period'][table['start'] + table['period'] < t_change]
     after = table['period'][table['start'] > t_change + ramp]
@@ -256,13 +259,13 @@ def _frequency_figures(plt, net, hip_path, knee_path, t_change=30.0):
     return before.mean(), after.mean()
 
 
-def _kick_runs(net, cycles=40.0, omega=1.0):
+def _kick_runs(net, step, cycles=40.0, omega=1.0):
     """Return t, the unperturbed and the kicked (θ, θ̇) of ``net`` and the kick time."""
     period = 2 * math.pi / omega
     t_kick = KICK_CYCLES * period
     runs = []
     for events in ((), [(t_kick, lambda g: g.perturb(net.index(3), 0.0, KICK_SIZE, unit='rad'))]):
-        gen = PatternGenerator(net, omega=omega, start='limit-cycle')
+        gen = PatternGenerator(net, omega=omega, start='limit-cycle', dt=step)
         t, theta, dtheta = _sample(gen, cycles * period, events=events)
         runs.append((theta, dtheta))
     return t, runs[0], runs[1], t_kick
@@ -275,7 +278,7 @@ def _recovery_text(seconds, period, span):
     return f'after {seconds / period:.1f} cycles'
 
 
-def _perturbation_figure(plt, net, path, cycles=40.0):
+def _perturbation_figure(plt, net, path, step, cycles=40.0):
     """Kick θ̇3 by 0.35 rad/s with Table 1's coupling and without coupling."""
     period = 2 * math.pi
     fig, axes = plt.subplots(2, 1, figsize=(12, 8.5), sharex=True)
@@ -283,7 +286,7 @@ def _perturbation_figure(plt, net, path, cycles=40.0):
     for ax, scale, name in ((axes[0], 1.0, 'Table 1 coupling'),
                             (axes[1], 0.0, 'every coupling × 0 (uncoupled)')):
         network = net.with_coupling_scale(scale)
-        t, calm, kicked, t_kick = _kick_runs(network, cycles)
+        t, calm, kicked, t_kick = _kick_runs(network, step, cycles)
         rec = amplitude_recovery(t, kicked, calm, t_kick, hip=net.hip)
         amp = (calm[0].max(axis=0) - calm[0].min(axis=0)) / 2.0
         pointwise = recovery_time(t, kicked[0], calm[0], amp, t_kick, TOLERANCE)
@@ -347,7 +350,7 @@ def plot_trajectory(traj, path, title='cpg_sim simulate'):
         plt.close(fig)
 
 
-def skill_runs(net, duration=20.0):
+def skill_runs(net, duration=20.0, step=STEP):
     """
     Return the skill figure's runs: t, the output with and without the touchdown, the phases.
 
@@ -361,7 +364,7 @@ def skill_runs(net, duration=20.0):
     t_touchdown = cycles * period - SKILL_TOUCHDOWN_EARLY / SKILL_OMEGA
     runs = []
     for touchdown in (True, False):
-        skill = GaitSkill(PatternGenerator(net, omega=SKILL_OMEGA),
+        skill = GaitSkill(PatternGenerator(net, omega=SKILL_OMEGA, dt=step),
                           phase_reset=PhaseReset(gain=1.0))
         events = [(SKILL_STOP, lambda s: s.walk(False)), (SKILL_START, lambda s: s.walk(True))]
         if touchdown:
@@ -374,9 +377,9 @@ def skill_runs(net, duration=20.0):
     return traj.t, runs[0][0], runs[1][0], runs[0][1], runs[1][1], t_touchdown
 
 
-def _skill_figure(plt, net, path):
+def _skill_figure(plt, net, path, step):
     """Draw a stop, a start and a phase reset of the walking skill."""
-    t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net)
+    t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net, step=step)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7), sharex=True,
                                       gridspec_kw={'height_ratios': [3, 2]})
     for j in range(net.size):
@@ -406,7 +409,7 @@ def _skill_figure(plt, net, path):
     plt.close(fig)
 
 
-def make_figures(outdir, network=None):
+def make_figures(outdir, network=None, step=STEP):
     """
     Write the figures of the paper's results into ``outdir`` and return their paths.
 
@@ -420,6 +423,9 @@ def make_figures(outdir, network=None):
     network : Network, optional
         The network to draw; the paper's preset (:func:`~cpg_gait.network.load_network`) when
         None. It must be in degrees, with the hip as ``network.hip`` and the knees θ3, θ12.
+    step : float, optional
+        Integration step of every run [s]; a coarser one draws the same figures sooner, within
+        the accuracy that step has.
 
     Returns
     -------
@@ -435,14 +441,14 @@ def make_figures(outdir, network=None):
         raise ValueError(f'make_figures draws a network in degrees, got {net.unit!r}')
     paths = [outdir / name for name in FIGURE_NAMES]
     with plt.rc_context({'font.size': 10, 'axes.titlesize': 11}):
-        t, theta, dtheta = _rest_run(net)
+        t, theta, dtheta = _rest_run(net, step)
         _angles_figure(plt, t, theta, paths[0])
         _phase_figure(plt, t, theta, dtheta, paths[1])
         for amplitude, path in zip((50.0, 40.0, 30.0), paths[2:5]):
-            _gait_figure(plt, net, amplitude, path)
-        _frequency_figures(plt, net, paths[5], paths[6])
-        _perturbation_figure(plt, net, paths[7])
-        _skill_figure(plt, net, paths[8])
+            _gait_figure(plt, net, amplitude, path, step)
+        _frequency_figures(plt, net, paths[5], paths[6], step)
+        _perturbation_figure(plt, net, paths[7], step)
+        _skill_figure(plt, net, paths[8], step)
     return paths
 
 

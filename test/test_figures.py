@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
+#: These tests check the files, not the runs' accuracy: a 5 ms step draws them 5 times sooner.
+FIGURE_STEP = 5e-3
 
 
 @pytest.fixture(scope='module')
@@ -25,7 +27,7 @@ def figures(tmp_path_factory):
     """Return the paths written by one run of make_figures into a fresh directory."""
     matplotlib.use('Agg')
     outdir = tmp_path_factory.mktemp('figures')
-    return outdir, make_figures(outdir)
+    return outdir, make_figures(outdir, step=FIGURE_STEP)
 
 
 @pytest.mark.slow

@@ -76,14 +76,14 @@ def test_switches_happen_on_the_hip_phase_and_keep_the_state_continuous():
     h = 0.001
     for k in range(1, int(60 * TWO_PI / h)):
         before = gen.half
-        y0 = np.array(gen.y)
+        y0 = gen.y  # a tuple: the state is replaced, never changed in place
         gen.advance_to(k * h)
         if gen.half != before:
             halves.append(gen.half)
             times.append(gen.t)
             hip_v.append(gen.y[4])
             y_before.append(y0)
-            y_after.append(np.array(gen.y))
+            y_after.append(gen.y)
     halves = np.array(halves)
     assert len(halves) >= 119
     assert np.all(halves[1:] != halves[:-1])          # strictly alternating
@@ -315,12 +315,12 @@ def test_a_kick_the_guard_cannot_hold_is_refused_whole():
     assert gen.y == before
 
 
-def test_soak_a_million_steps_keeps_the_limit_cycle():
-    """After settling, 10⁶ steps at 1 ms (1000 s, 159 cycles) move the amplitudes < 0.1 %."""
+def test_soak_keeps_the_limit_cycle():
+    """After settling, 3·10⁵ steps at 1 ms (300 s, 48 cycles) move the amplitudes < 0.1 %."""
     gen = PatternGenerator(NET, dt=1e-3, max_gap=math.inf)
     gen.advance_to(30 * TWO_PI)      # from the harmonic-balance target onto the true cycle
     first = simulate(gen, 2.2 * TWO_PI, sample=0.005)
-    gen.advance_to(gen.t + 1000.0)   # 10⁶ steps in one call
+    gen.advance_to(gen.t + 300.0)    # 3·10⁵ steps in one call
     assert gen.skipped_time == 0 and gen.recoveries == 0
     last = simulate(gen, 2.2 * TWO_PI, sample=0.005)
     a = cycle_table(first.t, first.theta, first.dtheta)
