@@ -41,6 +41,14 @@ MAX_PHASE_STEP = 0.1
 RECORD_INTERVAL = 0.01  # s between recorded samples (plot, tracking)
 
 
+def _index(addresses):
+    """Return a slice for contiguous increasing addresses (indexing by it is a view), else them."""
+    a = np.asarray(addresses, int)
+    if a.size and np.array_equal(a, np.arange(a[0], a[0] + a.size)):
+        return slice(int(a[0]), int(a[0]) + a.size)
+    return a
+
+
 def model_path():
     """Return the path of ``suite/walker.xml`` in the installed dm_control package."""
     spec = importlib.util.find_spec('dm_control')
@@ -180,10 +188,13 @@ class WalkerSim:
         self._act = np.array([actuator_of[j] for j in joints])
         gear = model.actuator_gear[self._act, 0]
         self._gear = gear
+        # the hot path indexes by slices where the addresses are contiguous (the walker's are)
+        self._q, self._v, self._u = (_index(a) for a in (self._qadr, self._vadr, self._act))
         self._full_m = np.zeros((model.nv, model.nv))
         self._jac = np.zeros((3, model.nv))
         self.weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
-        self._joint_block = np.ix_(self._vadr, self._vadr)
+        self._joint_block = ((self._v, self._v) if isinstance(self._v, slice)
+                             else np.ix_(self._vadr, self._vadr))
         self.torque_limit = gear * model.actuator_ctrlrange[self._act, 1]
         kinds = [n.rsplit('_', 1)[-1] for n in names]
         self.kp = np.array([controller.gains[k][0] for k in kinds])
@@ -193,8 +204,9 @@ class WalkerSim:
         self._ankle_range = [(float(robot.lower[j]), float(robot.upper[j]))
                              for j in self._ankle_index]
         self._hips = {side: names.index(f'{side}_hip') for side in ('right', 'left')}
-        self._side_mask = {side: np.array([n.split('_', 1)[0] == side for n in names])
-                           for side in ('right', 'left')}
+        self._side_joints = {
+            side: _index([j for j, n in enumerate(names) if n.split('_', 1)[0] == side])
+            for side in ('right', 'left')}
         self._root = {}
         for n in ('rootx', 'rootz', 'rooty'):
             j = model.joint(n).id
@@ -204,8 +216,11 @@ class WalkerSim:
         self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
         self._foot_body = {side: model.body(f'{side}_foot').id for side in ('right', 'left')}
         self._ankle_joint = {side: model.joint(f'{side}_ankle').id for side in ('right', 'left')}
-        self._carrying = {side: np.array([n.split('_', 1)[0] == side and not n.endswith('ankle')
-                                          for n in names]) for side in ('right', 'left')}
+        self._carrying = {}  # side: (its hip and knee in map order, their dofs)
+        for side in ('right', 'left'):
+            legs = [j for j, n in enumerate(names)
+                    if n.split('_', 1)[0] == side and not n.endswith('ankle')]
+            self._carrying[side] = (_index(legs), self._vadr[legs])
         self._geom_side = {}
         for side in ('right', 'left'):
             for part in ('thigh', 'leg', 'foot'):
@@ -231,12 +246,12 @@ class WalkerSim:
     @property
     def positions(self):
         """Return the joint angles [rad] in map order."""
-        return self.data.qpos[self._qadr].copy()
+        return self.data.qpos[self._q].copy()
 
     @property
     def velocities(self):
         """Return the joint velocities [rad/s] in map order."""
-        return self.data.qvel[self._vadr].copy()
+        return self.data.qvel[self._v].copy()
 
     def torso(self):
         """Return (x [m], z [m], pitch [rad], ẋ, ż, pitch rate) of the torso in the plane."""
@@ -308,19 +323,19 @@ class WalkerSim:
         free), the loaded legs add :meth:`stance_torques`.
         """
         data = self.data
-        tau = (self.kp * (q_ref - data.qpos[self._qadr])
-               + self.kd * (dq_ref - data.qvel[self._vadr]))
+        tau = (self.kp * (q_ref - data.qpos[self._q])
+               + self.kd * (dq_ref - data.qvel[self._v]))
         if self.controller.bias_feedforward:
-            bias = data.qfrc_bias[self._vadr]
+            bias = data.qfrc_bias[self._v]
             if ddq_ref is not None:
                 self._mj.mj_fullM(self.model, data, self._full_m)
                 bias = bias + self._full_m[self._joint_block] @ ddq_ref
             if self.mode == 'hung':
                 tau = tau + bias
             else:
-                for side, mask in self._side_mask.items():
+                for side, joints in self._side_joints.items():
                     if not self._loaded[side]:
-                        tau[mask] += bias[mask]
+                        tau[joints] += bias[joints]
         if self.controller.stance_feedforward and self.mode != 'hung':
             tau = tau + self.stance_torques()
         if self.mode == 'free':
@@ -348,20 +363,19 @@ class WalkerSim:
         if total <= 0.0:
             return out
         data, mj = self.data, self._mj
-        for side, mask in self._carrying.items():
+        for side, (joints, dofs) in self._carrying.items():
             if not self._loaded[side]:
                 continue
             point = data.xanchor[self._ankle_joint[side]]
             mj.mj_jac(self.model, data, self._jac, None, point, self._foot_body[side])
-            dofs = self._vadr[mask]
             load = self.weight * self.forces[side] / total
-            out[mask] = data.qfrc_bias[dofs] - self._jac[2, dofs] * load
+            out[joints] = data.qfrc_bias[dofs] - self._jac[2, dofs] * load
         return out
 
     def step(self, q_ref, dq_ref, ddq_ref=None):
         """Apply the PD torques for the references, the mode's hold and any push; step 1 ms."""
         data = self.data
-        data.ctrl[self._act] = self.torques(q_ref, dq_ref, ddq_ref) / self._gear
+        data.ctrl[self._u] = self.torques(q_ref, dq_ref, ddq_ref) / self._gear
         data.qfrc_applied[:] = 0.0
         data.xfrc_applied[self._torso, 0] = self.push_force
         if self.mode == 'boom':
@@ -383,9 +397,7 @@ class WalkerSim:
         forces = {'right': 0.0, 'left': 0.0}
         legs = {'right': 0.0, 'left': 0.0}
         data, floor = self.data, self._floor
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            g1, g2 = contact.geom1, contact.geom2
+        for i, (g1, g2) in enumerate(data.contact.geom.tolist()):  # one read, not one per field
             other = g2 if g1 == floor else g1 if g2 == floor else None
             if other is None or other not in self._geom_side:
                 continue
