@@ -14,7 +14,9 @@ run on a loaded machine has fewer ticks). Target: robot / plain CPU per tick <= 
 executor).
 
 Then in process: the cost of one tick's robot outputs (map, saturation check, JointState and
-Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped points).
+Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped points); and
+the process CPU of one reliable write to a reader in another process, by thread — the part
+of each extra output that is the middleware's, not the node's.
 """
 
 import argparse
@@ -125,6 +127,72 @@ def in_process(domain, quick):
             'per_second_at_1khz_us': tick[0] * RATE + look[0] * 50.0}
 
 
+def _thread_cpu():
+    """Return {thread name: utime + stime [clock ticks]} of this process's threads."""
+    out = {}
+    for stat in Path('/proc/self/task').glob('*/stat'):
+        try:
+            text = stat.read_text()
+        except OSError:  # the thread ended
+            continue
+        name = text[text.index('(') + 1:text.rindex(')')]
+        fields = text[text.rindex(')') + 2:].split()
+        key = ('caller' if int(stat.parent.name) == os.getpid()
+               else 'dds.ev' if name.startswith('dds.ev') else 'other')
+        out[key] = out.get(key, 0) + int(fields[11]) + int(fields[12])
+    return out
+
+
+def dds_write_cost(domain, quick, tmp):
+    """
+    Return the process CPU [µs] of one reliable JointState write to a reader in another process.
+
+    Writes the serialized bytes (as the node does) every 1 ms to ``sink.py``, and sleeps the
+    same way without writing; the difference per write, split by thread: the calling thread,
+    Fast DDS's event thread (``dds.ev``) and the rest.
+    """
+    env = bench_node.ros_env(domain)
+    os.environ.update(env)
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    sink = bench_node.Process([sys.executable, str(SINK), '--output', str(Path(tmp) / 'w.json')],
+                              env, Path(tmp) / 'write.sink.log')
+    number = 1000 if quick else 5000
+    tick = os.sysconf('SC_CLK_TCK')
+    rclpy.init()
+    try:
+        node = Node('bench_dds_write')
+        publisher = node.create_publisher(JointState, 'joint_commands', 10)
+        deadline = time.monotonic() + 20.0
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        data = serialize_message(JointState(name=[f'j{k}' for k in range(6)],
+                                            position=[0.1] * 6, velocity=[0.2] * 6))
+        rounds = {True: [], False: []}
+        for write in (False, True, False, True):
+            before = _thread_cpu()
+            for _ in range(number):
+                if write:
+                    publisher.publish(data)
+                time.sleep(0.001)
+            after = _thread_cpu()
+            rounds[write].append({k: (after[k] - before.get(k, 0)) / tick / number * 1e6
+                                  for k in after})
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        sink.stop()
+
+    def per_thread(key, write):
+        return statistics.mean(r.get(key, 0.0) for r in rounds[write])
+    cost = {key: per_thread(key, True) - per_thread(key, False)
+            for key in ('caller', 'dds.ev', 'other')}
+    cost['total'] = sum(cost.values())
+    return {f'{k}_us': round(v, 1) for k, v in cost.items()}
+
+
 def main(argv=None):
     """Run the benchmark, print it and merge it into the results."""
     parser = argparse.ArgumentParser(prog='bench_robot', description=__doc__.split('\n')[1])
@@ -157,6 +225,8 @@ def main(argv=None):
                               f'  sink {r["sink_counts"]}'
                               f'  (load average {r["loadavg_1min"]:.2f})', flush=True)
     parts = in_process(domains.take(), options.quick)
+    with tempfile.TemporaryDirectory(prefix='cpg_bench_write_') as tmp:
+        parts['dds_write'] = dds_write_cost(domains.take(), options.quick, tmp)
     rows, verdicts = [], {}
     for executor in executors:
         cpu = {c: [r['cpu_share'] for r in runs if r['executor'] == executor
@@ -207,7 +277,13 @@ def main(argv=None):
                            ['  of which PatternGenerator.predict (0.1 s)',
                             f"{parts['predict_us']:.0f} µs"],
                            ['per second at 1 kHz with trajectories at 50 Hz',
-                            f"{parts['per_second_at_1khz_us'] / 1e4:.1f} % of a core"]]}
+                            f"{parts['per_second_at_1khz_us'] / 1e4:.1f} % of a core"],
+                           ['one reliable JointState write to another process (process CPU)',
+                            f"{parts['dds_write']['total_us']:.0f} µs"],
+                           ['  of which the calling thread / Fast DDS event thread / other',
+                            f"{parts['dds_write']['caller_us']:.0f} / "
+                            f"{parts['dds_write']['dds.ev_us']:.0f} / "
+                            f"{parts['dds_write']['other_us']:.0f} µs"]]}
     for t in (table, part_table):
         benchlib.print_table(t)
     summary = [[f'robot outputs at {RATE:g} Hz, {row[0]} executor: CPU vs without',
