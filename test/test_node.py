@@ -615,13 +615,17 @@ def test_use_sim_time_follows_clock_and_survives_a_jump_back(ros, launch_node):
                                            nanosec=ns % 1_000_000_000)))
             time.sleep(0.005)
 
+    def before_and_after_the_jump():
+        # by stamp, not by arrival: a loaded machine delivers the last forward tick late
+        messages = recorder.messages()
+        return ([m for m in messages if m.header.stamp.sec >= 100],
+                [m for m in messages if m.header.stamp.sec < 100])
+
     run_clock(100 * 10**9, 150)
     recorder.wait_for(1)
-    forward = recorder.messages()
-    recorder.clear()
     run_clock(50 * 10**9, 100)  # time jumps back by about 50.75 s
-    wait_until(lambda: recorder.count() > 10)
-    back = recorder.messages()
+    wait_until(lambda: len(before_and_after_the_jump()[1]) > 10)
+    forward, back = before_and_after_the_jump()
     check_messages(forward)
     check_messages(back)
     assert 100.0 <= forward[0].header.stamp.sec + 1e-9 * forward[0].header.stamp.nanosec
