@@ -196,6 +196,7 @@ class WalkerSim:
         self._joint_block = ((self._v, self._v) if isinstance(self._v, slice)
                              else np.ix_(self._vadr, self._vadr))
         self.torque_limit = gear * model.actuator_ctrlrange[self._act, 1]
+        self._torque_floor = -self.torque_limit
         kinds = [n.rsplit('_', 1)[-1] for n in names]
         self.kp = np.array([controller.gains[k][0] for k in kinds])
         self.kd = np.array([controller.gains[k][1] for k in kinds])
@@ -220,7 +221,7 @@ class WalkerSim:
         for side in ('right', 'left'):
             legs = [j for j, n in enumerate(names)
                     if n.split('_', 1)[0] == side and not n.endswith('ankle')]
-            self._carrying[side] = (_index(legs), self._vadr[legs])
+            self._carrying[side] = (_index(legs), _index(self._vadr[legs]))
         self._geom_side = {}
         for side in ('right', 'left'):
             for part in ('thigh', 'leg', 'foot'):
@@ -331,13 +332,13 @@ class WalkerSim:
                 self._mj.mj_fullM(self.model, data, self._full_m)
                 bias = bias + self._full_m[self._joint_block] @ ddq_ref
             if self.mode == 'hung':
-                tau = tau + bias
+                tau += bias
             else:
                 for side, joints in self._side_joints.items():
                     if not self._loaded[side]:
                         tau[joints] += bias[joints]
         if self.controller.stance_feedforward and self.mode != 'hung':
-            tau = tau + self.stance_torques()
+            tau += self.stance_torques()
         if self.mode == 'free':
             _, _, pitch, _, _, rate = self.torso()
             kp, kd = self.controller.balance
@@ -346,7 +347,8 @@ class WalkerSim:
                 # the hip's reaction on the torso pitches it forward: push the other way
                 tau[self._hips[stance]] -= kp * (pitch - self.controller.torso_pitch) + kd * rate
         self.last_saturated = np.abs(tau) >= self.torque_limit
-        self.last_torque = np.clip(tau, -self.torque_limit, self.torque_limit)
+        # np.clip's own overhead is most of a step's controller at six joints
+        self.last_torque = np.minimum(np.maximum(tau, self._torque_floor), self.torque_limit)
         return self.last_torque
 
     def stance_torques(self):
