@@ -243,7 +243,11 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
         if knee.search(process.stderr):
             break
     assert knee.search(process.stderr), process.stderr
-    commands.wait_for(commands.count() + 20)
+    # the saturated ticks came before their warning; a loaded machine delivers the commands
+    # later than the node's stderr, so wait for a command stamped after the warning was read
+    warned_ns = time.time_ns()
+    wait_until(lambda: ns(commands.last().header.stamp) > warned_ns, TIMEOUT,
+               'the commands up to the warning')
     # each command's reference comes on another topic, maybe later (a loaded machine)
     last_ns = ns(commands.messages()[-1].header.stamp)
     wait_until(lambda: ns(references.last().header.stamp) >= last_ns, TIMEOUT,
