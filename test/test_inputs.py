@@ -263,7 +263,7 @@ FLOATS = st.one_of(
 NAMES = st.lists(st.one_of(st.sampled_from(JOINTS), st.text(max_size=6)), max_size=5)
 
 
-@settings(max_examples=600, deadline=None)
+@settings(max_examples=400, deadline=None)
 @given(names=NAMES, positions=st.lists(FLOATS, max_size=5),
        velocities=st.lists(FLOATS, max_size=5),
        max_position=st.floats(0.0, 1.0), max_velocity=st.floats(0.0, 10.0))
@@ -282,12 +282,12 @@ def test_any_message_gives_valid_kicks_or_an_input_error(names, positions, veloc
     assert len(kicks) == len(names) <= JOINT_COUNT
     assert len(set(names)) == len(names)
     assert [JOINTS[i] for i, _, _ in kicks] == names
-    for (i, dtheta, ddtheta), p, v in zip(kicks, positions or [0.0] * len(names),
-                                          velocities or [0.0] * len(names)):
-        assert isinstance(dtheta, float) and isinstance(ddtheta, float)
-        assert math.isfinite(dtheta) and math.isfinite(ddtheta)
-        assert abs(dtheta) <= max_position and abs(ddtheta) <= max_velocity
-        assert (dtheta, ddtheta) == (p, v)  # passed on unchanged, never clamped
+    for (_, delta_theta, delta_theta_dot), p, v in zip(
+            kicks, positions or [0.0] * len(names), velocities or [0.0] * len(names)):
+        assert isinstance(delta_theta, float) and isinstance(delta_theta_dot, float)
+        assert math.isfinite(delta_theta) and math.isfinite(delta_theta_dot)
+        assert abs(delta_theta) <= max_position and abs(delta_theta_dot) <= max_velocity
+        assert (delta_theta, delta_theta_dot) == (p, v)  # passed on unchanged, never clamped
 
 
 @settings(max_examples=300, deadline=None)

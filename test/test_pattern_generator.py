@@ -171,8 +171,8 @@ def test_states_given_in_rad_are_converted_into_the_network_unit():
 
 def omega_step(preserve_phase, phase):
     t_change = (3 + phase) * TWO_PI
-    gen = PatternGenerator(NET, preserve_phase=preserve_phase, dt=COARSE_DT)  # 2 ms samples
-    traj = simulate(gen, t_change + 8 * math.pi, sample=0.002,
+    gen = PatternGenerator(NET, preserve_phase=preserve_phase, dt=COARSE_DT)
+    traj = simulate(gen, t_change + 8 * math.pi, sample=COARSE_DT,
                     events=[(t_change, retarget(omega=2.0))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
     peaks = np.abs(peaks)
@@ -188,7 +188,7 @@ def test_omega_step_at_any_phase_keeps_the_hip_amplitude(phase):
     low, settle, step = omega_step(True, phase)
     assert low >= 0.95
     assert settle <= 2.0
-    assert step < 0.5   # deg per 2 ms at ω = 2: positions move, they never jump
+    assert step < 1.25   # deg per 5 ms (the fastest joint moves ≤ 0.6 at ω = 2): no jump
 
 
 def test_naive_omega_step_collapses_the_hip():
@@ -201,8 +201,8 @@ def test_naive_omega_step_collapses_the_hip():
 @pytest.mark.parametrize('phase', [0.0, 0.3, 0.6])
 def test_hip_amplitude_change_settles_in_three_cycles_without_overshoot(new_amplitude, phase):
     t_change = (3 + phase) * TWO_PI
-    gen = PatternGenerator(NET, dt=COARSE_DT)  # steps of the 2 ms samples
-    traj = simulate(gen, t_change + 6 * TWO_PI, sample=0.002,
+    gen = PatternGenerator(NET, dt=COARSE_DT)
+    traj = simulate(gen, t_change + 6 * TWO_PI, sample=COARSE_DT,
                     events=[(t_change, retarget(hip_amplitude=new_amplitude))])
     times, peaks = hip_extrema(traj.t, traj.theta[:, 1], traj.dtheta[:, 1])
     peaks = np.abs(peaks)
@@ -213,7 +213,7 @@ def test_hip_amplitude_change_settles_in_three_cycles_without_overshoot(new_ampl
     high, low = max(50.0, new_amplitude), min(50.0, new_amplitude)
     assert peaks[after].max() <= 1.05 * high
     assert peaks[after].min() >= low / 1.05
-    assert np.abs(np.diff(traj.theta, axis=0)).max() < 0.25   # deg per 2 ms: no jump
+    assert np.abs(np.diff(traj.theta, axis=0)).max() < 0.6   # deg per 5 ms (fastest: ≤ 0.3)
     check_on_target(last_cycles(traj, 2), 1.0, new_amplitude)
 
 

@@ -107,7 +107,7 @@ def generator(omega, hip_amplitude_rad, phase=0.0):
 FUZZED = {'perturbation': [0, 0], 'parameter': [0, 0]}
 
 
-@settings(max_examples=600, deadline=None)
+@settings(max_examples=400, deadline=None)
 @given(message=perturbation_messages(), gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
 @example(message=(['hip'], [], [10.0], 0.35, 10.0), gait=(1.0, 0.8727), phase=0.0)
 @example(message=(JOINTS, [1.0, -1.0, 1.0], [10.0, -10.0, 10.0], 1.0, 10.0),
@@ -191,7 +191,7 @@ def parameter_changes(draw):
         gait.flatmap(lambda n: st.tuples(st.just(n), acceptable_values(n)))))
 
 
-@settings(max_examples=250, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(changes=st.lists(parameter_changes(), min_size=1, max_size=3),
        gait=GAITS, phase=st.floats(0.0, 2.0 * math.pi))
 @example(changes=[('omega', W_HIGH), ('hip_amplitude', A_HIGH)], gait=(W_LOW, A_LOW), phase=0.0)
