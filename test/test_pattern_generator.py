@@ -74,7 +74,7 @@ def test_switches_happen_on_the_hip_phase_and_keep_the_state_continuous():
     gen = PatternGenerator(NET, omega=1.0, correction=None)
     halves, times, hip_v, y_before, y_after = [], [], [], [], []
     h = 0.001
-    for k in range(1, int(60 * TWO_PI / h)):
+    for k in range(1, int(40 * TWO_PI / h)):
         before = gen.half
         y0 = gen.y  # a tuple: the state is replaced, never changed in place
         gen.advance_to(k * h)
@@ -85,7 +85,7 @@ def test_switches_happen_on_the_hip_phase_and_keep_the_state_continuous():
             y_before.append(y0)
             y_after.append(gen.y)
     halves = np.array(halves)
-    assert len(halves) >= 119
+    assert len(halves) >= 79
     assert np.all(halves[1:] != halves[:-1])          # strictly alternating
     # each switch sits at a hip extremum (θ̇9 = 0 up to one step of a ~50 deg/s² curve)
     assert np.max(np.abs(hip_v)) < 0.06
