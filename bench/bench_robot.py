@@ -16,7 +16,8 @@ executor).
 Then in process: the cost of one tick's robot outputs (map, saturation check, JointState and
 Float64MultiArray) and of one trajectory (look-ahead of the core and 10 mapped points); and
 the process CPU of one reliable write to a reader in another process, by thread — the part
-of each extra output that is the middleware's, not the node's.
+of each extra output that is the middleware's, not the node's — beside the floor of any such
+write here: one bare UDP datagram that wakes a waiting process.
 """
 
 import argparse
@@ -193,6 +194,39 @@ def dds_write_cost(domain, quick, tmp):
     return {f'{k}_us': round(v, 1) for k, v in cost.items()}
 
 
+def wakeup_floor(quick):
+    """
+    Return the caller's CPU [µs] of one UDP datagram to a process blocked waiting for it.
+
+    The least any write to a reader in another process can cost the writer on this machine
+    (a system call that wakes another process), measured as :func:`dds_write_cost` is: a
+    send every 1 ms against the same loop without the send.
+    """
+    import socket
+    reader = subprocess.Popen(
+        [sys.executable, '-c', 'import socket, sys\n'
+         's = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)\n'
+         's.bind(("127.0.0.1", 0)); print(s.getsockname()[1], flush=True)\n'
+         'while True: s.recv(2048)'], stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(reader.stdout.readline())
+        sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        data, number = bytes(200), 1000 if quick else 5000
+        rounds = {True: [], False: []}
+        for send in (False, True, False, True):
+            before = time.thread_time()
+            for _ in range(number):
+                if send:
+                    sender.sendto(data, ('127.0.0.1', port))
+                time.sleep(0.001)
+            rounds[send].append((time.thread_time() - before) / number * 1e6)
+        sender.close()
+    finally:
+        reader.kill()
+        reader.wait()
+    return round(statistics.mean(rounds[True]) - statistics.mean(rounds[False]), 1)
+
+
 def main(argv=None):
     """Run the benchmark, print it and merge it into the results."""
     parser = argparse.ArgumentParser(prog='bench_robot', description=__doc__.split('\n')[1])
@@ -227,6 +261,7 @@ def main(argv=None):
     parts = in_process(domains.take(), options.quick)
     with tempfile.TemporaryDirectory(prefix='cpg_bench_write_') as tmp:
         parts['dds_write'] = dds_write_cost(domains.take(), options.quick, tmp)
+    parts['wakeup_floor_us'] = wakeup_floor(options.quick)
     rows, verdicts = [], {}
     for executor in executors:
         cpu = {c: [r['cpu_share'] for r in runs if r['executor'] == executor
@@ -283,7 +318,9 @@ def main(argv=None):
                            ['  of which the calling thread / Fast DDS event thread / other',
                             f"{parts['dds_write']['caller_us']:.0f} / "
                             f"{parts['dds_write']['dds.ev_us']:.0f} / "
-                            f"{parts['dds_write']['other_us']:.0f} µs"]]}
+                            f"{parts['dds_write']['other_us']:.0f} µs"],
+                           ['one bare UDP datagram to a waiting process (the floor of any '
+                            'write)', f"{parts['wakeup_floor_us']:.0f} µs"]]}
     for t in (table, part_table):
         benchlib.print_table(t)
     summary = [[f'robot outputs at {RATE:g} Hz, {row[0]} executor: CPU vs without',
