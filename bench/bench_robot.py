@@ -43,6 +43,7 @@ CONFIGS = {
               '-p', 'trajectory_topic:=jtc/joint_trajectory'],
 }
 SINK = benchlib.BENCH_DIR / 'sink.py'
+CLOCK_TICK = os.sysconf('SC_CLK_TCK')  # /proc's CPU times are in these
 
 
 def run(config, executor, domain, tmp, warmup, duration):
@@ -129,7 +130,7 @@ def in_process(domain, quick):
 
 
 def _thread_cpu():
-    """Return {thread name: utime + stime [clock ticks]} of this process's threads."""
+    """Return {thread kind: utime + stime [s]} of this process's threads."""
     out = {}
     for stat in Path('/proc/self/task').glob('*/stat'):
         try:
@@ -140,8 +141,31 @@ def _thread_cpu():
         fields = text[text.rindex(')') + 2:].split()
         key = ('caller' if int(stat.parent.name) == os.getpid()
                else 'dds.ev' if name.startswith('dds.ev') else 'other')
-        out[key] = out.get(key, 0) + int(fields[11]) + int(fields[12])
+        out[key] = out.get(key, 0.0) + (int(fields[11]) + int(fields[12])) / CLOCK_TICK
     return out
+
+
+def _cost_per_call(action, number, cpu):
+    """
+    Return {key: CPU [µs] per call of ``action``}, called every 1 ms against the loop idle.
+
+    ``cpu()`` returns {key: CPU time [s]}; two idle and two calling rounds of ``number``
+    iterations alternate, and the means of each kind are subtracted.
+    """
+    rounds = {True: [], False: []}
+    for call in (False, True, False, True):
+        before = cpu()
+        for _ in range(number):
+            if call:
+                action()
+            time.sleep(0.001)
+        after = cpu()
+        rounds[call].append({k: (after[k] - before.get(k, 0.0)) / number * 1e6 for k in after})
+
+    def mean(call, key):
+        return statistics.mean(r.get(key, 0.0) for r in rounds[call])
+    keys = {k for r in rounds[True] + rounds[False] for k in r}
+    return {key: mean(True, key) - mean(False, key) for key in keys}
 
 
 def dds_write_cost(domain, quick, tmp):
@@ -161,7 +185,6 @@ def dds_write_cost(domain, quick, tmp):
     sink = bench_node.Process([sys.executable, str(SINK), '--output', str(Path(tmp) / 'w.json')],
                               env, Path(tmp) / 'write.sink.log')
     number = 1000 if quick else 5000
-    tick = os.sysconf('SC_CLK_TCK')
     rclpy.init()
     try:
         node = Node('bench_dds_write')
@@ -171,25 +194,12 @@ def dds_write_cost(domain, quick, tmp):
             time.sleep(0.05)
         data = serialize_message(JointState(name=[f'j{k}' for k in range(6)],
                                             position=[0.1] * 6, velocity=[0.2] * 6))
-        rounds = {True: [], False: []}
-        for write in (False, True, False, True):
-            before = _thread_cpu()
-            for _ in range(number):
-                if write:
-                    publisher.publish(data)
-                time.sleep(0.001)
-            after = _thread_cpu()
-            rounds[write].append({k: (after[k] - before.get(k, 0)) / tick / number * 1e6
-                                  for k in after})
+        written = _cost_per_call(lambda: publisher.publish(data), number, _thread_cpu)
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
         sink.stop()
-
-    def per_thread(key, write):
-        return statistics.mean(r.get(key, 0.0) for r in rounds[write])
-    cost = {key: per_thread(key, True) - per_thread(key, False)
-            for key in ('caller', 'dds.ev', 'other')}
+    cost = {key: written.get(key, 0.0) for key in ('caller', 'dds.ev', 'other')}
     cost['total'] = sum(cost.values())
     return {f'{k}_us': round(v, 1) for k, v in cost.items()}
 
@@ -204,27 +214,21 @@ def wakeup_floor(quick):
     """
     import socket
     reader = subprocess.Popen(
-        [sys.executable, '-c', 'import socket, sys\n'
+        [sys.executable, '-c', 'import socket\n'
          's = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)\n'
          's.bind(("127.0.0.1", 0)); print(s.getsockname()[1], flush=True)\n'
          'while True: s.recv(2048)'], stdout=subprocess.PIPE, text=True)
     try:
         port = int(reader.stdout.readline())
         sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        data, number = bytes(200), 1000 if quick else 5000
-        rounds = {True: [], False: []}
-        for send in (False, True, False, True):
-            before = time.thread_time()
-            for _ in range(number):
-                if send:
-                    sender.sendto(data, ('127.0.0.1', port))
-                time.sleep(0.001)
-            rounds[send].append((time.thread_time() - before) / number * 1e6)
+        data, address = bytes(200), ('127.0.0.1', port)
+        sent = _cost_per_call(lambda: sender.sendto(data, address), 1000 if quick else 5000,
+                              lambda: {'caller': time.thread_time()})
         sender.close()
     finally:
         reader.kill()
         reader.wait()
-    return round(statistics.mean(rounds[True]) - statistics.mean(rounds[False]), 1)
+    return round(sent['caller'], 1)
 
 
 def main(argv=None):
