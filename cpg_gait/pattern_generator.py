@@ -447,7 +447,8 @@ class PatternGenerator:
             raise ValueError(f'a phase shift must be finite and within ±π rad, got {delta!r}')
         if delta == 0.0 or self._hip is None:
             return 0.0
-        frequency = self.network.multiple[self._hip] * self.omega
+        # a numpy scalar here would turn the state, and every later step, into numpy arithmetic
+        frequency = float(self.network.multiple[self._hip]) * self.omega
         start = self.phase
         y, half, remaining = self.y, self.half, delta
         for _ in range(4):  # the phase's speed varies along the orbit: correct the residual
@@ -487,9 +488,9 @@ class PatternGenerator:
 
     def _flow(self, y, half, duration):
         """Integrate (y, half) for ``duration`` s (negative: backward), current coefficients."""
-        period = 2.0 * math.pi / (self.network.multiple[self._hip] * self.omega)
+        period = 2.0 * math.pi / (float(self.network.multiple[self._hip]) * self.omega)
         steps = max(1, math.ceil(abs(duration) / period * self.SHIFT_STEPS_PER_CYCLE))
-        h = duration / steps
+        h = float(duration) / steps
         step = self.dynamics.step
         iv = self._n + self._hip
         for _ in range(steps):

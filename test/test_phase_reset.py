@@ -91,6 +91,16 @@ def test_the_next_cycle_keeps_every_half_cycle_amplitude(delta):
     np.testing.assert_array_less(np.abs(a / b - 1), 0.01)
 
 
+@pytest.mark.parametrize('delta', [0.1, -0.1])
+def test_a_shift_leaves_the_state_plain_floats(delta):
+    # numpy scalars in the state would make every later step numpy arithmetic, 2-3x slower
+    gen = settled(1.0)
+    gen.shift_phase(delta)
+    assert {type(v) for v in gen.y} == {float}
+    gen.advance_to(gen.t + DT)
+    assert {type(v) for v in gen.y} == {float}
+
+
 def test_gain_and_max_step_scale_and_clip_the_shift():
     gen = settled(math.pi - 0.8)
     error = wrap(math.pi - gen.phase)
