@@ -211,7 +211,7 @@ class WalkerSim:
         self._root = {}
         for n in ('rootx', 'rootz', 'rooty'):
             j = model.joint(n).id
-            self._root[n] = (model.jnt_qposadr[j], model.jnt_dofadr[j])
+            self._root[n] = (int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
         self._torso = model.body('torso').id
         self._floor = model.geom('floor').id
         self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
@@ -227,6 +227,7 @@ class WalkerSim:
             for part in ('thigh', 'leg', 'foot'):
                 self._geom_side[model.geom(f'{side}_{part}').id] = (side, part)
         self._force = np.zeros(6)
+        self._velocity = np.zeros(6)
         self._loaded = {'right': False, 'left': False}
         self._light = {'right': 0.0, 'left': 0.0}  # s a loaded foot has been below unloaded
         self._hold = None
@@ -256,10 +257,15 @@ class WalkerSim:
 
     def torso(self):
         """Return (x [m], z [m], pitch [rad], ẋ, ż, pitch rate) of the torso in the plane."""
-        q, v = self.data.qpos, self.data.qvel
-        (xq, xv), (zq, zv), (pq, pv) = (self._root[n] for n in ('rootx', 'rootz', 'rooty'))
-        return (float(q[xq]), float(self.data.xpos[self._torso, 2]), float(q[pq]),
-                float(v[xv]), float(v[zv]), float(v[pv]))
+        v = self.data.qvel
+        (_, xv), (_, zv), (_, pv) = (self._root[n] for n in ('rootx', 'rootz', 'rooty'))
+        return self.pose() + (float(v[xv]), float(v[zv]), float(v[pv]))
+
+    def pose(self):
+        """Return (x [m], z [m], pitch [rad]) of the torso in the plane."""
+        q = self.data.qpos
+        return (float(q[self._root['rootx'][0]]), float(self.data.xpos[self._torso, 2]),
+                float(q[self._root['rooty'][0]]))
 
     def standing_height(self):
         """Return the torso's height [m] standing on straight legs (the model's zero pose)."""
@@ -275,10 +281,10 @@ class WalkerSim:
 
     def foot_speed(self, side):
         """Return the horizontal speed [m/s] of a foot's body."""
-        vel = np.zeros(6)
+        vel = self._velocity
         self._mj.mj_objectVelocity(self.model, self.data, self._mj.mjtObj.mjOBJ_BODY,
                                    self._foot_body[side], vel, 0)
-        return float(abs(vel[3]))
+        return abs(float(vel[3]))
 
     def reset(self, positions):
         """
@@ -307,12 +313,12 @@ class WalkerSim:
 
     def command_for(self, positions):
         """Return the map's positions with the ankles corrected for the torso pitch target."""
-        out = np.array(positions, float)
+        out = list(positions)  # element by element: numpy scalars cost more at two ankles
         if self.mode != 'hung':
             pitch = self.controller.torso_pitch
             for j, (low, high) in zip(self._ankle_index, self._ankle_range):
                 out[j] = min(max(out[j] + pitch, low), high)
-        return out
+        return np.array(out, float)
 
     def torques(self, q_ref, dq_ref, ddq_ref=None):
         """
@@ -326,18 +332,20 @@ class WalkerSim:
         data = self.data
         tau = (self.kp * (q_ref - data.qpos[self._q])
                + self.kd * (dq_ref - data.qvel[self._v]))
-        if self.controller.bias_feedforward:
+        loaded = self._loaded
+        hung = self.mode == 'hung'
+        if self.controller.bias_feedforward and (hung or not all(loaded.values())):
             bias = data.qfrc_bias[self._v]
             if ddq_ref is not None:
                 self._mj.mj_fullM(self.model, data, self._full_m)
                 bias = bias + self._full_m[self._joint_block] @ ddq_ref
-            if self.mode == 'hung':
+            if hung:
                 tau += bias
             else:
                 for side, joints in self._side_joints.items():
-                    if not self._loaded[side]:
+                    if not loaded[side]:
                         tau[joints] += bias[joints]
-        if self.controller.stance_feedforward and self.mode != 'hung':
+        if self.controller.stance_feedforward and not hung and any(loaded.values()):
             tau += self.stance_torques()
         if self.mode == 'free':
             _, _, pitch, _, _, rate = self.torso()
@@ -378,9 +386,8 @@ class WalkerSim:
         """Apply the PD torques for the references, the mode's hold and any push; step 1 ms."""
         data = self.data
         data.ctrl[self._u] = self.torques(q_ref, dq_ref, ddq_ref) / self._gear
-        data.qfrc_applied[:] = 0.0
         data.xfrc_applied[self._torso, 0] = self.push_force
-        if self.mode == 'boom':
+        if self.mode == 'boom':  # the only applied joint force: the rest stays zero
             q, v = self._root['rooty']
             kp, kd = self.controller.boom
             self.root_torque = (kp * (self.controller.torso_pitch - data.qpos[q])
@@ -540,15 +547,15 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         from .phase_reset import PhaseReset
         reset = PhaseReset(phase_reset_gain, max_phase_step)
     sim = WalkerSim(robot, controller, mode)
-    theta, dtheta = gen.state_in('rad')
-    q_ref, dq_ref = robot.map(theta, dtheta)
+    to_rad, n = unit_factor(network.unit, 'rad'), len(network.names)
+    q_ref, dq_ref = _references(gen, n, to_rad, robot)
     q_cmd = sim.command_for(q_ref)
     ddq_ref = np.zeros_like(dq_ref)
     sim.reset(q_cmd)
     if mode != 'hung':
         sim.data.qvel[sim._root['rootx'][1]] = float(start_speed)
     standing = sim.standing_height()
-    x0 = sim.torso()[0]
+    x0 = sim.pose()[0]
     steps = int(round(duration / TIMESTEP))
     metrics = _WalkMetrics(len(robot.joint_names))
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
@@ -558,23 +565,24 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     half_x, half_step = None, steps // 2
     wall = time.perf_counter()
     pushes = [(float(a), float(f), float(d)) for a, f, d in pushes]
+    settled_feet = math.pi / omega  # phase resetting waits for the body to settle on its feet
     for k in range(1, steps + 1):
         t = k * TIMESTEP
-        sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
+        if pushes:
+            sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
         sim.step(q_cmd, dq_ref, ddq_ref)
         gen.advance_to(t)
         if ramp_at is not None and t >= ramp_at:
             gen.set_target(omega=omega, hip_amplitude=hip_amplitude_deg * to_unit)
             ramp_at = None
-        if reset is not None:  # the body settles onto its feet in the first half cycle
+        if reset is not None:
             for leg in ('leg_a', 'leg_b'):
-                reset.contact(gen, leg, sim.loaded(leg), t, act=t >= math.pi / omega)
-        theta, dtheta = gen.state_in('rad')
+                reset.contact(gen, leg, sim.loaded(leg), t, act=t >= settled_feet)
         dq_last = dq_ref
-        q_ref, dq_ref = robot.map(theta, dtheta)
+        q_ref, dq_ref = _references(gen, n, to_rad, robot)
         ddq_ref = (dq_ref - dq_last) / TIMESTEP
         q_cmd = sim.command_for(q_ref)
-        x, z, pitch = sim.torso()[:3]
+        x, z, pitch = sim.pose()
         if not fell and mode != 'hung' and (z < 0.5 * standing or abs(pitch) > FALL_PITCH):
             fell, fall_time = True, t
         if k == half_step:
@@ -587,7 +595,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
                                ('loaded', (sim.loaded('leg_b'), sim.loaded('leg_a')))):
                 rec[key].append(value)
     wall = time.perf_counter() - wall
-    x_end = sim.torso()[0]
+    x_end = sim.pose()[0]
     half_time = duration - half_step * TIMESTEP
     return WalkResult(
         mode=mode, duration_s=float(duration), fell=bool(fell),
@@ -599,6 +607,20 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         real_time_factor=float(duration / wall),
         record={k: np.array(v) for k, v in rec.items()} if record else None,
         phase_resets=0 if reset is None else reset.used)
+
+
+def _references(gen, n, to_rad, robot):
+    """
+    Return the robot map's positions (a list) and velocities (an array) for ``gen``'s state.
+
+    ``n`` is the number of oscillators, ``to_rad`` the factor from the network's unit to
+    radians. Through the map's list path: at six joints numpy's per-call overhead costs
+    more than the arithmetic.
+    """
+    y = gen.y
+    position, velocity, _ = robot.map_lists([v * to_rad for v in y[:n]],
+                                            [v * to_rad for v in y[n:]])
+    return position, np.array(velocity)
 
 
 def _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait):
@@ -620,7 +642,7 @@ class _WalkMetrics:
 
     def add(self, sim, phase, q_cmd, scuff_force):
         """Add one step of ``sim`` at gait phase ``phase`` [rad] with command ``q_cmd``."""
-        self.err_sq += (q_cmd - sim.positions) ** 2
+        self.err_sq += (q_cmd - sim.data.qpos[sim._q]) ** 2
         self.count += 1
         self.saturated += sim.last_saturated
         self.boom_sq += sim.root_torque ** 2
