@@ -4,7 +4,8 @@ The physical client's targets, measured: dm_control's walker driven by the refer
 * hung: tracking RMS per joint at omega = 1 ... 4 rad/s, A_h = 50 deg (target <= 2 deg);
 * boom, walking preset, from rest, omega in {2, 3, 4} x A_h in {30, 40, 50}, without and with
   touchdown phase resetting (gain 0.5, at most 0.1 rad a touchdown): 30 s without a fall,
-  speed >= 80 % of the predicted, swing scuffing <= 5 %, stance slip <= 0.05 m/s;
+  speed >= 80 % of the predicted, swing scuffing <= 5 %, stance slip <= 0.05 m/s (the sole
+  sliding at its centre of pressure; the foot centre's speed, rolling included, beside it);
 * the A_h = 50 deg gaits started at A_h = 30 deg and ramped (the start-up matters);
 * pushes of +-150 N x 0.2 s at mid-run (omega 3, A_h 40), without and with phase resetting:
   distance >= 90 % of the unpushed run's;
@@ -59,6 +60,7 @@ def boom_row(result):
             'speed_ratio': round(ratio, 3),
             'swing_scuff_fraction': round(s['swing_scuff_fraction'], 3),
             'stance_slip_mps': round(s['stance_slip_mps'], 3),
+            'stance_foot_speed_mps': round(result.stance_foot_speed_mps, 3),
             'distance_m': round(s['distance_m'], 2),
             'max_saturation': round(max(s['torque_saturation_fraction'].values()), 3),
             'torque_saturation_fraction': {k: round(v, 3) for k, v in

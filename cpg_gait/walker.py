@@ -234,6 +234,7 @@ class WalkerSim:
         self.push_force = 0.0
         self.forces = {'right': 0.0, 'left': 0.0}
         self.leg_contacts = {'right': 0.0, 'left': 0.0}
+        self._soles = {'right': [], 'left': []}  # (contact index, normal force [N]) of each foot
         self.last_torque = np.zeros(len(names))
         self.last_saturated = np.zeros(len(names), bool)
         self.root_torque = 0.0
@@ -280,11 +281,27 @@ class WalkerSim:
         return float(centre[2] - abs(axis[2]) * half - radius)
 
     def foot_speed(self, side):
-        """Return the horizontal speed [m/s] of a foot's body."""
+        """Return the horizontal speed [m/s] of a foot's body (its centre)."""
         vel = self._velocity
         self._mj.mj_objectVelocity(self.model, self.data, self._mj.mjtObj.mjOBJ_BODY,
                                    self._foot_body[side], vel, 0)
         return abs(float(vel[3]))
+
+    def slip_speed(self, side):
+        """
+        Return the horizontal speed [m/s] of a foot's point at its centre of pressure.
+
+        The sliding of the sole on the floor (0 off the floor): a foot that rolls over its toe
+        moves its centre (:meth:`foot_speed`) but not the point it stands on.
+        """
+        soles = self._soles[side]
+        total = sum(force for _, force in soles)
+        if not total > 0.0:
+            return 0.0
+        position = self.data.contact.pos
+        point = sum(force * position[i] for i, force in soles) / total
+        self._mj.mj_jac(self.model, self.data, self._jac, None, point, self._foot_body[side])
+        return abs(float(self._jac[0] @ self.data.qvel))
 
     def reset(self, positions):
         """
@@ -405,6 +422,7 @@ class WalkerSim:
         """Sum the floor's normal forces on each foot and on each leg's other segments."""
         forces = {'right': 0.0, 'left': 0.0}
         legs = {'right': 0.0, 'left': 0.0}
+        soles = {'right': [], 'left': []}
         data, floor = self.data, self._floor
         for i, (g1, g2) in enumerate(data.contact.geom.tolist()):  # one read, not one per field
             other = g2 if g1 == floor else g1 if g2 == floor else None
@@ -412,11 +430,13 @@ class WalkerSim:
                 continue
             self._mj.mj_contactForce(self.model, data, i, self._force)
             side, part = self._geom_side[other]
+            normal = abs(float(self._force[0]))
             if part == 'foot':
-                forces[side] += abs(self._force[0])
+                forces[side] += normal
+                soles[side].append((i, normal))
             else:
-                legs[side] += abs(self._force[0])
-        self.forces, self.leg_contacts = forces, legs
+                legs[side] += normal
+        self.forces, self.leg_contacts, self._soles = forces, legs, soles
         c = self.controller
         for side, force in forces.items():
             if not self._loaded[side]:
@@ -445,6 +465,8 @@ class WalkResult:
 
     ``summary()`` gives exactly the JSON keys; ``record`` holds, every 10 ms, time, torso
     state, body points (for the pose strip) and joint references and measurements [rad].
+    Beyond the keys: touchdowns used by phase resetting, the boom's RMS torque [N·m] and
+    the median speed of a loaded foot's centre [m/s] (slip, rolling included).
     """
 
     mode: str
@@ -462,6 +484,7 @@ class WalkResult:
     record: dict = None
     phase_resets: int = 0
     boom_torque_rms: float = 0.0
+    stance_foot_speed_mps: float = 0.0
 
     KEYS = ('mode', 'duration_s', 'fell', 'fall_time_s', 'distance_m', 'speed_mps',
             'predicted_speed_mps', 'tracking_rms_deg', 'torque_saturation_fraction',
@@ -638,7 +661,8 @@ class _WalkMetrics:
 
     def __init__(self, joints):
         self.err_sq, self.saturated, self.count = np.zeros(joints), np.zeros(joints), 0
-        self.scuff, self.mid_swing, self.slips, self.boom_sq = 0, 0, [], 0.0
+        self.scuff, self.mid_swing, self.boom_sq = 0, 0, 0.0
+        self.slips, self.foot_speeds = [], []
 
     def add(self, sim, phase, q_cmd, scuff_force):
         """Add one step of ``sim`` at gait phase ``phase`` [rad] with command ``q_cmd``."""
@@ -655,7 +679,9 @@ class _WalkMetrics:
             self.mid_swing += 1
             self.scuff += sim.forces[swing] + sim.leg_contacts[swing] > scuff_force
         if sim._loaded[stance]:
-            self.slips.append(sim.foot_speed(stance))
+            if sim.forces[stance] > 0.0:  # loaded but lifting: no sole on the floor to slip
+                self.slips.append(sim.slip_speed(stance))
+            self.foot_speeds.append(sim.foot_speed(stance))
 
     def figures(self, names):
         """Return the WalkResult fields these measures give, per joint name where per joint."""
@@ -668,4 +694,6 @@ class _WalkMetrics:
             'swing_scuff_fraction': (float(self.scuff / self.mid_swing) if self.mid_swing
                                      else 0.0),
             'stance_slip_mps': float(np.median(self.slips)) if self.slips else 0.0,
+            'stance_foot_speed_mps': (float(np.median(self.foot_speeds)) if self.foot_speeds
+                                      else 0.0),
             'boom_torque_rms': float(math.sqrt(self.boom_sq / count))}

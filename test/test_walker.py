@@ -126,3 +126,26 @@ def test_stance_feedforward_holds_the_weight_at_the_ankle(parts):
     assert 0.0 < own < 0.3 * sim.weight * lever
     assert tau[0] == pytest.approx(own - sim.weight * lever, rel=0.02)
     assert tau[2] == 0.0 and not tau[3:].any()  # no ankle term, nothing on the lifted leg
+
+
+def test_slip_is_the_sole_sliding_not_the_foot_moving(parts):
+    _, robot, controller = parts
+    sim = WalkerSim(robot, controller, 'boom')
+    pose = np.zeros(6)
+    sim.reset(pose)
+    for _ in range(20):  # the body settles onto both feet
+        sim.step(pose, np.zeros(6))
+    assert sim.forces['right'] > 0.0
+    assert sim.slip_speed('right') < 0.01
+    sim.data.qvel[sim.model.joint('rootx').dofadr[0]] = 0.5  # the whole body slides forward
+    sim.step(pose, np.zeros(6))  # 1 ms of friction slows the sole a little
+    assert 0.8 * 0.5 < sim.slip_speed('right') <= 0.5
+
+
+def test_a_foot_rolling_over_its_toe_does_not_slip(parts):
+    # at ω 4, A_h 50° the stance foot rolls from heel to toe: its centre moves, its sole not
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'boom', omega=4.0, hip_amplitude_deg=50.0,
+                      duration=3.0, record=False)
+    assert result.stance_slip_mps < 0.05
+    assert result.stance_slip_mps < 0.5 * result.stance_foot_speed_mps
