@@ -261,7 +261,9 @@ class CpgNode(Node):
             self._skill = GaitSkill(
                 self._gen, walking=value['start_walking'],
                 speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=self._leg_model),
-                phase_reset=PhaseReset(value['phase_reset_gain'], value['max_phase_reset']),
+                phase_reset=PhaseReset(
+                    value['phase_reset_gain'], value['max_phase_reset'],
+                    lag=0.0 if self._robot is None else self._robot.robot.touchdown_lag),
                 gait_check=None if self._robot is None else self._robot.robot.check_gait)
         except ConfigError as err:
             raise StartupError(f'the standing posture cannot be used: {err}') from None
@@ -668,6 +670,10 @@ class CpgNode(Node):
             self.create_subscription(Bool, topic, self._touchdown_callback(leg), QUEUE_DEPTH)
             for leg, topic in TOUCHDOWN_TOPICS.items()]
         self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        lag = self._skill.phase_reset.lag
+        if lag:
+            self.get_logger().info(f'touchdowns expected {lag:.4g} rad of hip phase after '
+                                   "double support (the robot map's touchdown_lag)")
         if not self._skill.walking:
             self.get_logger().info('standing (start_walking false): call ~/walk true to walk')
 

@@ -15,6 +15,7 @@ API (what the node and the simulation clients use)::
     robot.evaluate(theta_samples, dtheta_samples)  # (samples, joints), before saturation
     robot.lower, robot.upper, robot.velocity_limit     # arrays [rad], [rad/s], map order
     robot.leg_model                                # kinematics.LegModel (thigh, shank, foot)
+    robot.touchdown_lag                            # rad: its feet land this late (phase reset)
     robot.first_violation(theta_cycle, dtheta_cycle)   # None or a LimitViolation
     robot.check_gait(generator, omega, hip_amplitude)  # raises LimitError naming the joint
 
@@ -45,6 +46,7 @@ The file (see ``config/robots/walker.yaml``)::
 
     unit: deg                 # unit of offsets, angles, limits; velocity limits in unit/s
     leg: {thigh: 0.45, shank: 0.50, foot: 0.21}   # metres, for the step length
+    touchdown_lag: 19.0       # optional (default 0): hip phase from double support to touchdown
     joints:
       - {name: right_hip, oscillators: {theta9: 0.5}, offset: 10.0,
          limits: [-20.0, 100.0], velocity_limit: 573.0}
@@ -156,11 +158,14 @@ class RobotMap:
         Per joint ``'oscillators'`` (linear), ``'fixed'`` or ``'foot'``.
     leg_model : LegModel
         Thigh, shank and foot lengths [m], for the step length.
+    touchdown_lag : float
+        Hip phase [rad] by which this robot's feet land after the network's double support
+        (leg B's at 0, leg A's at π): where phase resetting expects its touchdowns.
 
     """
 
     def __init__(self, name, oscillators, joint_names, kind, coefficients, offset, lower,
-                 upper, velocity_limit, foot, leg_model):
+                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0):
         self.name = name
         self.oscillators = tuple(oscillators)
         self.joint_names = tuple(joint_names)
@@ -171,6 +176,7 @@ class RobotMap:
         self.upper = np.array(upper, float)
         self.velocity_limit = np.array(velocity_limit, float)
         self.leg_model = leg_model
+        self.touchdown_lag = float(touchdown_lag)
         # foot joints: index, thigh index, knee index, angle [rad], (s_t, s_k, s_a)
         self._foot = np.array([f[0] for f in foot], int)
         self._foot_thigh = np.array([f[1] for f in foot], int)
@@ -361,14 +367,18 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
     """
     if not isinstance(data, dict):
         raise ConfigError('a robot map must be a mapping')
-    unknown = set(data) - {'unit', 'leg', 'joints', 'description'}
+    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag'}
     if unknown:
         raise ConfigError(f'unknown key(s) {sorted(map(str, unknown))} (expected unit, leg, '
-                          'joints, description)')
+                          'joints, description, touchdown_lag)')
     if 'unit' not in data:
         raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
     factor = unit_factor(str(data['unit']), 'rad')
     leg_model = _leg_model(data.get('leg'))
+    lag = _number(data.get('touchdown_lag', 0.0), 'touchdown_lag') * factor
+    if abs(lag) > 0.5 * math.pi:
+        raise ConfigError(f'touchdown_lag must be within a quarter hip cycle (±90 deg), got '
+                          f'{data["touchdown_lag"]!r} {data["unit"]}')
     joints = data.get('joints')
     names = _joint_names(joints)
     kind, coefficients, offset, lower, upper, velocity_limit, foot = [], [], [], [], [], [], []
@@ -388,7 +398,7 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
         upper.append(high * factor)
         velocity_limit.append(vmax * factor)
     return RobotMap(name, oscillators, names, kind, coefficients, offset, lower, upper,
-                    velocity_limit, foot, leg_model)
+                    velocity_limit, foot, leg_model, lag)
 
 
 def _leg_model(leg):

@@ -551,7 +551,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         (start [s], force [N] forward on the torso, duration [s]) triples.
     phase_reset_gain : float
         Touchdown phase resetting (0: off): a loaded edge of leg B moves the phase toward 0,
-        of leg A toward π.
+        of leg A toward π, each plus the robot map's ``touchdown_lag``.
     max_phase_step : float
         Largest phase shift per touchdown [rad].
     record : bool
@@ -568,7 +568,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     reset = None
     if phase_reset_gain > 0.0:
         from .phase_reset import PhaseReset
-        reset = PhaseReset(phase_reset_gain, max_phase_step)
+        reset = PhaseReset(phase_reset_gain, max_phase_step, lag=robot.touchdown_lag)
     sim = WalkerSim(robot, controller, mode)
     to_rad, n = unit_factor(network.unit, 'rad'), len(network.names)
     q_ref, dq_ref = _references(gen, n, to_rad, robot)

@@ -94,6 +94,8 @@ class TestWalker:
         assert all(list(m.joint_names) == NAMES for m in walker['trajectory'].messages())
         assert all(len(m.data) == 6 for m in walker['forward'].messages())
         assert 'robot map' in walker['process'].stderr
+        # phase resetting expects the walker's touchdowns where its feet land
+        assert 'touchdowns expected 0.3316 rad of hip phase after' in walker['process'].stderr
 
     def test_map_equations_in_the_same_tick(self, walker):
         references = by_stamp(walker['references'].messages())

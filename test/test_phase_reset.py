@@ -142,6 +142,24 @@ def test_touchdown_edges_reset_the_phase_and_bounces_are_ignored():
     assert abs(wrap(gen.phase - math.pi)) < 1e-6 and reset.used == 2
 
 
+@pytest.mark.parametrize('leg', ['leg_a', 'leg_b'])
+def test_a_robots_lag_moves_where_touchdowns_are_expected(leg):
+    lag = 0.33   # the walker's feet land this late after the network's double support
+    gen = settled(touchdown_phase(leg) + lag)   # a touchdown where this body lands
+    reset = PhaseReset(gain=1.0, max_step=1.0, lag=lag)
+    assert abs(reset.touchdown(gen, leg)) < 0.01   # on time: hardly any shift
+    gen = settled(touchdown_phase(leg))   # at the network's double support: 0.33 rad early
+    assert PhaseReset(gain=1.0, max_step=1.0, lag=lag).touchdown(gen, leg) == \
+        pytest.approx(lag, abs=0.01)
+    assert abs(wrap(gen.phase - touchdown_phase(leg) - lag)) < 1e-6
+
+
+@pytest.mark.parametrize('lag', [math.nan, 2.0, -2.0, True, '0.3'])
+def test_a_bad_lag_is_refused(lag):
+    with pytest.raises(ValueError, match='touchdown lag'):
+        PhaseReset(gain=1.0, lag=lag)
+
+
 def test_gain_zero_is_off():
     gen = settled(1.0)
     reset = PhaseReset()

@@ -48,6 +48,8 @@ def test_walker_names_order_limits_and_legs():
     # the walker's step length at A_h = 50 deg: its legs, the paper's double-support knees
     assert step_length(math.radians(50.0), model=WALKER.leg_model) == pytest.approx(
         0.80, abs=0.01)
+    assert WALKER.touchdown_lag == pytest.approx(math.radians(19.0))
+    assert robot_map_from_dict(bad(lambda d: d.pop('touchdown_lag'))).touchdown_lag == 0.0
 
 
 def test_walker_map_equations():
@@ -253,6 +255,9 @@ BAD = [
     (lambda d: d['joints'].append({'name': 'w', 'fixed': 50.0, 'limits': [-1, 1],
                                    'velocity_limit': 1}), 'fixed angle 50.0 is outside'),
     (joint(0, colour='red'), 'unknown key'),
+    (lambda d: d.update(touchdown_lag=float('nan')), 'touchdown_lag must be finite'),
+    (lambda d: d.update(touchdown_lag='late'), 'touchdown_lag must be a number'),
+    (lambda d: d.update(touchdown_lag=120.0), 'within a quarter hip cycle'),
 ]
 
 

@@ -17,8 +17,16 @@
 # admits omega up to about 7.3 rad/s at A_h = 50 deg (beyond the 4-6 rad/s of dynamic walking
 # on this model) and refuses faster gaits: the ankle, following hip and knee, is the first
 # to reach it.
+#
+# touchdown_lag: where phase resetting expects this body's touchdowns. Its feet (loaded above
+# 50 N, config/walker_controller.yaml) land after the network's double support, because the
+# lean lifts the front foot there: without phase resetting, at omega = 3 rad/s, A_h = 40 deg
+# (walking preset, on the boom), leg B lands 0.32 rad and leg A 0.35 rad after it (both
+# within 0.01 rad from step to step). Expecting them at 0 and pi instead made every touchdown
+# pull the phase back by the full 0.1 rad a touchdown.
 description: dm_control suite walker (planar biped), level feet
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
+touchdown_lag: 19.0       # deg of hip phase (0.33 rad)
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)
   thigh: 0.45
   shank: 0.50
