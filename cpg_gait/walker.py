@@ -214,6 +214,7 @@ class WalkerSim:
             self._root[n] = (int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
         self._torso = model.body('torso').id
         self._floor = model.geom('floor').id
+        self._floor_z = float(model.geom_pos[self._floor, 2])  # a plane fixed to the world
         self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
         self._foot_body = {side: model.body(f'{side}_foot').id for side in ('right', 'left')}
         self._ankle_joint = {side: model.joint(f'{side}_ankle').id for side in ('right', 'left')}
@@ -227,14 +228,13 @@ class WalkerSim:
             for part in ('thigh', 'leg', 'foot'):
                 self._geom_side[model.geom(f'{side}_{part}').id] = (side, part)
         self._force = np.zeros(6)
-        self._velocity = np.zeros(6)
+        self._foot_jac = np.zeros((6, model.nv))
         self._loaded = {'right': False, 'left': False}
         self._light = {'right': 0.0, 'left': 0.0}  # s a loaded foot has been below unloaded
         self._hold = None
         self.push_force = 0.0
         self.forces = {'right': 0.0, 'left': 0.0}
         self.leg_contacts = {'right': 0.0, 'left': 0.0}
-        self._soles = {'right': [], 'left': []}  # (contact index, normal force [N]) of each foot
         self.last_torque = np.zeros(len(names))
         self.last_saturated = np.zeros(len(names), bool)
         self.root_torque = 0.0
@@ -282,26 +282,28 @@ class WalkerSim:
 
     def foot_speed(self, side):
         """Return the horizontal speed [m/s] of a foot's body (its centre)."""
-        vel = self._velocity
-        self._mj.mj_objectVelocity(self.model, self.data, self._mj.mjtObj.mjOBJ_BODY,
-                                   self._foot_body[side], vel, 0)
-        return abs(float(vel[3]))
+        return abs(self._foot_velocities(side)[0])
 
     def slip_speed(self, side):
         """
-        Return the horizontal speed [m/s] of a foot's point at its centre of pressure.
+        Return the horizontal speed [m/s] of a foot's points at the floor's height.
 
-        The sliding of the sole on the floor (0 off the floor): a foot that rolls over its toe
-        moves its centre (:meth:`foot_speed`) but not the point it stands on.
+        The sole sliding on the floor: a foot that rolls over its toe moves its centre
+        (:meth:`foot_speed`) but not the point it stands on. In the plane (rotation about y
+        only) every point of the foot at one height moves at the same horizontal speed, so
+        this is the speed of the contact point wherever on the sole it is.
         """
-        soles = self._soles[side]
-        total = sum(force for _, force in soles)
-        if not total > 0.0:
-            return 0.0
-        position = self.data.contact.pos
-        point = sum(force * position[i] for i, force in soles) / total
-        self._mj.mj_jac(self.model, self.data, self._jac, None, point, self._foot_body[side])
-        return abs(float(self._jac[0] @ self.data.qvel))
+        return abs(self._foot_velocities(side)[1])
+
+    def _foot_velocities(self, side):
+        """Return the horizontal velocity [m/s] of a foot's centre and of its sole at the floor."""
+        data, body = self.data, self._foot_body[side]
+        # from qvel, not mj_objectVelocity: its cvel is the step's start, 1 ms old after mj_step
+        jac = self._foot_jac  # translation rows, then rotation rows, at the foot's centre
+        self._mj.mj_jacBody(self.model, data, jac[:3], jac[3:], body)
+        vel = (jac @ data.qvel).tolist()
+        # v_p = v_o + ω × (p − o): its x part adds ω_y·(z_p − z_o) for a point p at the floor
+        return vel[0], vel[0] + vel[4] * (self._floor_z - float(data.xpos[body, 2]))
 
     def reset(self, positions):
         """
@@ -422,7 +424,6 @@ class WalkerSim:
         """Sum the floor's normal forces on each foot and on each leg's other segments."""
         forces = {'right': 0.0, 'left': 0.0}
         legs = {'right': 0.0, 'left': 0.0}
-        soles = {'right': [], 'left': []}
         data, floor = self.data, self._floor
         for i, (g1, g2) in enumerate(data.contact.geom.tolist()):  # one read, not one per field
             other = g2 if g1 == floor else g1 if g2 == floor else None
@@ -430,13 +431,11 @@ class WalkerSim:
                 continue
             self._mj.mj_contactForce(self.model, data, i, self._force)
             side, part = self._geom_side[other]
-            normal = abs(float(self._force[0]))
             if part == 'foot':
-                forces[side] += normal
-                soles[side].append((i, normal))
+                forces[side] += abs(self._force[0])
             else:
-                legs[side] += normal
-        self.forces, self.leg_contacts, self._soles = forces, legs, soles
+                legs[side] += abs(self._force[0])
+        self.forces, self.leg_contacts = forces, legs
         c = self.controller
         for side, force in forces.items():
             if not self._loaded[side]:
@@ -679,9 +678,10 @@ class _WalkMetrics:
             self.mid_swing += 1
             self.scuff += sim.forces[swing] + sim.leg_contacts[swing] > scuff_force
         if sim._loaded[stance]:
+            centre, sole = sim._foot_velocities(stance)
             if sim.forces[stance] > 0.0:  # loaded but lifting: no sole on the floor to slip
-                self.slips.append(sim.slip_speed(stance))
-            self.foot_speeds.append(sim.foot_speed(stance))
+                self.slips.append(abs(sole))
+            self.foot_speeds.append(abs(centre))
 
     def figures(self, names):
         """Return the WalkResult fields these measures give, per joint name where per joint."""
