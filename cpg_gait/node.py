@@ -263,7 +263,8 @@ class CpgNode(Node):
                 speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=self._leg_model),
                 phase_reset=PhaseReset(
                     value['phase_reset_gain'], value['max_phase_reset'],
-                    lag=0.0 if self._robot is None else self._robot.robot.touchdown_lag),
+                    touchdown_lag=(0.0 if self._robot is None
+                                   else self._robot.robot.touchdown_lag)),
                 gait_check=None if self._robot is None else self._robot.robot.check_gait)
         except ConfigError as err:
             raise StartupError(f'the standing posture cannot be used: {err}') from None
@@ -670,7 +671,7 @@ class CpgNode(Node):
             self.create_subscription(Bool, topic, self._touchdown_callback(leg), QUEUE_DEPTH)
             for leg, topic in TOUCHDOWN_TOPICS.items()]
         self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
-        lag = self._skill.phase_reset.lag
+        lag = self._skill.phase_reset.touchdown_lag
         if lag:
             self.get_logger().info(f'touchdowns expected {lag:.4g} rad of hip phase after '
                                    "double support (the robot map's touchdown_lag)")

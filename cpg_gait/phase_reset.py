@@ -2,10 +2,10 @@
 Phase resetting from foot contacts: touchdown edges move the network's phase.
 
 A touchdown of leg B belongs at hip phase 0 (the hip maximum, leg B ahead: double support), one
-of leg A at π (the hip minimum), each plus the robot's own ``lag``: a body whose feet land after
-the network's double support (a leaning thigh pair, a force threshold on the contact) would
-otherwise have every touchdown pull the phase back. :class:`PhaseReset` turns contact signals
-into calls of
+of leg A at π (the hip minimum), each plus the robot's own ``touchdown_lag``: a body whose feet
+land after the network's double support (a leaning thigh pair, a force threshold on the
+contact) would otherwise have every touchdown pull the phase back. :class:`PhaseReset` turns
+contact signals into calls of
 :meth:`~cpg_gait.pattern_generator.PatternGenerator.reset_phase`: a false → true edge of a
 leg's contact is a touchdown; an edge closer than a quarter hip cycle to the last used one
 (either leg) is contact bounce and ignored; each used touchdown moves the whole network by
@@ -34,7 +34,7 @@ def check_gain(gain):
     return float(gain)
 
 
-def check_lag(lag):
+def check_touchdown_lag(lag):
     """Return ``lag`` [rad] as a float; ValueError unless it is a number in [−π/2, π/2]."""
     if isinstance(lag, bool) or not isinstance(lag, (int, float)) \
             or not -0.5 * math.pi <= lag <= 0.5 * math.pi:
@@ -59,18 +59,19 @@ class PhaseReset:
     gain: fraction of the wrapped phase error corrected per touchdown, in [0, 1]
         (0: off; touchdowns are then neither used nor counted).
     max_step: largest shift per touchdown [rad], in (0, π].
-    lag: hip phase [rad] by which the robot's touchdowns follow :data:`TOUCHDOWN_PHASE`, in
-        [−π/2, π/2] (a robot map's ``touchdown_lag``; 0: at the network's double support).
+    touchdown_lag: hip phase [rad] by which the robot's touchdowns follow
+        :data:`TOUCHDOWN_PHASE`, in [−π/2, π/2] (a robot map's ``touchdown_lag``; 0: at the
+        network's double support).
 
     Attributes ``used`` and ``ignored`` count touchdowns applied and dropped as bounce;
     ``last_shift`` is the last applied shift [rad].
 
     """
 
-    def __init__(self, gain=0.0, max_step=1.0, lag=0.0):
+    def __init__(self, gain=0.0, max_step=1.0, touchdown_lag=0.0):
         self.gain = check_gain(gain)
         self.max_step = check_max_step(max_step)
-        self.lag = check_lag(lag)
+        self.touchdown_lag = check_touchdown_lag(touchdown_lag)
         self.used = 0
         self.ignored = 0
         self.last_shift = 0.0
@@ -98,7 +99,7 @@ class PhaseReset:
         Returns the applied shift [rad], or None when the gain is 0 or the edge is within a
         quarter hip cycle of the last used one.
         """
-        target = touchdown_phase(leg) + self.lag
+        target = touchdown_phase(leg) + self.touchdown_lag
         if self.gain == 0.0:
             return None
         t = generator.t if t is None else float(t)

@@ -567,7 +567,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     reset = None
     if phase_reset_gain > 0.0:
         from .phase_reset import PhaseReset
-        reset = PhaseReset(phase_reset_gain, max_phase_step, lag=robot.touchdown_lag)
+        reset = PhaseReset(phase_reset_gain, max_phase_step,
+                           touchdown_lag=robot.touchdown_lag)
     sim = WalkerSim(robot, controller, mode)
     to_rad, n = unit_factor(network.unit, 'rad'), len(network.names)
     q_ref, dq_ref = _references(gen, n, to_rad, robot)

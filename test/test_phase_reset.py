@@ -146,10 +146,10 @@ def test_touchdown_edges_reset_the_phase_and_bounces_are_ignored():
 def test_a_robots_lag_moves_where_touchdowns_are_expected(leg):
     lag = 0.33   # the walker's feet land this late after the network's double support
     gen = settled(touchdown_phase(leg) + lag)   # a touchdown where this body lands
-    reset = PhaseReset(gain=1.0, max_step=1.0, lag=lag)
+    reset = PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag)
     assert abs(reset.touchdown(gen, leg)) < 0.01   # on time: hardly any shift
     gen = settled(touchdown_phase(leg))   # at the network's double support: 0.33 rad early
-    assert PhaseReset(gain=1.0, max_step=1.0, lag=lag).touchdown(gen, leg) == \
+    assert PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag).touchdown(gen, leg) == \
         pytest.approx(lag, abs=0.01)
     assert abs(wrap(gen.phase - touchdown_phase(leg) - lag)) < 1e-6
 
@@ -157,7 +157,7 @@ def test_a_robots_lag_moves_where_touchdowns_are_expected(leg):
 @pytest.mark.parametrize('lag', [math.nan, 2.0, -2.0, True, '0.3'])
 def test_a_bad_lag_is_refused(lag):
     with pytest.raises(ValueError, match='touchdown lag'):
-        PhaseReset(gain=1.0, lag=lag)
+        PhaseReset(gain=1.0, touchdown_lag=lag)
 
 
 def test_gain_zero_is_off():
