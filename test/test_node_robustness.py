@@ -525,16 +525,23 @@ def test_signal_during_a_flood(ros, launch_node, tmp_path):
     started_at = time.time()
     existing = {segment_of(n) for n in shm_files()}
     runs = []
+    flood_s = 6.0
     for sig in SIGNALS:
         process, recorder = start(ros, launch_node, f'/flood_{sig.name.lower()}')
         runs.append((sig, process, recorder,
-                     Flood(f'/flood_{sig.name.lower()}/perturbation', tmp_path, duration=3.0)))
+                     Flood(f'/flood_{sig.name.lower()}/perturbation', tmp_path,
+                           duration=flood_s)))
     try:
-        for sig, process, recorder, flood in runs:
-            flood.wait_started()
-        time.sleep(1.0)  # fixed-length window into the flood
-        for sig, process, recorder, flood in runs:
-            assert recorder.items(since=time.monotonic() - 0.5), 'publishing during the flood'
+        starts = [flood.wait_started() for *_, flood in runs]
+        for (sig, process, recorder, flood), began in zip(runs, starts):
+            # a reference received a second into the flood, and the signal while it lasts (a
+            # busy machine may starve the node for a while: wait for it, not a fixed window)
+            into, end = began + 1.0, began + flood_s
+            heard = wait_until(lambda: recorder.items(since=into),
+                               max(end - 1.0 - time.monotonic(), 0.1),
+                               'a reference during the flood')
+            assert heard[0][0] < end, 'publishing during the flood'
+            assert time.monotonic() < end - 0.5, 'the flood ended before the signal'
             segments = shm_used_by(process.popen.pid, locks_only=True)
             code = process.stop(sig)
             own = check_stopped(process, code, segments, existing, started_at, time.time())
