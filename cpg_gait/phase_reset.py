@@ -38,7 +38,8 @@ def check_touchdown_lag(lag):
     """Return ``lag`` [rad] as a float; ValueError unless it is a number in [−π/2, π/2]."""
     if isinstance(lag, bool) or not isinstance(lag, (int, float)) \
             or not -0.5 * math.pi <= lag <= 0.5 * math.pi:
-        raise ValueError(f'a touchdown lag must be a number in [-π/2, π/2] rad, got {lag!r}')
+        raise ValueError('a touchdown lag must be a number within a quarter hip cycle, '
+                         f'[-π/2, π/2] rad, got {lag!r}')
     return float(lag)
 
 

@@ -69,6 +69,7 @@ from .kinematics import LegModel
 from .network import config_dir
 from .network import ConfigError
 from .network import unit_factor
+from .phase_reset import check_touchdown_lag
 
 #: The hip-knee network's oscillators, in its order (the default a map is checked against).
 OSCILLATORS = ('theta3', 'theta9', 'theta12')
@@ -375,10 +376,12 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
         raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
     factor = unit_factor(str(data['unit']), 'rad')
     leg_model = _leg_model(data.get('leg'))
-    lag = _number(data.get('touchdown_lag', 0.0), 'touchdown_lag') * factor
-    if abs(lag) > 0.5 * math.pi:
-        raise ConfigError(f'touchdown_lag must be within a quarter hip cycle (±90 deg), got '
-                          f'{data["touchdown_lag"]!r} {data["unit"]}')
+    try:  # the one check, PhaseReset's, in its unit
+        lag = check_touchdown_lag(
+            _number(data.get('touchdown_lag', 0.0), 'touchdown_lag') * factor)
+    except ValueError as err:
+        raise ConfigError(f'touchdown_lag {data["touchdown_lag"]!r} {data["unit"]}: {err}') \
+            from None
     joints = data.get('joints')
     names = _joint_names(joints)
     kind, coefficients, offset, lower, upper, velocity_limit, foot = [], [], [], [], [], [], []
