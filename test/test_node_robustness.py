@@ -338,8 +338,13 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
            f'{intervals.max():.1f} ms')
     report(f'flood ({executor} executor): SetParameters answered / in effect (stamp)',
            f'{answered * 1e3:.0f} ms / {renamed * 1e3:.0f} ms after the call')
-    # still publishing at its timer's rate: the achieved rate is bench/'s figure
-    assert 0.5e3 / RATE <= np.median(intervals) <= 5e3 / RATE
+    # still publishing through the flood, never faster than its timer (the achieved rate is
+    # bench/'s figure): references in every quarter of the flood, none closer than half a
+    # period in the median (a loaded machine only makes ticks later, never earlier)
+    span_ns = stats['end_ns'] - stats['start_ns']
+    quarters = np.floor((stamps[inside] - stats['start_ns']) * 4.0 / span_ns)
+    assert set(np.clip(quarters, 0, 3).astype(int)) == {0, 1, 2, 3}, 'a silent stretch'
+    assert np.median(intervals) >= 0.5e3 / RATE
     assert answered < 2.0 and renamed < 2.0
     assert renamed_ns < stats['end_ns'], 'the change took effect during the flood'
     stderr = process.stderr
