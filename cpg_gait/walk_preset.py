@@ -33,12 +33,16 @@ The stance knee's peak flexion is capped by a torque budget: the static knee tor
 body above the stance knee (hip over the ankle) must stay within ``knee_torque_fraction`` of the
 walker's knee limit; the dynamic load at ω = 2–4 is several times the static one.
 
-Why the swing interior and not the whole cycle: at the switch both knees have the same angle
-and, with the thighs symmetric, the front foot then hangs lower than the rear one by
+Why the swing interior and not the whole cycle: no continuous gait clears the whole swing
+(:mod:`cpg_gait.swing_clearance`); :func:`clear_span` measures how much of the swing,
+centred, does clear. For these knee sets: at the switch both knees have the same angle and,
+with the thighs symmetric, the front foot then hangs lower than the rear one by
 2 · shank · sin(A_h/2) · sin(d); near the switch the swing foot is lower as long as its shank
 is closer to the vertical than the stance shank, which a 2ω cosine knee cannot avoid. On the
 walker the forward bias λ of the thigh pair lifts the front foot at double support instead
-(by 2 · leg · sin(A_h/2) · sin λ), so it lands after the hip's extreme.
+(by 2 · leg · sin(A_h/2) · sin λ), so it lands after the hip's extreme. :func:`clear_spans`
+therefore times the walker's swing from the robot map's ``touchdown_lag``, where its feet
+land; the search's score keeps the middle half timed from the hip's extremes.
 
 The shipped preset was searched with λ = 5° (``--thigh-bias-deg 5``: the controller's torso
 pitch was 5° then). The controller now holds the torso upright, λ = 10° (see
@@ -62,9 +66,9 @@ import yaml
 from .kinematics import DEFAULT_MODEL
 from .network import config_dir, ConfigError, network_from_dict
 from .pattern_generator import PatternGenerator
+from .swing_clearance import centred_span, MIN_CLEARANCE
 
 PAPER_SHAPE = (3.0, 61.0, 23.0)  # d, S, s [deg] of Table 2
-MIN_CLEARANCE = 0.01  # m
 GRAVITY = 9.81
 
 
@@ -119,13 +123,8 @@ def _leg(thigh, flexion, femur, tibia):
     return ankle, shank
 
 
-def clearance(phase, theta3, theta9, theta12, geometry, window=0.25):
-    """
-    Return the lowest swing-foot clearance [m] over the swing interior of a sampled cycle.
-
-    ``geometry`` is ``('paper', LegModel)`` or ``('walker', femur, tibia, bias)`` (bias λ
-    [rad]); see the module docstring. Leg A (knee θ3) swings while 0 < φ9 < π.
-    """
+def _gaps(phase, theta3, theta9, theta12, geometry, lag):
+    """Return (swing fraction, swing-foot clearance [m]) per sample; see :func:`clearance`."""
     kind = geometry[0]
     bias = geometry[3] if kind == 'walker' else 0.0
     femur, tibia = ((geometry[1].femur, geometry[1].tibia) if kind == 'paper'
@@ -137,11 +136,50 @@ def clearance(phase, theta3, theta9, theta12, geometry, window=0.25):
         foot = geometry[1].foot
         low_a = np.minimum(low_a, low_a + foot * np.sin(shank_a))
         low_b = np.minimum(low_b, low_b + foot * np.sin(shank_b))
-    fraction = (phase % math.pi) / math.pi
+    timed = np.asarray(phase) - lag
+    a_swings = np.sin(timed) > 0
+    return ((timed % math.pi) / math.pi,
+            np.where(a_swings, low_a - low_b, low_b - low_a))
+
+
+def clearance(phase, theta3, theta9, theta12, geometry, window=0.25, lag=0.0):
+    """
+    Return the lowest swing-foot clearance [m] over the swing interior of a sampled cycle.
+
+    ``geometry`` is ``('paper', LegModel)`` or ``('walker', femur, tibia, bias)`` (bias λ
+    [rad]); see the module docstring. Leg A (knee θ3) swings while lag < φ9 < π + lag: the
+    legs change roles where the body's touchdowns are (``lag``, a robot map's
+    ``touchdown_lag`` [rad]; 0: at the hip's extremes), and ``window`` is the fraction of the
+    swing excluded at each end.
+    """
+    fraction, gap = _gaps(phase, theta3, theta9, theta12, geometry, lag)
     inside = (fraction >= window) & (fraction <= 1.0 - window)
-    a_swings = np.sin(phase) > 0
-    gap = np.where(a_swings, low_a - low_b, low_b - low_a)
     return float(gap[inside].min())
+
+
+def clear_span(phase, theta3, theta9, theta12, geometry, lag=0.0):
+    """
+    Return the :func:`centred_span` of a sampled cycle's swings, timed as in :func:`clearance`.
+
+    Below 1 for every continuous gait (:mod:`cpg_gait.swing_clearance` says why).
+    """
+    return centred_span(*_gaps(phase, theta3, theta9, theta12, geometry, lag))
+
+
+def clear_spans(network, amplitudes_deg, walker_geometry, lag=0.0, omega=3.0):
+    """
+    Return {A_h: (paper span, walker span)}: :func:`clear_span` of ``network``'s cycles.
+
+    The paper's kinematics change the legs' roles at the hip's extremes; the walker's legs
+    (``walker_geometry``, ``('walker', femur, tibia, bias)``) where its feet land, ``lag``
+    [rad] later (its robot map's ``touchdown_lag``).
+    """
+    out = {}
+    for amplitude in amplitudes_deg:
+        cycle = limit_cycle(network, amplitude, omega)
+        out[amplitude] = (clear_span(*cycle, ('paper', DEFAULT_MODEL)),
+                          clear_span(*cycle, walker_geometry, lag))
+    return out
 
 
 def speed_ceiling(phase, theta3, theta9, theta12, femur, tibia, bias):

@@ -4,9 +4,11 @@ import math
 
 from cpg_gait.kinematics import DEFAULT_MODEL
 from cpg_gait.network import config_dir, load_network, network_from_dict
-from cpg_gait.walk_preset import (clearance, default_base, knee_sets, limit_cycle, MIN_CLEARANCE,
-                                  PAPER_SHAPE, preset_dict, PresetSearch, speed_ceiling,
-                                  static_knee_torque, write_preset)
+from cpg_gait.robot_map import load_robot_map
+from cpg_gait.swing_clearance import MIN_CLEARANCE
+from cpg_gait.walk_preset import (clear_span, clear_spans, clearance, default_base, knee_sets,
+                                  limit_cycle, PAPER_SHAPE, preset_dict, PresetSearch,
+                                  speed_ceiling, static_knee_torque, write_preset)
 import numpy as np
 import pytest
 
@@ -39,6 +41,33 @@ def test_shipped_preset_clears_mid_swing_where_the_papers_does_not(hip_amplitude
     assert speed_ceiling(*cycle, 0.45, 0.50, BIAS) >= 0.95
     paper_cycle = limit_cycle(load_network(), hip_amplitude)
     assert speed_ceiling(*paper_cycle, 0.45, 0.50, 0.0) < 0.5  # the early touchdown
+
+
+def test_no_cycle_clears_the_whole_swing():
+    # where the legs change roles the clearance changes sign: a span of 1 is impossible
+    for network in (load_network(), load_network(config_dir() / 'hip_knee_walk.yaml')):
+        cycle = limit_cycle(network, 40.0)
+        for geometry in (PAPER, WALKER):
+            for lag in (0.0, 0.33):
+                assert clear_span(*cycle, geometry, lag) < 1.0
+                assert clearance(*cycle, geometry, 0.0, lag) < MIN_CLEARANCE
+
+
+def test_shipped_preset_clears_most_of_the_swing_where_the_walker_lands():
+    # the walker as the controller holds it (thigh bias 10 deg), its swing timed from its
+    # robot map's touchdown lag; the paper's kinematics from the hip's extremes
+    lag = load_robot_map('walker').touchdown_lag
+    walker = ('walker', 0.45, 0.50, math.radians(10.0))
+    preset = clear_spans(load_network(config_dir() / 'hip_knee_walk.yaml'), (20.0, 50.0),
+                         walker, lag)
+    paper = clear_spans(load_network(), (20.0, 50.0), walker, lag)
+    for amplitude in (20.0, 50.0):
+        assert preset[amplitude][1] >= 0.8  # the walker's swing but its first and last tenth
+        assert preset[amplitude][0] >= 0.5
+        assert paper[amplitude][0] < 0.45  # the paper's own legs clear less of the swing
+    cycle = limit_cycle(load_network(config_dir() / 'hip_knee_walk.yaml'), 50.0)
+    assert clearance(*cycle, walker, 0.1, lag) >= MIN_CLEARANCE
+    assert clearance(*cycle, walker, 0.1) < 0.0  # timed from the hip's extremes it does not
 
 
 def test_stance_knee_torque_grows_with_flexion():
