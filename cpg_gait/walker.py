@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from .network import config_dir, ConfigError, unit_factor
+from .swing_clearance import centred_span, MIN_CLEARANCE
 
 MODES = ('hung', 'boom', 'free')
 TIMESTEP = 1e-3  # s: one MuJoCo step per CPG step
@@ -216,6 +217,8 @@ class WalkerSim:
         self._floor = model.geom('floor').id
         self._floor_z = float(model.geom_pos[self._floor, 2])  # a plane fixed to the world
         self._foot_geom = {side: model.geom(f'{side}_foot').id for side in ('right', 'left')}
+        self._foot_size = {side: tuple(float(v) for v in model.geom_size[g, :2])  # radius, half
+                           for side, g in self._foot_geom.items()}
         self._foot_body = {side: model.body(f'{side}_foot').id for side in ('right', 'left')}
         self._ankle_joint = {side: model.joint(f'{side}_ankle').id for side in ('right', 'left')}
         self._carrying = {}  # side: (its hip and knee in map order, their dofs)
@@ -275,10 +278,10 @@ class WalkerSim:
     def foot_lowest(self, side):
         """Return the lowest point's height [m] of a foot capsule."""
         g = self._foot_geom[side]
-        centre = self.data.geom_xpos[g]
-        axis = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
-        radius, half = self.model.geom_size[g, :2]
-        return float(centre[2] - abs(axis[2]) * half - radius)
+        radius, half = self._foot_size[side]
+        # the capsule's axis is its frame's z: its world z part is the rotation matrix's [2, 2]
+        return float(self.data.geom_xpos[g, 2]) - abs(float(self.data.geom_xmat[g, 8])) * half \
+            - radius
 
     def foot_speed(self, side):
         """Return the horizontal speed [m/s] of a foot's body (its centre)."""
@@ -464,8 +467,12 @@ class WalkResult:
 
     ``summary()`` gives exactly the JSON keys; ``record`` holds, every 10 ms, time, torso
     state, body points (for the pose strip) and joint references and measurements [rad].
-    Beyond the keys: touchdowns used by phase resetting, the boom's RMS torque [N·m] and
-    the median speed of a loaded foot's centre [m/s] (slip, rolling included).
+    Beyond the keys: touchdowns used by phase resetting, the boom's RMS torque [N·m], the
+    median speed of a loaded foot's centre [m/s] (slip, rolling included), and the swing
+    foot's height above the floor over each swing of the second half as the feet measure it
+    (from the foot going light to its next loaded edge): the worst swing's centred part over
+    which the foot is at least 1 cm up (a fraction of the swing), and the fraction of all swing
+    time it is.
     """
 
     mode: str
@@ -484,6 +491,8 @@ class WalkResult:
     phase_resets: int = 0
     boom_torque_rms: float = 0.0
     stance_foot_speed_mps: float = 0.0
+    swing_clear_span: float = 0.0
+    swing_clear_fraction: float = 0.0
 
     KEYS = ('mode', 'duration_s', 'fell', 'fall_time_s', 'distance_m', 'speed_mps',
             'predicted_speed_mps', 'tracking_rms_deg', 'torque_saturation_fraction',
@@ -580,7 +589,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     standing = sim.standing_height()
     x0 = sim.pose()[0]
     steps = int(round(duration / TIMESTEP))
-    metrics = _WalkMetrics(len(robot.joint_names))
+    metrics = _WalkMetrics(len(robot.joint_names), clearance_from=0.5 * duration)
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
     every = int(round(RECORD_INTERVAL / TIMESTEP))
     rec = {k: [] for k in ('t', 'torso', 'points', 'q_ref', 'q', 'phase', 'loaded')}
@@ -657,12 +666,27 @@ def _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait):
 
 
 class _WalkMetrics:
-    """What a walk measures after it settles: tracking, saturation, scuffing, slip, boom."""
+    """
+    What a walk measures after it settles: tracking, saturation, scuffing, slip, boom, clearance.
 
-    def __init__(self, joints):
+    Scuffing is counted over the middle half of the swing as the network assigns it (leg A
+    swings while 0 < φ9 < π). Clearance follows the feet instead: a swing runs from the step a
+    foot goes light (below the controller's unloaded force, on its way to unloading) to its next
+    loaded edge, and its clear span is the centred part of it over which the foot is at least
+    ``MIN_CLEARANCE`` above the floor (:func:`cpg_gait.swing_clearance.centred_span`, the
+    measure the walking preset's cycles are given). Only swings that start from
+    ``clearance_from`` [s] on count (the steady walk: ``run_walk`` passes the second half, as
+    for the speed).
+    """
+
+    def __init__(self, joints, clearance_from=0.0):
         self.err_sq, self.saturated, self.count = np.zeros(joints), np.zeros(joints), 0
         self.scuff, self.mid_swing, self.boom_sq = 0, 0, 0.0
         self.slips, self.foot_speeds = [], []
+        self.clearance_from = float(clearance_from)
+        self.span, self.clear, self.swung = 1.0, 0, 0
+        self._heights = {'right': None, 'left': None}  # None: no swing seen from its start
+        self._swinging = {'right': False, 'left': False}
 
     def add(self, sim, phase, q_cmd, scuff_force):
         """Add one step of ``sim`` at gait phase ``phase`` [rad] with command ``q_cmd``."""
@@ -678,11 +702,29 @@ class _WalkMetrics:
         if 0.25 <= fraction <= 0.75:
             self.mid_swing += 1
             self.scuff += sim.forces[swing] + sim.leg_contacts[swing] > scuff_force
+        for side in ('right', 'left'):
+            self._follow_swing(sim, side)
         if sim._loaded[stance]:
             centre, sole = sim._foot_velocities(stance)
             if sim.forces[stance] > 0.0:  # loaded but lifting: no sole on the floor to slip
                 self.slips.append(abs(sole))
             self.foot_speeds.append(abs(centre))
+
+    def _follow_swing(self, sim, side):
+        """Collect a foot's heights over its swing; score the swing at its loaded edge."""
+        heights = self._heights[side]
+        if not sim._loaded[side] or sim._light[side] > 0.0:  # swinging, or going light
+            if heights is not None:
+                heights.append(sim.foot_lowest(side) - sim._floor_z)
+            self._swinging[side] = not sim._loaded[side]
+            return
+        if self._swinging[side] and heights and len(heights) > 1:  # a loaded edge ends a swing
+            n = len(heights)
+            self.span = min(self.span, centred_span(np.arange(n) / (n - 1.0), heights))
+            self.clear += sum(h >= MIN_CLEARANCE for h in heights)
+            self.swung += n
+        self._swinging[side] = False
+        self._heights[side] = [] if sim.t >= self.clearance_from else None
 
     def figures(self, names):
         """Return the WalkResult fields these measures give, per joint name where per joint."""
@@ -697,4 +739,6 @@ class _WalkMetrics:
             'stance_slip_mps': float(np.median(self.slips)) if self.slips else 0.0,
             'stance_foot_speed_mps': (float(np.median(self.foot_speeds)) if self.foot_speeds
                                       else 0.0),
-            'boom_torque_rms': float(math.sqrt(self.boom_sq / count))}
+            'boom_torque_rms': float(math.sqrt(self.boom_sq / count)),
+            'swing_clear_span': float(self.span) if self.swung else 0.0,
+            'swing_clear_fraction': float(self.clear / self.swung) if self.swung else 0.0}

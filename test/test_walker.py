@@ -60,10 +60,30 @@ def test_boom_walker_walks_forward_without_falling(parts):
     assert result.distance_m > 0.5 * result.predicted_speed_mps * 6.0
     assert result.speed_mps > 0.5 * result.predicted_speed_mps
     assert result.swing_scuff_fraction < 0.2
+    assert result.swing_clear_span >= 0.8  # every swing >= 1 cm up but its ends' tenths
+    assert result.swing_clear_fraction > 0.8
     assert set(result.summary()) == set(result.KEYS)
     # both feet take turns carrying the body
     loaded = result.record['loaded']
     assert loaded[:, 0].any() and loaded[:, 1].any() and not loaded.all(axis=1).all()
+
+
+def test_the_papers_swing_foot_comes_lower_than_the_walking_presets(parts):
+    # the measure can fail: Table 2's knee sets bring the swing foot below 1 cm mid-swing
+    _, robot, controller = parts
+    result = run_walk(load_network(), robot, controller, 'boom', omega=3.0,
+                      hip_amplitude_deg=40.0, duration=6.0, record=False)
+    assert result.swing_clear_fraction > 0.0
+    assert result.swing_clear_span < 0.5
+
+
+def test_foot_heights_are_their_lowest_points_above_the_floor(parts):
+    _, robot, controller = parts
+    for mode, height in (('hung', controller.hung_height), ('boom', 0.0)):
+        sim = WalkerSim(robot, controller, mode)
+        sim.reset(np.zeros(6))  # straight legs, level feet: the soles at the height
+        for side in ('right', 'left'):
+            assert sim.foot_lowest(side) - sim._floor_z == pytest.approx(height, abs=2e-4)
 
 
 def test_a_pitched_over_torso_counts_as_a_fall(parts):
