@@ -6,6 +6,12 @@ The physical client's targets, measured: dm_control's walker driven by the refer
   touchdown phase resetting (gain 0.5, at most 0.1 rad a touchdown): 30 s without a fall,
   speed >= 80 % of the predicted, swing scuffing <= 5 %, stance slip <= 0.05 m/s (the sole
   sliding at its centre of pressure; the foot centre's speed, rolling included, beside it);
+* the swing foot's clearance: in those boom runs, the worst swing's centred part over which
+  the foot is >= 1 cm above the floor (each swing from the foot going light to its next
+  loaded edge) and the fraction of all swing time it is; on the simulated cycle at
+  A_h = 20 ... 50 deg, how much of the swing (centred) clears 1 cm in the paper's kinematics
+  and on the walker's legs (timed from the robot map's touchdown lag), for the walking preset
+  and the paper's knee sets;
 * the A_h = 50 deg gaits started at A_h = 30 deg and ramped (the start-up matters);
 * pushes of +-150 N x 0.2 s at mid-run (omega 3, A_h 40), without and with phase resetting:
   distance >= 90 % of the unpushed run's;
@@ -32,7 +38,8 @@ import time
 import benchlib
 from cpg_gait.network import config_dir, load_network
 from cpg_gait.robot_map import load_robot_map
-from cpg_gait.walker import load_controller, run_walk
+from cpg_gait.walk_preset import clear_spans, walker_parameters
+from cpg_gait.walker import load_controller, load_model, run_walk
 
 BENCH = Path(__file__).resolve().parent
 IMG = BENCH.parent / 'docs' / 'img'
@@ -40,6 +47,7 @@ RESET = 0.5
 MAX_STEP = 0.1
 GRID = [(w, a) for w in (2.0, 3.0, 4.0) for a in (30.0, 40.0, 50.0)]
 PUSH = (3.0, 40.0)
+AMPLITUDES = (20.0, 30.0, 40.0, 50.0)
 FREE = ((5.0, 0.0, 3.0, 40.0), (15.0, 1.0, 4.0, 30.0), (10.0, 1.0, 4.0, 30.0),
         (15.0, 1.0, 3.0, 40.0))  # torso pitch [deg], start speed [m/s], omega, A_h
 
@@ -66,6 +74,8 @@ def boom_row(result):
             'torque_saturation_fraction': {k: round(v, 3) for k, v in
                                            s['torque_saturation_fraction'].items()},
             'boom_torque_rms': round(result.boom_torque_rms, 1),
+            'swing_clear_span': round(result.swing_clear_span, 2),
+            'swing_clear_fraction': round(result.swing_clear_fraction, 3),
             'real_time_factor': round(s['real_time_factor'], 1), 'verdict': verdict(ok)}
 
 
@@ -74,6 +84,12 @@ def cell(row):
     fell = ', FELL' if row['fell'] else ''
     return (f'{100 * row["speed_ratio"]:.0f} %, {100 * row["swing_scuff_fraction"]:.1f} %, '
             f'{row["stance_slip_mps"]:.3f}{fell} — {row["verdict"]}')
+
+
+def clearance_cell(row):
+    """Return a boom row's clearance as 'worst centred span %, share of swing time %'."""
+    return (f'{100 * row["swing_clear_span"]:.0f} %, '
+            f'{100 * row["swing_clear_fraction"]:.0f} %')
 
 
 class Bench:
@@ -120,7 +136,26 @@ class Bench:
                 rows.append({'phase_reset_gain': gain, 'omega': omega,
                              'hip_amplitude_deg': amplitude, **boom_row(r)})
                 print(f'  reset {gain:g} omega {omega:g} A_h {amplitude:g}: '
-                      f'{cell(rows[-1])}, sat {rows[-1]["max_saturation"]:.2f}', flush=True)
+                      f'{cell(rows[-1])}, sat {rows[-1]["max_saturation"]:.2f}, clearance '
+                      f'{clearance_cell(rows[-1])}', flush=True)
+        return rows
+
+    def spans(self):
+        """Return the centred part of the swing that clears 1 cm on the simulated cycles."""
+        femur, tibia, bias = walker_parameters(self.robot, self.controller, load_model())[:3]
+        geometry = ('walker', femur, tibia, bias)
+        lag = self.robot.touchdown_lag
+        print(f'clearance on the simulated cycle (omega 3): the centred part of the swing '
+              f'>= 1 cm; walker legs at thigh bias {math.degrees(bias):g} deg, swing from the '
+              f'touchdown lag {lag:.2f} rad')
+        rows = []
+        for name, network in (('walking preset', self.network), ('paper', load_network())):
+            for amplitude, (paper, walker) in clear_spans(network, AMPLITUDES, geometry,
+                                                          lag).items():
+                rows.append({'network': name, 'hip_amplitude_deg': amplitude,
+                             'paper_kinematics': paper, 'walker_legs': walker})
+                print(f'  {name}, A_h {amplitude:g}: paper kinematics {100 * paper:.0f} %, '
+                      f'walker legs {100 * walker:.0f} %', flush=True)
         return rows
 
     def ramped(self):
@@ -206,6 +241,21 @@ def tables(out):
             'columns': ['omega [rad/s]', 'worst RMS [deg]', 'verdict'],
             'rows': [[f'{r["omega"]:g}', f'{max(r["tracking_rms_deg"].values()):.2f}',
                       r['verdict']] for r in out['hung']]}
+    clear = {'title': "Swing clearance on the boom (the runs above): the worst swing's centred "
+                      'part >= 1 cm up, share of all swing time >= 1 cm up',
+             'columns': ['omega [rad/s]', 'A_h [deg]', 'no phase reset', 'phase reset 0.5'],
+             'rows': []}
+    for omega, amplitude in GRID:
+        cells = [clearance_cell(next(
+            r for r in out['boom'] if r['phase_reset_gain'] == g
+            and (r['omega'], r['hip_amplitude_deg']) == (omega, amplitude)))
+            for g in (0.0, RESET)]
+        clear['rows'].append([f'{omega:g}', f'{amplitude:g}', *cells])
+    spans = {'title': 'Simulated cycle (omega 3): centred share of the swing clearing 1 cm',
+             'columns': ['network', 'A_h [deg]', "paper's kinematics", "walker's legs"],
+             'rows': [[r['network'], f'{r["hip_amplitude_deg"]:g}',
+                       f'{100 * r["paper_kinematics"]:.0f} %',
+                       f'{100 * r["walker_legs"]:.0f} %'] for r in out['clearance_spans']]}
     free = {'title': 'Free (stance-hip balance kp 1000, kd 100; phase reset 0.5), 10 s',
             'columns': ['torso pitch [deg]', 'start [m/s]', 'omega', 'A_h', 'fell at [s]',
                         'distance [m]'],
@@ -225,7 +275,7 @@ def tables(out):
                                if r['phase_reset_gain'] == RESET))],
         ['walker real-time factor in process (median)', f'{rtf["median"]}', '>= 10',
          rtf['verdict']]]
-    return [grid, ramped, push, hung, free], summary
+    return [grid, clear, spans, ramped, push, hung, free], summary
 
 
 def main():
@@ -239,6 +289,7 @@ def main():
            'network': 'config/hip_knee_walk.yaml'}
     out['hung'] = bench.hung()
     out['boom'] = bench.boom()
+    out['clearance_spans'] = bench.spans()
     out['boom_ramped_start'] = bench.ramped()
     out['push'] = bench.pushes(out['boom'])
     out['free'] = bench.free()

@@ -17,6 +17,7 @@ from pathlib import Path
 import platform
 import statistics
 import sys
+import time
 import timeit
 
 BENCH_DIR = Path(__file__).resolve().parent
@@ -39,8 +40,23 @@ def cpu_model():
     return ''
 
 
+def reference_loop_ms():
+    """
+    Return the median of five timings [ms] of a fixed pure-Python loop on this machine.
+
+    The same cloud VM runs at different speeds from day to day and from second to second; a
+    figure in microseconds or a real-time factor is comparable across days only beside this.
+    """
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        sum(i * i for i in range(10 ** 6))
+        times.append(time.perf_counter() - start)
+    return round(1e3 * statistics.median(times), 1)
+
+
 def machine_info():
-    """Return the machine a figure was measured on (and its load when it was)."""
+    """Return the machine a figure was measured on (its load and speed when it was)."""
     return {
         'processor': platform.processor(),
         'cpu_model': cpu_model(),
@@ -48,6 +64,7 @@ def machine_info():
         'python': platform.python_version(),
         'platform': platform.platform(),
         'loadavg_1min': round(os.getloadavg()[0], 2),
+        'reference_loop_ms': reference_loop_ms(),
     }
 
 
@@ -64,8 +81,10 @@ def machine_words(machine):
     cpu = machine.get('processor') or machine.get('cpu_model') or 'unknown CPU'
     if machine.get('processor') and machine.get('cpu_model'):
         cpu = f"{machine['cpu_model']} ({machine['processor']})"
+    speed = machine.get('reference_loop_ms')
+    speed = f', reference loop {speed} ms' if speed is not None else ''
     return (f"{cpu}, {machine.get('cpu_count')} CPUs, Python {machine.get('python')}, "
-            f"{machine.get('platform')}, load {machine.get('loadavg_1min')} at start")
+            f"{machine.get('platform')}, load {machine.get('loadavg_1min')} at start{speed}")
 
 
 def results_path(options):
