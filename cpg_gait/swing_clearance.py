@@ -1,12 +1,15 @@
 """
 How much of a swing clears the ground: the one measure for simulated cycles and the body.
 
-A swing foot must clear the ground by ``MIN_CLEARANCE``; but no continuous gait clears the
-whole swing. Where the legs change roles the clearance just after is minus the clearance just
-before (the same two feet, swing and stance swapped), so both cannot be 1 cm: a real foot needs
-part of its swing to lift off and to land. :func:`centred_span` says how much of a swing,
-centred, does clear. The walking preset's cycles (:mod:`cpg_gait.walk_preset`) and the walker's
-measured swings (:mod:`cpg_gait.walker`) are both given it.
+A swing foot should clear the ground by ``MIN_CLEARANCE``, but no foot does over its whole
+swing: every swing starts and ends with the foot on the ground, so a foot that moves
+continuously spends part of it below 1 cm, lifting off and landing. In the half-cycle model,
+where the legs change roles at an instant and clearance is taken against the stance foot, this
+shows as a change of sign: the clearance just after the change is minus the clearance just
+before (the same two feet, swing and stance swapped), so they cannot both be ≥ 1 cm.
+:func:`centred_span` therefore says how much of a swing, centred, does clear. The walking
+preset's cycles (:mod:`cpg_gait.walk_preset`) and the walker's measured swings
+(:mod:`cpg_gait.walker`) are both given it.
 """
 
 import numpy as np

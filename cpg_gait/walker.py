@@ -471,8 +471,9 @@ class WalkResult:
     median speed of a loaded foot's centre [m/s] (slip, rolling included), and the swing
     foot's height above the floor over each swing of the second half as the feet measure it
     (from the foot going light to its next loaded edge): the worst swing's centred part over
-    which the foot is at least 1 cm up (a fraction of the swing), and the fraction of all swing
-    time it is.
+    which the foot is at least 1 cm up (a fraction of the swing), the fraction of all swing
+    time it is, and how many swings there were (a foot set down hard mid-swing splits one
+    swing into two); None and 0 when no swing was measured (hung, or too short a run).
     """
 
     mode: str
@@ -491,8 +492,9 @@ class WalkResult:
     phase_resets: int = 0
     boom_torque_rms: float = 0.0
     stance_foot_speed_mps: float = 0.0
-    swing_clear_span: float = 0.0
-    swing_clear_fraction: float = 0.0
+    swing_clear_span: object = None
+    swing_clear_fraction: object = None
+    swing_count: int = 0
 
     KEYS = ('mode', 'duration_s', 'fell', 'fall_time_s', 'distance_m', 'speed_mps',
             'predicted_speed_mps', 'tracking_rms_deg', 'torque_saturation_fraction',
@@ -684,9 +686,9 @@ class _WalkMetrics:
         self.scuff, self.mid_swing, self.boom_sq = 0, 0, 0.0
         self.slips, self.foot_speeds = [], []
         self.clearance_from = float(clearance_from)
-        self.span, self.clear, self.swung = 1.0, 0, 0
+        self.worst_span, self.swings, self.clear_samples, self.swing_samples = 1.0, 0, 0, 0
         self._heights = {'right': None, 'left': None}  # None: no swing seen from its start
-        self._swinging = {'right': False, 'left': False}
+        self._unloaded = {'right': False, 'left': False}  # since the foot was last firm
 
     def add(self, sim, phase, q_cmd, scuff_force):
         """Add one step of ``sim`` at gait phase ``phase`` [rad] with command ``q_cmd``."""
@@ -716,14 +718,16 @@ class _WalkMetrics:
         if not sim._loaded[side] or sim._light[side] > 0.0:  # swinging, or going light
             if heights is not None:
                 heights.append(sim.foot_lowest(side) - sim._floor_z)
-            self._swinging[side] = not sim._loaded[side]
+            self._unloaded[side] = not sim._loaded[side]
             return
-        if self._swinging[side] and heights and len(heights) > 1:  # a loaded edge ends a swing
+        if self._unloaded[side] and heights and len(heights) > 1:  # a loaded edge ends a swing
             n = len(heights)
-            self.span = min(self.span, centred_span(np.arange(n) / (n - 1.0), heights))
-            self.clear += sum(h >= MIN_CLEARANCE for h in heights)
-            self.swung += n
-        self._swinging[side] = False
+            span = centred_span(np.arange(n) / (n - 1.0), heights)
+            self.worst_span = min(self.worst_span, span)
+            self.swings += 1
+            self.clear_samples += sum(h >= MIN_CLEARANCE for h in heights)
+            self.swing_samples += n
+        self._unloaded[side] = False  # firm again: a light spell without unloading ends here
         self._heights[side] = [] if sim.t >= self.clearance_from else None
 
     def figures(self, names):
@@ -740,5 +744,7 @@ class _WalkMetrics:
             'stance_foot_speed_mps': (float(np.median(self.foot_speeds)) if self.foot_speeds
                                       else 0.0),
             'boom_torque_rms': float(math.sqrt(self.boom_sq / count)),
-            'swing_clear_span': float(self.span) if self.swung else 0.0,
-            'swing_clear_fraction': float(self.clear / self.swung) if self.swung else 0.0}
+            'swing_clear_span': float(self.worst_span) if self.swings else None,
+            'swing_clear_fraction': (self.clear_samples / self.swing_samples if self.swings
+                                     else None),
+            'swing_count': self.swings}

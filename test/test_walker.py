@@ -60,7 +60,8 @@ def test_boom_walker_walks_forward_without_falling(parts):
     assert result.distance_m > 0.5 * result.predicted_speed_mps * 6.0
     assert result.speed_mps > 0.5 * result.predicted_speed_mps
     assert result.swing_scuff_fraction < 0.2
-    assert result.swing_clear_span >= 0.8  # every swing >= 1 cm up but its ends' tenths
+    assert result.swing_clear_span >= 0.8  # every swing >= 1 cm up over its centred 80 %
+    assert result.swing_count >= 2  # both feet, in the last 3 s (a cycle is 2.1 s)
     assert result.swing_clear_fraction > 0.8
     assert set(result.summary()) == set(result.KEYS)
     # both feet take turns carrying the body
@@ -75,6 +76,14 @@ def test_the_papers_swing_foot_comes_lower_than_the_walking_presets(parts):
                       hip_amplitude_deg=40.0, duration=6.0, record=False)
     assert result.swing_clear_fraction > 0.0
     assert result.swing_clear_span < 0.5
+
+
+def test_a_hung_walker_measures_no_swings(parts):
+    network, robot, controller = parts
+    result = run_walk(network, robot, controller, 'hung', omega=4.0, hip_amplitude_deg=30.0,
+                      duration=1.0, record=False)
+    assert result.swing_count == 0
+    assert result.swing_clear_span is None and result.swing_clear_fraction is None
 
 
 def test_foot_heights_are_their_lowest_points_above_the_floor(parts):
