@@ -357,6 +357,12 @@ def default_base():
     return yaml.safe_load((config_dir() / 'hip_knee.yaml').read_text())
 
 
+def thigh_bias(robot, controller):
+    """Return the walker's thigh bias λ [rad]: the robot map's hip lean less the torso pitch."""
+    lean = float(robot.offset[list(robot.joint_names).index('right_hip')])
+    return lean - controller.torso_pitch
+
+
 def walker_parameters(robot, controller, model):
     """
     Return (femur, tibia, bias λ [rad], knee torque limit [N·m], mass above a knee [kg]).
@@ -364,12 +370,11 @@ def walker_parameters(robot, controller, model):
     From the robot map (thigh, shank, the hips' lean), the controller (torso pitch) and the
     MuJoCo model (the knee's gear × control range, the body masses).
     """
-    lean = float(robot.offset[list(robot.joint_names).index('right_hip')])
     knee = model.actuator('right_knee')
     limit = float(model.actuator_gear[knee.id, 0] * model.actuator_ctrlrange[knee.id, 1])
     mass = float(model.body_mass.sum() - model.body('right_leg').mass[0]
                  - model.body('right_foot').mass[0])
-    return (robot.leg_model.femur, robot.leg_model.tibia, lean - controller.torso_pitch,
+    return (robot.leg_model.femur, robot.leg_model.tibia, thigh_bias(robot, controller),
             limit, mass)
 
 

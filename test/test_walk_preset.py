@@ -8,7 +8,7 @@ from cpg_gait.robot_map import load_robot_map
 from cpg_gait.swing_clearance import MIN_CLEARANCE
 from cpg_gait.walk_preset import (clear_span, clear_spans, clearance, default_base, knee_sets,
                                   limit_cycle, PAPER_SHAPE, preset_dict, PresetSearch,
-                                  speed_ceiling, static_knee_torque, write_preset)
+                                  speed_ceiling, static_knee_torque, thigh_bias, write_preset)
 import numpy as np
 import pytest
 
@@ -43,21 +43,30 @@ def test_shipped_preset_clears_mid_swing_where_the_papers_does_not(hip_amplitude
     assert speed_ceiling(*paper_cycle, 0.45, 0.50, 0.0) < 0.5  # the early touchdown
 
 
+def the_walker_as_held():
+    """Return the walker's legs at the controller's thigh bias, and its map's touchdown lag."""
+    from cpg_gait.walker import load_controller
+    robot = load_robot_map('walker')
+    bias = thigh_bias(robot, load_controller())
+    return ('walker', robot.leg_model.femur, robot.leg_model.tibia, bias), robot.touchdown_lag
+
+
 def test_no_cycle_clears_the_whole_swing():
     # where the legs change roles the clearance changes sign: a span of 1 is impossible
+    held, map_lag = the_walker_as_held()
     for network in (load_network(), load_network(config_dir() / 'hip_knee_walk.yaml')):
         cycle = limit_cycle(network, 40.0)
-        for geometry in (PAPER, WALKER):
-            for lag in (0.0, 0.33):
+        for geometry in (PAPER, WALKER, held):
+            for lag in (0.0, map_lag):
                 assert clear_span(*cycle, geometry, lag) < 1.0
                 assert clearance(*cycle, geometry, 0.0, lag) < MIN_CLEARANCE
 
 
 def test_shipped_preset_clears_most_of_the_swing_where_the_walker_lands():
-    # the walker as the controller holds it (thigh bias 10 deg), its swing timed from its
-    # robot map's touchdown lag; the paper's kinematics from the hip's extremes
-    lag = load_robot_map('walker').touchdown_lag
-    walker = ('walker', 0.45, 0.50, math.radians(10.0))
+    # the walker as the controller holds it, its swing timed from its robot map's touchdown
+    # lag; the paper's kinematics from the hip's extremes
+    walker, lag = the_walker_as_held()
+    assert walker[3] == pytest.approx(math.radians(10.0))  # the bias the README's table has
     preset = clear_spans(load_network(config_dir() / 'hip_knee_walk.yaml'), (20.0, 50.0),
                          walker, lag)
     paper = clear_spans(load_network(), (20.0, 50.0), walker, lag)
