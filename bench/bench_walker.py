@@ -57,8 +57,8 @@ def verdict(ok):
     return 'PASS' if ok else 'MISS'
 
 
-def boom_row(result):
-    """Return the figures and verdicts of one boom run."""
+def boom_row(result, omega):
+    """Return the figures and verdicts of one boom run at ``omega`` [rad/s]."""
     s = result.summary()
     ratio = s['speed_mps'] / s['predicted_speed_mps']
     ok = (not s['fell'] and ratio >= 0.8 and s['swing_scuff_fraction'] <= 0.05
@@ -76,6 +76,9 @@ def boom_row(result):
             'boom_torque_rms': round(result.boom_torque_rms, 1),
             'swing_clear_span': round(result.swing_clear_span, 2),
             'swing_clear_fraction': round(result.swing_clear_fraction, 3),
+            # each foot swings once a cycle; the second half of the run is measured
+            'swing_count': result.swing_count,
+            'swings_expected': round(result.duration_s * omega / (2 * math.pi), 1),
             'real_time_factor': round(s['real_time_factor'], 1), 'verdict': verdict(ok)}
 
 
@@ -134,10 +137,11 @@ class Bench:
                 r = self.walk('boom', omega, amplitude, phase_reset_gain=gain, record=keep)
                 self.plotted = r if keep else self.plotted
                 rows.append({'phase_reset_gain': gain, 'omega': omega,
-                             'hip_amplitude_deg': amplitude, **boom_row(r)})
+                             'hip_amplitude_deg': amplitude, **boom_row(r, omega)})
                 print(f'  reset {gain:g} omega {omega:g} A_h {amplitude:g}: '
                       f'{cell(rows[-1])}, sat {rows[-1]["max_saturation"]:.2f}, clearance '
-                      f'{clearance_cell(rows[-1])}', flush=True)
+                      f'{clearance_cell(rows[-1])}, {rows[-1]["swing_count"]} swings of '
+                      f'~{rows[-1]["swings_expected"]:g}', flush=True)
         return rows
 
     def spans(self):
@@ -168,7 +172,7 @@ class Bench:
                               start_gait=(omega, 30.0))
                 rows.append({'phase_reset_gain': gain, 'omega': omega,
                              'hip_amplitude_deg': 50.0, 'start_gait': [omega, 30.0],
-                             **boom_row(r)})
+                             **boom_row(r, omega)})
                 print(f'  reset {gain:g} omega {omega:g}: {cell(rows[-1])}', flush=True)
         return rows
 
