@@ -187,6 +187,21 @@ def test_trajectory_points_are_what_joint_commands_publishes_then(ros, launch_no
     for name in ('commands', 'trajectory'):
         recorders[name].wait_for_publisher()
     commands = recorders['commands']
+    # Our subscriptions can see the node's publishers before those see them: a tick published
+    # then is lost, and a simulated clock that stays put never ticks again. So the clock first
+    # walks up to just before the test's times until both topics have delivered.
+    primed = []
+
+    def delivered():
+        if not primed or time.monotonic() - primed[-1][0] > 0.2:
+            # 25 ms steps (a trajectory each, at 50 Hz) from 98 s: below 100 s for 16 s
+            stamp_ns = 98 * 1_000_000_000 + len(primed) * 25_000_000
+            clock.publish(Clock(clock=Time(sec=stamp_ns // 1_000_000_000,
+                                           nanosec=stamp_ns % 1_000_000_000)))
+            primed.append((time.monotonic(), stamp_ns))
+        return commands.count() and recorders['trajectory'].count()
+    wait_until(delivered, TIMEOUT, 'joint_commands and a trajectory on the simulated clock')
+    assert primed[-1][1] < 100 * 1_000_000_000  # still before the test's first tick
 
     def tick_at(stamp_ns):
         """Set the simulated clock to ``stamp_ns``; return the commands of that tick."""
