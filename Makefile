@@ -31,7 +31,7 @@ $(VENV_PY):
 # Re-run pip only when the requirements or the package metadata change (and once more
 # when cpg_gait/__init__.py first appears: the editable install maps only the packages
 # that existed when it ran).
-$(STAMP): Makefile $(REQUIREMENTS) setup.py setup.cfg package.xml $(wildcard cpg_gait/__init__.py) \
+$(STAMP): Makefile $(REQUIREMENTS) setup.py setup.cfg package.xml $(wildcard cpg_gait/__init__.py cpg_gait/*/__init__.py) \
 		| $(VENV_PY)
 	$(VENV_PY) -m pip install $(addprefix -r ,$(REQUIREMENTS))
 	$(VENV_PY) -m pip install -e '.[walker]'

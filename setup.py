@@ -42,9 +42,9 @@ setup(
     },
     entry_points={
         'console_scripts': [
-            'cpg_node = cpg_gait.node:main',
-            'cpg_sim = cpg_gait.cli:main',
-            'walker_sim = cpg_gait.walker_sim:main',
+            'cpg_node = cpg_gait.ros.node:main',
+            'cpg_sim = cpg_gait.cli.cpg_sim:main',
+            'walker_sim = cpg_gait.ros.walker_sim:main',
         ],
     },
 )

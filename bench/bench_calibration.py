@@ -1,11 +1,11 @@
 """
 How close the limit cycle comes to its targets, harmonic balance against the calibration.
 
-Over a grid of (ω, A_h) spanning the advertised range (``cpg_gait.inputs.PARAMETERS``), the
+Over a grid of (ω, A_h) spanning the advertised range (``cpg_gait.robot.inputs.PARAMETERS``), the
 pattern generator runs at the node's step (1 ms) onto its limit cycle, with the paper's
 harmonic balance (``correction=None``) and with the calibration table (the default); after
 600 s of settling, each run's worst errors over two hip cycles are measured with
-``cpg_gait.calibration.measure`` / ``errors``: hip amplitude, every knee half-cycle
+``cpg_gait.core.calibration.measure`` / ``errors``: hip amplitude, every knee half-cycle
 amplitude, period. Targets: 0.5 %, 1 %, 0.5 %. Also what calibrating costs: one gait from
 scratch, a table look-up, ``resolve`` (what a parameter change runs) and a step during
 a ramp.
@@ -22,11 +22,11 @@ import time
 import timeit
 
 import benchlib
-from cpg_gait.calibration import calibrate, errors, measure
-from cpg_gait.calibration_table import table_for
-from cpg_gait.inputs import SPECS
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.core.calibration import calibrate, errors, measure
+from cpg_gait.core.calibration_table import table_for
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.inputs import SPECS
 import numpy as np
 
 TARGETS = {'hip': 0.005, 'other': 0.01, 'period': 0.005}

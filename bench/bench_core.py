@@ -25,11 +25,11 @@ import tempfile
 import time
 
 import benchlib
-from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.pattern_generator import reference_trajectory
-from cpg_gait.simulation import simulate
+from cpg_gait.core.network import load_network
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.pattern_generator import reference_trajectory
+from cpg_gait.core.simulation import simulate
 import numpy as np
 
 TARGET_SIM_WALL_S = 3.0  # 300 s of gait at dt = 1 ms in under 3 s

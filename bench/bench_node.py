@@ -274,7 +274,7 @@ def profile_ticks(domain, quick):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(PROFILE)
     import rclpy
-    from cpg_gait.node import CpgNode
+    from cpg_gait.ros.node import CpgNode
     sys.path.insert(0, str(benchlib.BENCH_DIR))
     from bare_publisher import BarePublisher
     number = 2000 if quick else 20000

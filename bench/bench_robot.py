@@ -97,7 +97,7 @@ def in_process(domain, quick):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
     from rclpy.parameter import Parameter
-    from cpg_gait.node import CpgNode
+    from cpg_gait.ros.node import CpgNode
     number = 2000 if quick else 20000
     rclpy.init()
     try:

@@ -18,9 +18,9 @@ import time
 import timeit
 
 import benchlib
-from cpg_gait.dynamics import SCALAR_LIMIT
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.presets import ring_network
+from cpg_gait.core.dynamics import SCALAR_LIMIT
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.presets import ring_network
 import numpy as np
 
 SIZES = (3, 30, 300, 3000)

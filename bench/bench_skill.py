@@ -14,10 +14,10 @@ import argparse
 import math
 
 import benchlib
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.skill import GaitSkill
-from cpg_gait.speed import SpeedPolicy
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.skill import GaitSkill
+from cpg_gait.robot.speed import SpeedPolicy
 
 NET = load_network()
 

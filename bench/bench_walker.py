@@ -36,10 +36,10 @@ import sys
 import time
 
 import benchlib
-from cpg_gait.network import config_dir, load_network
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.walk_preset import clear_spans, walker_parameters
-from cpg_gait.walker import load_controller, load_model, run_walk
+from cpg_gait.core.network import config_dir, load_network
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.walker.body import load_controller, load_model, run_walk
+from cpg_gait.walker.walk_preset import clear_spans, walker_parameters
 
 BENCH = Path(__file__).resolve().parent
 IMG = BENCH.parent / 'docs' / 'img'
@@ -318,7 +318,7 @@ def main():
 def figures(bench, out, img):
     """Draw the pose strip of the plotted run and the speed bars into ``img``."""
     img.mkdir(parents=True, exist_ok=True)
-    from cpg_gait.walker_plot import plot_walk
+    from cpg_gait.walker.plot import plot_walk
     plot_walk(bench.plotted, bench.robot, img / 'walker_boom.png',
               title=f'boom, walking preset, phase reset {RESET:g}, omega {PUSH[0]:g} rad/s, '
                     f'A_h {PUSH[1]:g} deg')

@@ -1,4 +1,4 @@
-# Calibration of q and Omega (cpg_gait.calibration): factors on harmonic balance,
+# Calibration of q and Omega (cpg_gait.core.calibration): factors on harmonic balance,
 # written by cpg_sim calibrate. Valid only for the network whose fingerprint it holds.
 fingerprint: 11a2de60a80eba0e
 unit: deg

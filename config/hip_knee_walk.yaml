@@ -1,7 +1,7 @@
 # The WALKING preset: the paper's network (config/hip_knee.yaml) with knee sets that let the
 # swing foot clear the ground on the paper's legs and on dm_control's walker. Written by
 #   cpg_sim walk-preset --omega 3 --amplitudes 20 25 30 35 40 45 50 --knee-torque-fraction 0.25 --thigh-bias-deg 5
-# (cpg_gait/walk_preset.py): the search over the knee flexion at double support d, the swing
+# (cpg_gait/walker/walk_preset.py): the search over the knee flexion at double support d, the swing
 # knee's peak S and the stance knee's peak s, scored on the simulated limit cycle at
 # omega = 3 rad/s for A_h in 20, 25, 30, 35, 40, 45, 50 deg. Paper: d, S, s = 3, 61, 23 deg; here
 # 1.9, 98.6, 5.8 deg. The stance knee is capped at 13.0 deg (static torque within

@@ -1,4 +1,4 @@
-# The walker's joint controller (cpg_gait/walker.py): the physical client of the references on
+# The walker's joint controller (cpg_gait/walker/body.py): the physical client of the references on
 # dm_control's planar walker. Torques are PD on the mapped references, clipped to the model's
 # actuator limits (gear x control range: hip 100, knee 50, ankle 20 N*m), never raised.
 #
@@ -16,7 +16,7 @@ bias_feedforward: true
 # Add, on the hip and knee of each loaded leg, the static torques that hold the body's weight
 # (28.5 kg x g, shared between the feet by their measured normal forces) as an upward force at
 # its ankle: -J^T F with J the ankle's vertical Jacobian over the leg's joints, plus the joints'
-# own gravity bias (cpg_gait/walker.py, WalkerSim.stance_torques). Without it the stance hip's
+# own gravity bias (cpg_gait/walker/body.py, WalkerSim.stance_torques). Without it the stance hip's
 # PD only pushes once the body has fallen behind the reference (100 N*m needs 9.5 deg of error
 # at kp 600): at omega 2 the body stalled over the front foot and rolled back. Still clipped
 # to the actuator limits with everything else.
@@ -25,7 +25,7 @@ stance_feedforward: true
 # Torso pitch [deg] the boom holds and the free-mode balance term aims at (+ leans forward).
 # The robot map's hips carry a 10 deg lean; with the torso upright the thigh pair is biased
 # lambda = lean - pitch = 10 deg forward of the vertical, which lets the front foot land after
-# the hip's extreme instead of before it (see cpg_gait/walk_preset.py). The ankles add the
+# the hip's extreme instead of before it (see cpg_gait/walker/walk_preset.py). The ankles add the
 # pitch to the map's level-foot rule (which assumes an upright torso) so the soles stay level.
 # Was 5 deg (lambda 5). With the stance feed-forward below, 12 s boom runs from rest at
 # (omega, A_h) = (2, 30) (2, 40) (2, 50) (3, 50) (4, 50) reached 75 -39 22 34 - % of the

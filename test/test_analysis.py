@@ -2,11 +2,11 @@
 
 import math
 
-from cpg_gait.analysis import cycle_table
-from cpg_gait.analysis import hip_extrema
-from cpg_gait.analysis import recovery_time
-from cpg_gait.analysis import turning_points
-from cpg_gait.analysis import zero_crossings
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.analysis import hip_extrema
+from cpg_gait.core.analysis import recovery_time
+from cpg_gait.core.analysis import turning_points
+from cpg_gait.core.analysis import zero_crossings
 import numpy as np
 import pytest
 

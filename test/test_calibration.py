@@ -2,14 +2,14 @@
 
 import math
 
-from cpg_gait.calibration import calibrate, errors, measure
-from cpg_gait.calibration_table import CalibrationTable, Correction, fingerprint, identity
-from cpg_gait.calibration_table import load_table, table_for, write_table
-from cpg_gait.cli import main
-from cpg_gait.harmonic_balance import oscillator_parameters
-from cpg_gait.inputs import SPECS
-from cpg_gait.network import ConfigError, load_network
-from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.cli.cpg_sim import main
+from cpg_gait.core.calibration import calibrate, errors, measure
+from cpg_gait.core.calibration_table import CalibrationTable, Correction, fingerprint, identity
+from cpg_gait.core.calibration_table import load_table, table_for, write_table
+from cpg_gait.core.harmonic_balance import oscillator_parameters
+from cpg_gait.core.network import ConfigError, load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.inputs import SPECS
 import numpy as np
 import pytest
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-from cpg_gait.analysis import cycle_table
-from cpg_gait.cli import main
+from cpg_gait.cli.cpg_sim import main
+from cpg_gait.core.analysis import cycle_table
 import numpy as np
 import pytest
 
@@ -141,7 +141,7 @@ def test_console_script_runs_as_a_process(tmp_path):
 
 
 def test_a_network_that_cannot_be_integrated_exits_2(tmp_path, capsys):
-    from cpg_gait.network import default_network_path
+    from cpg_gait.core.network import default_network_path
     path = tmp_path / 'fast.yaml'
     path.write_text(default_network_path().read_text().replace('delta: 0.1,', 'delta: 1e308,'))
     assert main(['simulate', '--config', str(path), '--csv', str(tmp_path / 'o.csv')]) == 2
@@ -164,6 +164,6 @@ def test_walk_speed_and_touchdown_events_replay_the_skill(tmp_path):
     assert not np.allclose(a[(a[:, 0] > 5) & (a[:, 0] < 6)], b[(b[:, 0] > 5) & (b[:, 0] < 6)])
     late = b[:, 0] > 7.5
     table = cycle_table(b[late, 0], b[late, 1:4], b[late, 4:7])
-    from cpg_gait.kinematics import step_length
+    from cpg_gait.core.kinematics import step_length
     np.testing.assert_allclose(step_length(table['hip_amplitude']) * 2 / table['period'], 0.5,
                                rtol=0.03)

@@ -1,7 +1,7 @@
 """The gait's health level and reasons, as /diagnostics reports them."""
 
-from cpg_gait.diagnostics import gait_status
-from cpg_gait.diagnostics import RECENT_S
+from cpg_gait.robot.diagnostics import gait_status
+from cpg_gait.robot.diagnostics import RECENT_S
 
 
 def test_ok_when_nothing_is_wrong():

@@ -2,21 +2,21 @@
 
 import math
 
-from cpg_gait.dynamics import check_integrable
-from cpg_gait.dynamics import make_dynamics
-from cpg_gait.dynamics import MAX_RATE_STEP
-from cpg_gait.dynamics import oscillator_rates
-from cpg_gait.dynamics import rk4_step
-from cpg_gait.dynamics import SCALAR_LIMIT
-from cpg_gait.dynamics import ScalarDynamics
-from cpg_gait.dynamics import UnitMismatch
-from cpg_gait.dynamics import VectorDynamics
-from cpg_gait.harmonic_balance import oscillator_parameters
-from cpg_gait.network import ConfigError
-from cpg_gait.network import default_network_path
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.presets import ring_network
+from cpg_gait.core.dynamics import check_integrable
+from cpg_gait.core.dynamics import make_dynamics
+from cpg_gait.core.dynamics import MAX_RATE_STEP
+from cpg_gait.core.dynamics import oscillator_rates
+from cpg_gait.core.dynamics import rk4_step
+from cpg_gait.core.dynamics import SCALAR_LIMIT
+from cpg_gait.core.dynamics import ScalarDynamics
+from cpg_gait.core.dynamics import UnitMismatch
+from cpg_gait.core.dynamics import VectorDynamics
+from cpg_gait.core.harmonic_balance import oscillator_parameters
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import default_network_path
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.presets import ring_network
 import numpy as np
 import pytest
 

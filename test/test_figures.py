@@ -2,16 +2,16 @@
 
 import math
 
-from cpg_gait.figures import _sample
-from cpg_gait.figures import amplitude_recovery
-from cpg_gait.figures import FIGURE_NAMES
-from cpg_gait.figures import make_figures
-from cpg_gait.figures import skill_runs
-from cpg_gait.figures import SKILL_START
-from cpg_gait.figures import SKILL_STOP
-from cpg_gait.figures import SKILL_TOUCHDOWN_EARLY
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.cli.figures import _sample
+from cpg_gait.cli.figures import amplitude_recovery
+from cpg_gait.cli.figures import FIGURE_NAMES
+from cpg_gait.cli.figures import make_figures
+from cpg_gait.cli.figures import skill_runs
+from cpg_gait.cli.figures import SKILL_START
+from cpg_gait.cli.figures import SKILL_STOP
+from cpg_gait.cli.figures import SKILL_TOUCHDOWN_EARLY
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
 import matplotlib
 import matplotlib.image
 import numpy as np

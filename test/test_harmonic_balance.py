@@ -3,9 +3,9 @@
 from dataclasses import replace
 import math
 
-from cpg_gait.harmonic_balance import (first_harmonic_residual, oscillator_parameters,
-                                       OscillatorParameters)
-from cpg_gait.network import ConfigError, load_network, Network
+from cpg_gait.core.harmonic_balance import (first_harmonic_residual, oscillator_parameters,
+                                            OscillatorParameters)
+from cpg_gait.core.network import ConfigError, load_network, Network
 import numpy as np
 import pytest
 

@@ -1,19 +1,19 @@
-"""Unit and property tests of the node's pure input checks (cpg_gait.inputs)."""
+"""Unit and property tests of the node's pure input checks (cpg_gait.robot.inputs)."""
 
 import math
 
-from cpg_gait.inputs import check_parameter
-from cpg_gait.inputs import check_perturbation_size
-from cpg_gait.inputs import InputError
-from cpg_gait.inputs import JOINT_COUNT
-from cpg_gait.inputs import MAX_NAME_LENGTH
-from cpg_gait.inputs import MAX_PERTURBATION_BYTES
-from cpg_gait.inputs import MAX_STRING_LENGTH
-from cpg_gait.inputs import PARAMETERS
-from cpg_gait.inputs import parse_perturbation
-from cpg_gait.inputs import QUOTE_LENGTH
-from cpg_gait.inputs import quoted
-from cpg_gait.inputs import SPECS
+from cpg_gait.robot.inputs import check_parameter
+from cpg_gait.robot.inputs import check_perturbation_size
+from cpg_gait.robot.inputs import InputError
+from cpg_gait.robot.inputs import JOINT_COUNT
+from cpg_gait.robot.inputs import MAX_NAME_LENGTH
+from cpg_gait.robot.inputs import MAX_PERTURBATION_BYTES
+from cpg_gait.robot.inputs import MAX_STRING_LENGTH
+from cpg_gait.robot.inputs import PARAMETERS
+from cpg_gait.robot.inputs import parse_perturbation
+from cpg_gait.robot.inputs import QUOTE_LENGTH
+from cpg_gait.robot.inputs import quoted
+from cpg_gait.robot.inputs import SPECS
 from hypothesis import example
 from hypothesis import given
 from hypothesis import settings

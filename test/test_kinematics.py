@@ -2,12 +2,12 @@
 
 import dataclasses
 
-from cpg_gait.kinematics import DEFAULT_MODEL
-from cpg_gait.kinematics import leg_points
-from cpg_gait.kinematics import LegModel
-from cpg_gait.kinematics import measured_step_lengths
-from cpg_gait.kinematics import step_length
-from cpg_gait.kinematics import walk
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.kinematics import leg_points
+from cpg_gait.core.kinematics import LegModel
+from cpg_gait.core.kinematics import measured_step_lengths
+from cpg_gait.core.kinematics import step_length
+from cpg_gait.core.kinematics import walk
 import numpy as np
 import pytest
 

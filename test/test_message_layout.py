@@ -3,10 +3,10 @@
 import math
 import random
 
-from cpg_gait.message_layout import float64_array_layout
-from cpg_gait.message_layout import float64_layout
-from cpg_gait.message_layout import joint_state_layout
-from cpg_gait.message_layout import MessageLayout
+from cpg_gait.ros.message_layout import float64_array_layout
+from cpg_gait.ros.message_layout import float64_layout
+from cpg_gait.ros.message_layout import joint_state_layout
+from cpg_gait.ros.message_layout import MessageLayout
 import pytest
 from rclpy.serialization import deserialize_message
 from rclpy.serialization import serialize_message

@@ -6,13 +6,13 @@ from pathlib import Path
 import subprocess
 import sys
 
-from cpg_gait.network import ConfigError
-from cpg_gait.network import default_network_path
-from cpg_gait.network import load_network
-from cpg_gait.network import MAX_FILE_BYTES
-from cpg_gait.network import MAX_OSCILLATORS
-from cpg_gait.network import network_from_dict
-from cpg_gait.network import unit_factor
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import default_network_path
+from cpg_gait.core.network import load_network
+from cpg_gait.core.network import MAX_FILE_BYTES
+from cpg_gait.core.network import MAX_OSCILLATORS
+from cpg_gait.core.network import network_from_dict
+from cpg_gait.core.network import unit_factor
 import numpy as np
 import pytest
 import yaml
@@ -21,7 +21,7 @@ NET = load_network()
 
 
 def preset_dict():
-    from cpg_gait.network import default_network_path
+    from cpg_gait.core.network import default_network_path
     return yaml.safe_load(default_network_path().read_text())
 
 
@@ -92,7 +92,7 @@ def load_in_a_process(path, timeout=20.0):
     """Return (exit code, stderr) of load_network(path) in a child with 1 GiB of memory."""
     code = ('import resource, sys\n'
             'resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))\n'
-            'from cpg_gait.network import ConfigError, load_network\n'
+            'from cpg_gait.core.network import ConfigError, load_network\n'
             'try:\n'
             '    load_network(sys.argv[1])\n'
             'except ConfigError as err:\n'

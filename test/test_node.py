@@ -7,8 +7,8 @@ availability) with generous timeouts that fail loudly.
 
 Besides simple checks of the messages, the published trajectory is compared with the core:
 :func:`residuals` re-integrates each published state over the stamp gap to the next message
-with a :class:`~cpg_gait.pattern_generator.PatternGenerator` of the same gait. Unperturbed, the
-node's next message is reproduced to ~1e-9; a refused parameter change or perturbation must
+with a :class:`~cpg_gait.core.pattern_generator.PatternGenerator` of the same gait. Unperturbed,
+the node's next message is reproduced to ~1e-9; a refused parameter change or perturbation must
 leave it so, an accepted kick must show as a jump of exactly its size.
 """
 
@@ -19,12 +19,12 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
-from cpg_gait.analysis import turning_points
-from cpg_gait.inputs import PARAMETERS
-from cpg_gait.network import default_network_path
-from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
-from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.core.analysis import turning_points
+from cpg_gait.core.network import default_network_path
+from cpg_gait.core.network import load_network
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.inputs import PARAMETERS
 import numpy as np
 import pytest
 import yaml

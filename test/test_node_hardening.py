@@ -16,8 +16,8 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
-from cpg_gait.node import DUPLICATE_WINDOW_S
-from cpg_gait.node import TOKENLESS_S
+from cpg_gait.ros.node import DUPLICATE_WINDOW_S
+from cpg_gait.ros.node import TOKENLESS_S
 import numpy as np
 import pytest
 from test_node import _check_bad_startups
@@ -233,9 +233,9 @@ SWITCH_OMEGA = 2.0
 
 def generator_at(first):
     """Return a core of the gait of SWITCH_OMEGA at the state of message ``first``."""
-    from cpg_gait.network import load_network
-    from cpg_gait.network import unit_factor
-    from cpg_gait.pattern_generator import PatternGenerator
+    from cpg_gait.core.network import load_network
+    from cpg_gait.core.network import unit_factor
+    from cpg_gait.core.pattern_generator import PatternGenerator
     net = load_network(None)
     gen = PatternGenerator(net, omega=SWITCH_OMEGA,
                            hip_amplitude=HIP_AMPLITUDE * unit_factor('rad', net.unit))
@@ -436,8 +436,8 @@ def test_oversized_perturbations_are_refused_from_their_length(ros, launch_node,
 
 
 def test_largest_valid_perturbation_is_within_the_size_limit():
-    from cpg_gait.inputs import check_perturbation_size
-    from cpg_gait.inputs import MAX_NAME_LENGTH
+    from cpg_gait.robot.inputs import check_perturbation_size
+    from cpg_gait.robot.inputs import MAX_NAME_LENGTH
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     msg = JointState()

@@ -13,8 +13,8 @@ import time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
-from cpg_gait.analysis import cycle_table
-from cpg_gait.kinematics import step_length
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.kinematics import step_length
 import numpy as np
 import pytest
 
@@ -367,7 +367,7 @@ def test_diagnostics_say_ok_warn_and_error(ros, launch_node):
 
 def test_a_standing_posture_beyond_the_bounds_stops_the_start(launch_node, tmp_path):
     import yaml
-    from cpg_gait.network import default_network_path
+    from cpg_gait.core.network import default_network_path
     data = yaml.safe_load(default_network_path().read_text())
     for osc, value in zip(data['oscillators'], (3.0, 1000.0, -3.0)):
         osc['stand'] = value

@@ -3,12 +3,12 @@
 import functools
 import math
 
-from cpg_gait.analysis import amplitude_recovery, cycle_table, hip_extrema
-from cpg_gait.harmonic_balance import oscillator_parameters
-from cpg_gait.network import ConfigError, load_network
-from cpg_gait.pattern_generator import PatternGenerator, reference_trajectory
-from cpg_gait.presets import ring_network
-from cpg_gait.simulation import perturbation, retarget, simulate
+from cpg_gait.core.analysis import amplitude_recovery, cycle_table, hip_extrema
+from cpg_gait.core.harmonic_balance import oscillator_parameters
+from cpg_gait.core.network import ConfigError, load_network
+from cpg_gait.core.pattern_generator import PatternGenerator, reference_trajectory
+from cpg_gait.core.presets import ring_network
+from cpg_gait.core.simulation import perturbation, retarget, simulate
 import numpy as np
 import pytest
 

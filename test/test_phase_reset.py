@@ -2,11 +2,11 @@
 
 import math
 
-from cpg_gait.analysis import cycle_table
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import half_of, PatternGenerator
-from cpg_gait.phase_reset import PhaseReset, touchdown_phase
-from cpg_gait.simulation import simulate
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import half_of, PatternGenerator
+from cpg_gait.core.phase_reset import PhaseReset, touchdown_phase
+from cpg_gait.core.simulation import simulate
 import numpy as np
 import pytest
 

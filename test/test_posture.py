@@ -2,11 +2,11 @@
 
 import math
 
-from cpg_gait.analysis import cycle_table
-from cpg_gait.network import ConfigError, load_network, network_from_dict
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.posture import blend_duration, stand_posture, WalkStand
-from cpg_gait.skill import GaitSkill
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.network import ConfigError, load_network, network_from_dict
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.posture import blend_duration, stand_posture, WalkStand
+from cpg_gait.robot.skill import GaitSkill
 import numpy as np
 import pytest
 import yaml

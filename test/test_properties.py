@@ -1,9 +1,9 @@
 """
 Properties of the core under any input (hypothesis), through the node's own pure functions.
 
-Any perturbation message through :func:`~cpg_gait.inputs.parse_perturbation` and
+Any perturbation message through :func:`~cpg_gait.robot.inputs.parse_perturbation` and
 ``PatternGenerator.perturb``, any parameter value of any type through
-:func:`~cpg_gait.inputs.check_parameter`, ``PatternGenerator.resolve`` and ``set_target``:
+:func:`~cpg_gait.robot.inputs.check_parameter`, ``PatternGenerator.resolve`` and ``set_target``:
 the core advanced 10 ms later is always finite and within the guard of
 ``PatternGenerator.bounds()`` (which may have put it back on the limit cycle).
 """
@@ -11,15 +11,15 @@ the core advanced 10 ms later is always finite and within the guard of
 import math
 
 from conftest import report
-from cpg_gait.inputs import check_parameter
-from cpg_gait.inputs import InputError
-from cpg_gait.inputs import PARAMETERS
-from cpg_gait.inputs import parse_perturbation
-from cpg_gait.inputs import SPECS
-from cpg_gait.network import ConfigError
-from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
-from cpg_gait.pattern_generator import PatternGenerator
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import load_network
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.inputs import check_parameter
+from cpg_gait.robot.inputs import InputError
+from cpg_gait.robot.inputs import PARAMETERS
+from cpg_gait.robot.inputs import parse_perturbation
+from cpg_gait.robot.inputs import SPECS
 from hypothesis import event
 from hypothesis import example
 from hypothesis import given

@@ -2,15 +2,15 @@
 
 import math
 
-from cpg_gait.kinematics import step_length
-from cpg_gait.network import ConfigError
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.robot_map import available_robot_maps
-from cpg_gait.robot_map import LimitError
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.robot_map import MAX_FILE_BYTES
-from cpg_gait.robot_map import robot_map_from_dict
+from cpg_gait.core.kinematics import step_length
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.robot_map import available_robot_maps
+from cpg_gait.robot.robot_map import LimitError
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.robot.robot_map import MAX_FILE_BYTES
+from cpg_gait.robot.robot_map import robot_map_from_dict
 import numpy as np
 import pytest
 import yaml

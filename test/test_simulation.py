@@ -2,11 +2,11 @@
 
 import math
 
-from cpg_gait.network import load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.simulation import perturbation
-from cpg_gait.simulation import retarget
-from cpg_gait.simulation import simulate
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.simulation import perturbation
+from cpg_gait.core.simulation import retarget
+from cpg_gait.core.simulation import simulate
 import numpy as np
 import pytest
 

@@ -2,13 +2,13 @@
 
 import math
 
-from cpg_gait.analysis import cycle_table
-from cpg_gait.kinematics import LegModel, step_length
-from cpg_gait.network import ConfigError, load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.simulation import simulate
-from cpg_gait.skill import GaitSkill, SpeedRefused
-from cpg_gait.speed import HIP_AMPLITUDE_RANGE, OMEGA_RANGE, speed, SpeedPolicy
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.kinematics import LegModel, step_length
+from cpg_gait.core.network import ConfigError, load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.simulation import simulate
+from cpg_gait.robot.skill import GaitSkill, SpeedRefused
+from cpg_gait.robot.speed import HIP_AMPLITUDE_RANGE, OMEGA_RANGE, speed, SpeedPolicy
 import numpy as np
 import pytest
 

@@ -1,6 +1,6 @@
 """How much of a swing clears: the centred span of a clearance profile."""
 
-from cpg_gait.swing_clearance import centred_span, MIN_CLEARANCE
+from cpg_gait.core.swing_clearance import centred_span, MIN_CLEARANCE
 import numpy as np
 import pytest
 

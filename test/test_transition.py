@@ -1,8 +1,8 @@
 """The ramp of a change of gait and the phase-preserving state map."""
 
-from cpg_gait.transition import map_state
-from cpg_gait.transition import Ramp
-from cpg_gait.transition import smoothstep
+from cpg_gait.core.transition import map_state
+from cpg_gait.core.transition import Ramp
+from cpg_gait.core.transition import smoothstep
 import pytest
 
 

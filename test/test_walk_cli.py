@@ -2,7 +2,7 @@
 
 import json
 
-from cpg_gait.cli import main
+from cpg_gait.cli.cpg_sim import main
 import pytest
 
 pytest.importorskip('mujoco')

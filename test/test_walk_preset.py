@@ -2,13 +2,14 @@
 
 import math
 
-from cpg_gait.kinematics import DEFAULT_MODEL
-from cpg_gait.network import config_dir, load_network, network_from_dict
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.swing_clearance import MIN_CLEARANCE
-from cpg_gait.walk_preset import (clear_span, clear_spans, clearance, default_base, knee_sets,
-                                  limit_cycle, PAPER_SHAPE, preset_dict, PresetSearch,
-                                  speed_ceiling, static_knee_torque, thigh_bias, write_preset)
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.network import config_dir, load_network, network_from_dict
+from cpg_gait.core.swing_clearance import MIN_CLEARANCE
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.walker.walk_preset import (clear_span, clear_spans, clearance, default_base,
+                                         knee_sets, limit_cycle, PAPER_SHAPE, preset_dict,
+                                         PresetSearch, speed_ceiling, static_knee_torque,
+                                         thigh_bias, write_preset)
 import numpy as np
 import pytest
 
@@ -45,7 +46,7 @@ def test_shipped_preset_clears_mid_swing_where_the_papers_does_not(hip_amplitude
 
 def the_walker_as_held():
     """Return the walker's legs at the controller's thigh bias, and its map's touchdown lag."""
-    from cpg_gait.walker import load_controller
+    from cpg_gait.walker.body import load_controller
     robot = load_robot_map('walker')
     bias = thigh_bias(robot, load_controller())
     return ('walker', robot.leg_model.femur, robot.leg_model.tibia, bias), robot.touchdown_lag

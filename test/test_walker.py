@@ -4,9 +4,9 @@ import math
 import subprocess
 import sys
 
-from cpg_gait.network import config_dir, ConfigError, load_network
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.walker import load_controller, model_path, run_walk, WalkerSim
+from cpg_gait.core.network import config_dir, ConfigError, load_network
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.walker.body import load_controller, model_path, run_walk, WalkerSim
 import numpy as np
 import pytest
 
@@ -26,7 +26,8 @@ def test_the_model_is_the_installed_dm_control_walker():
 
 
 def test_cpg_node_does_not_import_mujoco():
-    code = ('import sys, cpg_gait.node, cpg_gait.pattern_generator, cpg_gait.robot_map; '
+    code = ('import sys, cpg_gait.ros.node, cpg_gait.core.pattern_generator, '
+            'cpg_gait.robot.robot_map; '
             'bad = [m for m in sys.modules if m.split(".")[0] in ("mujoco", "dm_control")]; '
             'sys.exit(1 if bad else 0)')
     assert subprocess.run([sys.executable, '-c', code], timeout=60).returncode == 0
@@ -128,7 +129,7 @@ def test_a_gentler_start_ramps_to_the_gait(parts):
 
 
 def test_predicted_speed_is_step_length_times_omega_over_pi(parts):
-    from cpg_gait.walker import predicted_speed
+    from cpg_gait.walker.body import predicted_speed
     network, robot, _ = parts
     speed = predicted_speed(network, robot, 3.0, 50.0)
     knees_straightish = 2 * 0.95 * math.sin(math.radians(25.0)) * 3.0 / math.pi

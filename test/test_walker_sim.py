@@ -7,9 +7,9 @@ import threading
 
 from conftest import report
 from conftest import TIMEOUT, wait_until
-from cpg_gait.network import config_dir, load_network
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.robot_map import load_robot_map
+from cpg_gait.core.network import config_dir, load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.robot_map import load_robot_map
 import numpy as np
 import pytest
 from test_node_skill import call_walk

@@ -23,8 +23,8 @@ switch both knees have the same angle (continuity) and both feet share the groun
 measure is taken over the swing's interior, the hip phase within ``[w, 1 − w]`` of the half
 (``window``, default 0.25: the middle half of the swing). Two geometries:
 
-* the paper's (Table 3, :mod:`cpg_gait.kinematics`): thighs at ±θ9/2 from the vertical, a rigid
-  foot at right angles to the shank (its lowest point is the ankle or the toe);
+* the paper's (Table 3, :mod:`cpg_gait.core.kinematics`): thighs at ±θ9/2 from the vertical, a
+  rigid foot at right angles to the shank (its lowest point is the ankle or the toe);
 * the walker's (the robot map's thigh and shank, level feet): thighs at ±θ9/2 + λ from the
   vertical, where λ = lean − torso pitch is the forward bias of the thigh pair that the walker's
   controller holds (``config/walker_controller.yaml``), soles level, so the ankles' heights.
@@ -34,7 +34,7 @@ body above the stance knee (hip over the ankle) must stay within ``knee_torque_f
 walker's knee limit; the dynamic load at ω = 2–4 is several times the static one.
 
 Why the swing interior and not the whole cycle: no continuous gait clears the whole swing
-(:mod:`cpg_gait.swing_clearance`); :func:`clear_span` measures how much of the swing,
+(:mod:`cpg_gait.core.swing_clearance`); :func:`clear_span` measures how much of the swing,
 centred, does clear. For these knee sets: at the switch both knees have the same angle and,
 with the thighs symmetric, the front foot then hangs lower than the rear one by
 2 · shank · sin(A_h/2) · sin(d); near the switch the swing foot is lower as long as its shank
@@ -60,13 +60,12 @@ distance from the paper's numbers. A grid, then Nelder-Mead; the YAML says what 
 import math
 from pathlib import Path
 
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.network import config_dir, ConfigError, network_from_dict
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.swing_clearance import centred_span, MIN_CLEARANCE
 import numpy as np
 import yaml
-
-from .kinematics import DEFAULT_MODEL
-from .network import config_dir, ConfigError, network_from_dict
-from .pattern_generator import PatternGenerator
-from .swing_clearance import centred_span, MIN_CLEARANCE
 
 PAPER_SHAPE = (3.0, 61.0, 23.0)  # d, S, s [deg] of Table 2
 GRAVITY = 9.81
@@ -161,7 +160,7 @@ def clear_span(phase, theta3, theta9, theta12, geometry, lag=0.0):
     """
     Return the :func:`centred_span` of a sampled cycle's swings, timed as in :func:`clearance`.
 
-    Below 1 for every continuous gait (:mod:`cpg_gait.swing_clearance` says why).
+    Below 1 for every continuous gait (:mod:`cpg_gait.core.swing_clearance` says why).
     """
     return centred_span(*_gaps(phase, theta3, theta9, theta12, geometry, lag))
 
@@ -306,7 +305,7 @@ HEADER = """\
 # The WALKING preset: the paper's network (config/hip_knee.yaml) with knee sets that let the
 # swing foot clear the ground on the paper's legs and on dm_control's walker. Written by
 #   cpg_sim walk-preset {args}
-# (cpg_gait/walk_preset.py): the search over the knee flexion at double support d, the swing
+# (cpg_gait/walker/walk_preset.py): the search over the knee flexion at double support d, the swing
 # knee's peak S and the stance knee's peak s, scored on the simulated limit cycle at
 # omega = {omega:g} rad/s for A_h in {amps} deg. Paper: d, S, s = 3, 61, 23 deg; here
 # {d:g}, {S:g}, {s:g} deg. The stance knee is capped at {cap:.1f} deg (static torque within
@@ -380,8 +379,8 @@ def walker_parameters(robot, controller, model):
 
 def _walker_parts():
     """Return the robot map ``walker``, the controller and the MuJoCo model (walker extra)."""
-    from .robot_map import load_robot_map
-    from .walker import load_controller, load_model
+    from cpg_gait.robot.robot_map import load_robot_map
+    from cpg_gait.walker.body import load_controller, load_model
     return load_robot_map('walker'), load_controller(), load_model()
 
 

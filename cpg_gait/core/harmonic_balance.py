@@ -2,7 +2,7 @@
 Harmonic balance: the oscillator parameters q_i and Ω_i that make a wanted motion a solution.
 
 Oscillator h is wanted to move as θh = θho + Ah cos(wh t + αh) with wh = mh ω (eqs 4, 9-11).
-Inserting that into the network equation (see :mod:`cpg_gait.network`) and keeping the first
+Inserting that into the network equation (see :mod:`cpg_gait.core.network`) and keeping the first
 harmonic of each oscillator gives, with Sh the same-frequency and Xh the cross-frequency sum,
 
     qh  = 4 / (3 wh² Ah²) · [1 + (Sh + Xh) / (δh Ah)]
@@ -25,9 +25,8 @@ first harmonic.
 from dataclasses import dataclass
 import math
 
+from cpg_gait.core.network import ConfigError
 import numpy as np
-
-from .network import ConfigError
 
 
 @dataclass(frozen=True, eq=False)

@@ -2,8 +2,8 @@
 Walking speed: v = step_length(A_h) · ω/π, and a speed command split into (ω, A_h).
 
 Two steps per hip cycle of 2π/ω make the cadence c = ω/π steps/s; with the step length L at
-double support (:func:`cpg_gait.kinematics.step_length`, the legs of a
-:class:`~cpg_gait.kinematics.LegModel`) the speed is v = L · c.
+double support (:func:`cpg_gait.core.kinematics.step_length`, the legs of a
+:class:`~cpg_gait.core.kinematics.LegModel`) the speed is v = L · c.
 
 A speed alone does not fix the pair (L, c). :class:`SpeedPolicy` follows human walking, which
 keeps the *walk ratio* L / c nearly constant over its speeds (about 0.0065 m per step/min,
@@ -19,11 +19,10 @@ and the other takes the rest of the speed. Speeds beyond what the ranges reach a
 
 import math
 
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.kinematics import step_length
+from cpg_gait.robot.inputs import SPECS
 import numpy as np
-
-from .inputs import SPECS
-from .kinematics import DEFAULT_MODEL
-from .kinematics import step_length
 
 #: Dimensionless walk ratio (L/ℓ) / (c·sqrt(ℓ/g)) of human walking: 0.39 m·s at ℓ = 0.9 m.
 WALK_RATIO = SPECS['walk_ratio'].default
@@ -47,7 +46,7 @@ class SpeedPolicy:
     Parameters
     ----------
     walk_ratio: the dimensionless walk ratio r (see the module docstring), > 0.
-    model: the legs (:class:`~cpg_gait.kinematics.LegModel`); ℓ = femur + tibia.
+    model: the legs (:class:`~cpg_gait.core.kinematics.LegModel`); ℓ = femur + tibia.
     omega_range: allowed (lowest, highest) ω [rad/s].
     hip_amplitude_range: allowed (lowest, highest) A_h [rad], e.g. within the joint limits.
 

@@ -2,9 +2,9 @@
 Offline runs of a pattern generator: sampled trajectories with timed events.
 
 An event is a pair (time [s], action) where action is a callable taking the
-:class:`~cpg_gait.pattern_generator.PatternGenerator`; :func:`perturbation` and :func:`retarget`
-make the two kinds the simulator offers. :func:`simulate` integrates exactly to each event
-time, applies it, and samples the state on a regular grid.
+:class:`~cpg_gait.core.pattern_generator.PatternGenerator`; :func:`perturbation` and
+:func:`retarget` make the two kinds the simulator offers. :func:`simulate` integrates exactly to
+each event time, applies it, and samples the state on a regular grid.
 """
 
 from dataclasses import dataclass
@@ -30,7 +30,7 @@ class Trajectory:
 
     def in_unit(self, unit):
         """Return the same trajectory with angles converted to ``unit``."""
-        from .network import unit_factor
+        from cpg_gait.core.network import unit_factor
         factor = unit_factor(self.unit, unit)
         return Trajectory(self.t, self.theta * factor, self.dtheta * factor, self.names, unit)
 

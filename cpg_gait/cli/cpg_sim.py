@@ -11,18 +11,18 @@ import math
 from pathlib import Path
 import sys
 
+from cpg_gait.cli.arguments import hip_amplitude_deg as _hip_amplitude
+from cpg_gait.cli.arguments import number as _number
+from cpg_gait.cli.arguments import omega as _omega
+from cpg_gait.cli.arguments import Parser as _Parser
+from cpg_gait.cli.arguments import remove_ros_args
+from cpg_gait.cli.arguments import UsageError
+from cpg_gait.core.network import ConfigError, load_network
+from cpg_gait.core.pattern_generator import PatternGenerator, STARTS
+from cpg_gait.core.phase_reset import check_gain, check_max_step, PhaseReset, TOUCHDOWN_PHASE
+from cpg_gait.core.simulation import perturbation, retarget, simulate
+from cpg_gait.robot.skill import GaitSkill, SpeedRefused
 import numpy as np
-
-from .arguments import hip_amplitude_deg as _hip_amplitude
-from .arguments import number as _number
-from .arguments import omega as _omega
-from .arguments import Parser as _Parser
-from .arguments import UsageError
-from .network import ConfigError, load_network
-from .pattern_generator import PatternGenerator, STARTS
-from .phase_reset import check_gain, check_max_step, PhaseReset, TOUCHDOWN_PHASE
-from .simulation import perturbation, retarget, simulate
-from .skill import GaitSkill, SpeedRefused
 
 
 def parse_perturb(text, network):
@@ -65,7 +65,7 @@ def parse_at(text):
 
 
 def walk_action(walking):
-    """Return an event action asking a :class:`~cpg_gait.skill.GaitSkill` to walk or stand."""
+    """Return an event action asking a :class:`~cpg_gait.robot.skill.GaitSkill` to walk, stand."""
     def action(skill):
         skill.walk(walking)
     return action
@@ -136,7 +136,7 @@ def _build_parser():
     cal.add_argument('--hip-amplitude', nargs='+', default=None,
                      help="grid of A_h in the network's unit")
     cal.add_argument('--jobs', default='1', help='processes')
-    from .walk_cli import add_parsers
+    from cpg_gait.cli.walk import add_parsers
     add_parsers(sub)
     return parser
 
@@ -183,7 +183,7 @@ def _simulate(args):
     except OSError as err:
         raise UsageError(f'cannot write --csv {args.csv!r}: {err.strerror}') from None
     if args.plot:
-        from .figures import plot_trajectory
+        from cpg_gait.cli.figures import plot_trajectory
         try:
             plot_trajectory(traj, args.plot)
         except OSError as err:
@@ -193,7 +193,7 @@ def _simulate(args):
 
 
 def _step_length(args):
-    from .kinematics import step_length
+    from cpg_gait.core.kinematics import step_length
     rows = []
     for text in args.hip_amplitude_deg:
         amplitude = _hip_amplitude(text)
@@ -209,7 +209,7 @@ def _step_length(args):
 
 
 def _figures(args):
-    from .figures import make_figures
+    from cpg_gait.cli.figures import make_figures
     outdir = Path(args.outdir)
     try:
         outdir.mkdir(parents=True, exist_ok=True)
@@ -221,8 +221,8 @@ def _figures(args):
 
 
 def _calibrate(args):
-    from . import calibration
-    from .calibration_table import write_table
+    from cpg_gait.core import calibration
+    from cpg_gait.core.calibration_table import write_table
     network = load_network(args.config)
     omegas = [_number(v, 'omega', 0.0, None, low_open=True)
               for v in (args.omega or calibration.GRID_OMEGA)]
@@ -245,11 +245,7 @@ def _calibrate(args):
 def main(argv=None):
     """Run ``cpg_sim``; return the exit status (2 for wrong input)."""
     argv = sys.argv[1:] if argv is None else argv
-    try:
-        from rclpy.utilities import remove_ros_args
-        argv = remove_ros_args(['cpg_sim'] + list(argv))[1:]
-    except ImportError:  # no ROS: nothing to strip
-        pass
+    argv = remove_ros_args(argv)
     try:
         args = _build_parser().parse_args(argv)
         command = {'simulate': _simulate, 'step-length': _step_length,

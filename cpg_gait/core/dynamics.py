@@ -1,7 +1,7 @@
 """
 The network's equations of motion and one fixed step of classical Runge-Kutta (RK4).
 
-Solved for the accelerations, the network equation of :mod:`cpg_gait.network` reads::
+Solved for the accelerations, the network equation of :mod:`cpg_gait.core.network` reads::
 
     θ̈h = δh (1 − qh θ̇h²) θ̇h − Ωh² (θh − θho)
          + Σi c×[h,i] θ̇i (θi − θio) + Σk c=[h,k] (θ̇h − θ̇k)
@@ -22,9 +22,8 @@ floats on the scalar path, a numpy array on the vector path.
 import functools
 import math
 
+from cpg_gait.core.network import ConfigError, unit_factor
 import numpy as np
-
-from .network import ConfigError, unit_factor
 
 # the unrolled scalar step is cheaper than numpy's per-call overhead up to about n = 60
 # (bench/bench_scale.py); above, the numpy path with sparse couplings

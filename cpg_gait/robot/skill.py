@@ -1,12 +1,12 @@
 """
 The gait as a walking skill: walk and stand, speed commands, gait phase, touchdown feedback.
 
-:class:`GaitSkill` composes a :class:`~cpg_gait.pattern_generator.PatternGenerator` with the
-walk/stand blend (:mod:`cpg_gait.posture`), the speed policy (:mod:`cpg_gait.speed`) and
-phase resetting (:mod:`cpg_gait.phase_reset`); the node and ``cpg_sim simulate`` drive the
+:class:`GaitSkill` composes a :class:`~cpg_gait.core.pattern_generator.PatternGenerator` with the
+walk/stand blend (:mod:`cpg_gait.robot.posture`), the speed policy (:mod:`cpg_gait.robot.speed`)
+and phase resetting (:mod:`cpg_gait.core.phase_reset`); the node and ``cpg_sim simulate`` drive the
 same object, so a replay is what the node does. It has the generator's running interface
 (``t``, ``advance_to``, ``y``, ``perturb``, ``set_target``, ``resolve``), with ``y`` the
-*output* — the gait blended with the posture — so :func:`cpg_gait.simulation.simulate` runs it
+*output* — the gait blended with the posture — so :func:`cpg_gait.core.simulation.simulate` runs it
 as it runs a generator.
 
 Walking needs both a walk request (:meth:`walk`) and, once speed commands are in use, a speed
@@ -15,15 +15,14 @@ above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
 
 import math
 
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.phase_reset import PhaseReset
+from cpg_gait.robot.posture import blend_duration
+from cpg_gait.robot.posture import stand_posture
+from cpg_gait.robot.posture import WalkStand
+from cpg_gait.robot.speed import SpeedPolicy
 import numpy as np
-
-from .network import ConfigError
-from .network import unit_factor
-from .phase_reset import PhaseReset
-from .posture import blend_duration
-from .posture import stand_posture
-from .posture import WalkStand
-from .speed import SpeedPolicy
 
 
 class SpeedRefused(ValueError):
@@ -36,10 +35,10 @@ class GaitSkill:
 
     Parameters
     ----------
-    generator: the :class:`~cpg_gait.pattern_generator.PatternGenerator` (running).
+    generator: the :class:`~cpg_gait.core.pattern_generator.PatternGenerator` (running).
     walking: start walking (True) or standing.
-    speed_policy: a :class:`~cpg_gait.speed.SpeedPolicy` (default: the paper's legs).
-    phase_reset: a :class:`~cpg_gait.phase_reset.PhaseReset` (default: gain 0, off).
+    speed_policy: a :class:`~cpg_gait.robot.speed.SpeedPolicy` (default: the paper's legs).
+    phase_reset: a :class:`~cpg_gait.core.phase_reset.PhaseReset` (default: gain 0, off).
     gait_check: optional ``check(generator, omega, hip_amplitude_rad)`` raising ConfigError
         for a gait the robot cannot do (e.g. ``RobotMap.check_gait``, its joint limits); a
         speed command whose gait it refuses is refused.

@@ -1,7 +1,7 @@
 """
 Figures of the paper's results (Figs 10-16) and of a perturbation, drawn from the core.
 
-:func:`make_figures` runs :class:`~cpg_gait.pattern_generator.PatternGenerator` on the paper's
+:func:`make_figures` runs :class:`~cpg_gait.core.pattern_generator.PatternGenerator` on the paper's
 preset (``config/hip_knee.yaml``, degrees) and writes PNG files:
 
 * ``fig10_angles.png``: θ3, θ9, θ12 against time from rest, the growth to the limit cycle;
@@ -12,7 +12,7 @@ preset (``config/hip_knee.yaml``, degrees) and writes PNG files:
   changes from 1 to 2 rad/s;
 * ``perturbation_recovery.png``: a kick on knee θ3 with the coupling of Table 1 and with every
   coupling set to 0;
-* ``walk_stand_reset.png``: the walking skill (:class:`~cpg_gait.skill.GaitSkill`): a stop
+* ``walk_stand_reset.png``: the walking skill (:class:`~cpg_gait.robot.skill.GaitSkill`): a stop
   into the standing posture, a start back into the gait, and a touchdown of leg B that resets
   the phase, with the gait phase φ9 beside the same run without the touchdown.
 
@@ -23,20 +23,19 @@ module costs nothing and needs no display.
 import math
 from pathlib import Path
 
+from cpg_gait.core.analysis import amplitude_recovery
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.analysis import recovery_time
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.kinematics import measured_step_lengths
+from cpg_gait.core.kinematics import step_length
+from cpg_gait.core.kinematics import walk
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.phase_reset import PhaseReset
+from cpg_gait.core.simulation import simulate
+from cpg_gait.robot.skill import GaitSkill
 import numpy as np
-
-from .analysis import amplitude_recovery
-from .analysis import cycle_table
-from .analysis import recovery_time
-from .kinematics import DEFAULT_MODEL
-from .kinematics import measured_step_lengths
-from .kinematics import step_length
-from .kinematics import walk
-from .network import load_network
-from .pattern_generator import PatternGenerator
-from .phase_reset import PhaseReset
-from .simulation import simulate
-from .skill import GaitSkill
 
 #: Resolution of every figure [dots per inch].
 DPI = 110
@@ -330,7 +329,7 @@ def _pyplot():
 
 def plot_trajectory(traj, path, title='cpg_sim simulate'):
     """
-    Write a PNG of every angle of a :class:`~cpg_gait.simulation.Trajectory` against time.
+    Write a PNG of every angle of a :class:`~cpg_gait.core.simulation.Trajectory` against time.
 
     The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
     file cannot be written.
@@ -421,7 +420,7 @@ def make_figures(outdir, network=None, step=STEP):
     outdir : str or os.PathLike
         Directory for the PNG files.
     network : Network, optional
-        The network to draw; the paper's preset (:func:`~cpg_gait.network.load_network`) when
+        The network to draw; the paper's preset (:func:`~cpg_gait.core.network.load_network`) when
         None. It must be in degrees, with the hip as ``network.hip`` and the knees θ3, θ12.
     step : float, optional
         Integration step of every run [s]; a coarser one draws the same figures sooner, within

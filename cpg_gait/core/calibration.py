@@ -1,34 +1,33 @@
 """
 Calibration: q and Ω corrected numerically so that the simulated limit cycle hits its targets.
 
-Harmonic balance (:mod:`cpg_gait.harmonic_balance`) keeps the first harmonic only; the Table 2
+Harmonic balance (:mod:`cpg_gait.core.harmonic_balance`) keeps the first harmonic only; the Table 2
 switching, the knees' back-action on the hip and the weak damping make the integrated limit
 cycle miss its targets: by 1.3–4.6 % in the knees at A_h = 7° or ω = 0.5 rad/s, 15 % at
 A_h = 1°, and worse at ω = 0.1 rad/s. A :class:`Correction` multiplies harmonic balance's q and
 Ω by factors (:meth:`Correction.as_vector` says which are independent). :func:`calibrate`
 finds the factors of one gait (ω, A_h) on the *measured* limit cycle
-(:func:`~cpg_gait.analysis.cycle_table`): the residuals are the logarithms of measured over
+(:func:`~cpg_gait.core.analysis.cycle_table`): the residuals are the logarithms of measured over
 wanted hip amplitude, half-cycle amplitudes of the other oscillators and period; a Jacobian by
 finite differences, Broyden-updated, gives Levenberg-Marquardt steps, and each run starts from
 the previous run's end state so that the transients stay small.
 
 One gait costs 0.1–3 s of integration: too slow for a parameter change. :func:`build_table`
-computes a grid of them ahead, for :mod:`cpg_gait.calibration_table` (the data and its lookup,
+computes a grid of them ahead, for :mod:`cpg_gait.core.calibration_table` (the data and its lookup,
 which the pattern generator reads).
 """
 
 import math
 
+from cpg_gait.core.analysis import cycle_table
+from cpg_gait.core.calibration_table import CalibrationTable
+from cpg_gait.core.calibration_table import Correction
+from cpg_gait.core.calibration_table import fingerprint
+from cpg_gait.core.calibration_table import identity
+from cpg_gait.core.dynamics import oscillator_rates
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.pattern_generator import PatternGenerator
 import numpy as np
-
-from .analysis import cycle_table
-from .calibration_table import CalibrationTable
-from .calibration_table import Correction
-from .calibration_table import fingerprint
-from .calibration_table import identity
-from .dynamics import oscillator_rates
-from .network import ConfigError
-from .pattern_generator import PatternGenerator
 
 #: Where the iterations stop (relative error; hip amplitude, other half-cycle amplitudes,
 #: period): well inside the promise, to leave room for interpolating between gaits.

@@ -2,8 +2,8 @@
 The running pattern generator: a fixed-step integrator that advances the network to a time.
 
 :class:`PatternGenerator` is the thin stateful class around the pure step of
-:mod:`cpg_gait.dynamics` (as ``scipy.integrate`` pairs ``rk_step`` with ``RungeKutta``). It owns
-
+:mod:`cpg_gait.core.dynamics` (as ``scipy.integrate`` pairs ``rk_step`` with ``RungeKutta``). It
+owns
 * the state θ, θ̇ in the network's own unit and its time t [s];
 * the current half of the hip cycle (row of Table 2), switched on the hip oscillator's *own*
   phase φ9 = atan2(−θ̇9/ω, θ9 − θ9o): the first half (0 < φ9 ≤ π) while the hip swings down
@@ -12,7 +12,7 @@ The running pattern generator: a fixed-step integrator that advances the network
   clock on ωt would (the real period is not exactly 2π/ω);
 * the gait (ω, A_h) resolved to oscillator parameters (:class:`Gait`), and collapse-free
   changes of it: q and Ω are recomputed while (ω, A_h) ramp to the new target, the state
-  mapped at each update (:mod:`cpg_gait.transition`);
+  mapped at each update (:mod:`cpg_gait.core.transition`);
 * the guard: a state that is not finite or swings far beyond the gait is put back on the
   limit cycle, and a kick the guard could not hold is refused up front.
 
@@ -24,16 +24,15 @@ import copy
 from dataclasses import dataclass
 import math
 
+from cpg_gait.core.calibration_table import table_for
+from cpg_gait.core.dynamics import check_integrable
+from cpg_gait.core.dynamics import make_dynamics
+from cpg_gait.core.dynamics import oscillator_rates
+from cpg_gait.core.harmonic_balance import oscillator_parameters
+from cpg_gait.core.network import ConfigError, unit_factor
+from cpg_gait.core.phase_reset import check_gain, check_max_step
+from cpg_gait.core.transition import map_state, Ramp
 import numpy as np
-
-from .calibration_table import table_for
-from .dynamics import check_integrable
-from .dynamics import make_dynamics
-from .dynamics import oscillator_rates
-from .harmonic_balance import oscillator_parameters
-from .network import ConfigError, unit_factor
-from .phase_reset import check_gain, check_max_step
-from .transition import map_state, Ramp
 
 STARTS = ('limit-cycle', 'rest', 'table2')
 #: A gap longer than this [s] between two ``advance_to`` targets is a stall (see max_gap).
@@ -74,7 +73,7 @@ class Gait:
     ----------
     omega: hip frequency ω [rad/s].
     hip_amplitude: A_h in the network's unit (None for a network without a hip).
-    parameters: one :class:`~cpg_gait.harmonic_balance.OscillatorParameters` per half.
+    parameters: one :class:`~cpg_gait.core.harmonic_balance.OscillatorParameters` per half.
     coefficients: the same packed for the dynamics' step, per half.
 
     """
@@ -91,7 +90,7 @@ class PatternGenerator:
 
     Parameters
     ----------
-    network: the :class:`~cpg_gait.network.Network`; its unit is the state's unit.
+    network: the :class:`~cpg_gait.core.network.Network`; its unit is the state's unit.
     omega: hip frequency ω [rad/s]; the network's default when None.
     hip_amplitude: A_h in ``unit``; the network's default when None.
     unit: the unit of ``hip_amplitude``; the network's when None.
@@ -99,13 +98,14 @@ class PatternGenerator:
         with equal sub-steps no longer than this.
     start: ``'limit-cycle'``, ``'rest'`` or ``'table2'`` (see :meth:`reset`).
     transition_time: duration [s] of the smooth ramp of a change of ω or A_h.
-    preserve_phase: map the state on each change (see :mod:`cpg_gait.transition`); False is
+    preserve_phase: map the state on each change (see :mod:`cpg_gait.core.transition`); False is
         the naive change, kept to show what it does.
     max_gap: a gap [s] between two ``advance_to`` targets longer than this is a stall: only
         its last ``max_gap`` seconds are integrated, the rest is skipped (``skipped_time``).
-    vectorised: force the numpy path of the dynamics (:func:`~cpg_gait.dynamics.make_dynamics`).
+    vectorised: force the numpy path of the dynamics
+        (:func:`~cpg_gait.core.dynamics.make_dynamics`).
     correction: where q and Ω are corrected after harmonic balance: ``'auto'`` the
-        network's calibration table if it has one (:mod:`cpg_gait.calibration`), None the
+        network's calibration table if it has one (:mod:`cpg_gait.core.calibration`), None the
         paper's harmonic balance alone, or an object with ``correct(params, ω, A_h)``.
 
     """

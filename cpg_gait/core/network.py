@@ -75,7 +75,7 @@ class Network:
     same_pairs, cross_pairs: (rows, cols, values) of the non-zero entries of ``same`` and
         ``cross`` (derived, read-only).
     stand: standing angle of each oscillator in ``unit``, shape (n,), or None for the
-        default posture (:func:`cpg_gait.posture.stand_posture`).
+        default posture (:func:`cpg_gait.robot.posture.stand_posture`).
 
     """
 
@@ -357,7 +357,7 @@ def config_dir():
     checkout in ``config/`` beside the package.
     """
     here = Path(__file__).resolve().parent
-    candidates = [here.parent / 'config']
+    candidates = [here.parents[1] / 'config']
     try:
         from ament_index_python.packages import get_package_share_directory
         candidates.insert(0, Path(get_package_share_directory('cpg_gait')) / 'config')

@@ -2,18 +2,18 @@
 The ``cpg_sim`` sub-commands of the physical client: ``walk`` and ``walk-preset``.
 
 ``walk`` runs the CPG, the robot map ``walker`` and dm_control's walker in MuJoCo together
-(:func:`cpg_gait.walker.run_walk`); ``walk-preset`` reruns the search of the walking preset
-(:mod:`cpg_gait.walk_preset`). Both need the walker extra (``pip install .[walker]``).
+(:func:`cpg_gait.walker.body.run_walk`); ``walk-preset`` reruns the search of the walking preset
+(:mod:`cpg_gait.walker.walk_preset`). Both need the walker extra (``pip install .[walker]``).
 """
 
 import json
 import math
 
-from .arguments import hip_amplitude_deg as _hip_amplitude
-from .arguments import number as _number
-from .arguments import omega as _omega
-from .arguments import UsageError
-from .network import config_dir, load_network
+from cpg_gait.cli.arguments import hip_amplitude_deg as _hip_amplitude
+from cpg_gait.cli.arguments import number as _number
+from cpg_gait.cli.arguments import omega as _omega
+from cpg_gait.cli.arguments import UsageError
+from cpg_gait.core.network import config_dir, load_network
 
 MAX_DURATION = 3600.0
 DEFAULT_NETWORK = 'hip_knee_walk.yaml'
@@ -62,8 +62,8 @@ def parse_push(text):
 
 
 def _walk(args):
-    from .robot_map import load_robot_map
-    from .walker import load_controller, MODES, run_walk
+    from cpg_gait.robot.robot_map import load_robot_map
+    from cpg_gait.walker.body import load_controller, MODES, run_walk
     if args.mode not in MODES:
         raise UsageError(f'--mode must be one of {", ".join(MODES)}, got {args.mode!r}')
     omega = _omega(args.omega)
@@ -84,7 +84,7 @@ def _walk(args):
         except OSError as err:
             raise UsageError(f'cannot write --json {args.json!r}: {err.strerror}') from None
     if args.plot:
-        from .walker_plot import plot_walk
+        from cpg_gait.walker.plot import plot_walk
         try:
             plot_walk(result, robot, args.plot, title=(
                 f'{args.mode}, omega {omega:g} rad/s, A_h {amplitude:g} deg'))
@@ -102,7 +102,7 @@ def _walk(args):
 
 
 def _walk_preset(args):
-    from .walk_preset import search_preset
+    from cpg_gait.walker.walk_preset import search_preset
     omega = _omega(args.omega)
     amplitudes = [_hip_amplitude(a) for a in args.amplitudes]
     fraction = _number(args.knee_torque_fraction, 'knee torque fraction', 0.0, 1.0,

@@ -62,14 +62,13 @@ from dataclasses import dataclass
 import math
 from pathlib import Path
 
+from cpg_gait.core.kinematics import LegModel
+from cpg_gait.core.network import config_dir
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.phase_reset import check_touchdown_lag
 import numpy as np
 import yaml
-
-from .kinematics import LegModel
-from .network import config_dir
-from .network import ConfigError
-from .network import unit_factor
-from .phase_reset import check_touchdown_lag
 
 #: The hip-knee network's oscillators, in its order (the default a map is checked against).
 OSCILLATORS = ('theta3', 'theta9', 'theta12')
@@ -301,7 +300,7 @@ class RobotMap:
         Return the first joint (map order) a sampled motion takes beyond its limits, or None.
 
         ``theta`` [rad] and ``dtheta`` [rad/s] have shape (samples, oscillators), e.g. one
-        whole limit cycle (:meth:`~cpg_gait.pattern_generator.PatternGenerator.target_cycle`).
+        whole limit cycle (:meth:`~cpg_gait.core.pattern_generator.PatternGenerator.target_cycle`).
         A linear or fixed joint must stay ``position_margin`` [rad] inside its range; every
         joint's speed must stay within ``(1 - velocity_margin)`` times its limit. Positions
         of foot joints are clipped by their rule and never violate; their velocities can.
@@ -326,7 +325,7 @@ class RobotMap:
         """
         Raise LimitError unless the gait's limit cycle keeps every joint within its limits.
 
-        ``generator`` is the running :class:`~cpg_gait.pattern_generator.PatternGenerator`;
+        ``generator`` is the running :class:`~cpg_gait.core.pattern_generator.PatternGenerator`;
         the gait is (``omega`` [rad/s], ``hip_amplitude`` [rad]), None keeping its target.
         The cycle is the generator's target solution (its wanted motion, sampled densely),
         checked with the margins ``POSITION_MARGIN`` and ``VELOCITY_MARGIN`` that cover the

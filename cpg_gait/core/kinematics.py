@@ -33,9 +33,8 @@ Conventions
 from dataclasses import dataclass
 from dataclasses import fields
 
+from cpg_gait.core.analysis import turning_points
 import numpy as np
-
-from .analysis import turning_points
 
 #: Paper θ3 at double support of the gait preset: θ3o + A3 = 32 - 29 = 3 degrees (Table 2).
 DOUBLE_SUPPORT_KNEE_A = float(np.radians(3.0))
@@ -203,7 +202,7 @@ def measured_step_lengths(theta3, theta9, theta12, model=DEFAULT_MODEL):
     """
     Return the ankle-to-ankle horizontal distances at every extremum of θ9 [m].
 
-    The turning points of the hip angle (:func:`~cpg_gait.analysis.turning_points`) are the
+    The turning points of the hip angle (:func:`~cpg_gait.core.analysis.turning_points`) are the
     double-support instants of the gait; at each one the legs of the given sample are
     evaluated, so this checks the step length of simulated (e.g. CPG-integrated) trajectories.
 

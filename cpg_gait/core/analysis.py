@@ -149,7 +149,7 @@ def amplitude_recovery(t, perturbed, reference, t_kick, tolerance=0.05, hip=1):
     """
     Return the recovery after a kick [s], judged cycle by cycle on the half-cycle amplitudes.
 
-    Both runs are measured with :func:`~cpg_gait.analysis.cycle_table`; each hip cycle of the
+    Both runs are measured with :func:`~cpg_gait.core.analysis.cycle_table`; each hip cycle of the
     perturbed run that ends after ``t_kick`` is compared with the unperturbed cycle starting
     nearest to it. A cycle is recovered when, for every joint and both halves, its amplitude
     is within ``tolerance`` times the unperturbed one. The result is the time from the kick to

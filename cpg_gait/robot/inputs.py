@@ -2,7 +2,7 @@
 Validation of what reaches the node from outside: parameters and perturbation messages.
 
 Pure functions without any ROS import, so they can be unit tested and fuzzed. The node
-(:mod:`cpg_gait.node`) builds its parameter descriptors from :data:`PARAMETERS` and calls
+(:mod:`cpg_gait.ros.node`) builds its parameter descriptors from :data:`PARAMETERS` and calls
 :func:`check_parameter` and :func:`parse_perturbation`; each raises :class:`InputError`
 whose message is the reason in words, ready for a ``SetParametersResult`` or a log line.
 
@@ -78,7 +78,7 @@ PARAMETERS = (
         'omega', 'double', 1.0, 'rad/s',
         'Hip angular frequency omega [rad/s]; the knees run at 2 omega. The hip period is '
         'about 2 pi / omega s. A change ramps over transition_time. The range is where the '
-        'limit cycle is calibrated to its targets (cpg_gait.calibration).',
+        'limit cycle is calibrated to its targets (cpg_gait.core.calibration).',
         low=0.5, high=20.0, positive=True),
     ParameterSpec(
         'hip_amplitude', 'double', 0.8727, 'rad',

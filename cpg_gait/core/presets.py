@@ -5,10 +5,9 @@ The paper's own networks are data (``config/*.yaml``); these are generated becau
 is the parameter being studied.
 """
 
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import Network
 import numpy as np
-
-from .network import ConfigError
-from .network import Network
 
 
 def ring_network(n, unit='deg', closed=True):

@@ -1,16 +1,16 @@
 """
 The command-line values of ``cpg_sim``: numbers checked against the node's ranges.
 
-Shared by its sub-commands (:mod:`cpg_gait.cli`, :mod:`cpg_gait.walk_cli`); a bad value raises
-:class:`UsageError` with the value named, which ``cpg_sim`` prints as one line and exit 2.
+Shared by its sub-commands (:mod:`cpg_gait.cli.cpg_sim`, :mod:`cpg_gait.cli.walk`); a bad value
+raises :class:`UsageError` with the value named, which ``cpg_sim`` prints as one line and exit 2.
 """
 
 import argparse
 import math
 
-from .inputs import SPECS
+from cpg_gait.robot.inputs import SPECS
 
-#: The node's ranges (cpg_gait.inputs), where the gait is calibrated to its targets.
+#: The node's ranges (cpg_gait.robot.inputs), where the gait is calibrated to its targets.
 OMEGA_RANGE = (SPECS['omega'].low, SPECS['omega'].high)
 HIP_AMPLITUDE_DEG_RANGE = tuple(round(math.degrees(v), 6) for v in (
     SPECS['hip_amplitude'].low, SPECS['hip_amplitude'].high))
@@ -51,3 +51,21 @@ def omega(text):
 def hip_amplitude_deg(text):
     """Return ``text`` as A_h [deg] within the node's range."""
     return number(text, 'hip amplitude [deg]', *HIP_AMPLITUDE_DEG_RANGE)
+
+
+def remove_ros_args(argv):
+    """
+    Return ``argv`` without its ``--ros-args ... [--]`` sections, as rclpy's utility does.
+
+    ``cpg_sim`` takes no ROS arguments but is started beside nodes that do (a launch file
+    passes them to every process); the command line stays free of rclpy.
+    """
+    kept, inside = [], False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+        elif inside and arg == '--':
+            inside = False
+        elif not inside:
+            kept.append(arg)
+    return kept

@@ -4,7 +4,7 @@ The calibration table: factors on harmonic balance's q and Ω over a grid of gai
 A :class:`Correction` multiplies the q and Ω of one gait; a :class:`CalibrationTable` holds
 them on a grid of (log ω, log A_h) and interpolates bilinearly (microseconds: a ramp takes the
 table's value at every update). A table is data (``config/*_calibration.yaml``, written by
-``cpg_sim calibrate`` from :mod:`cpg_gait.calibration`, which finds the factors), tied to the
+``cpg_sim calibrate`` from :mod:`cpg_gait.core.calibration`, which finds the factors), tied to the
 network it was computed for by :func:`fingerprint`; its grid is the range of gaits that
 network is calibrated for. :func:`table_for` finds the package's table of a network.
 """
@@ -14,10 +14,9 @@ import hashlib
 import math
 from pathlib import Path
 
+from cpg_gait.core.network import config_dir, ConfigError
 import numpy as np
 import yaml
-
-from .network import config_dir, ConfigError
 
 
 @dataclass(frozen=True)
@@ -192,7 +191,7 @@ class CalibrationTable:
 
 def write_table(table, path):
     """Write a table as YAML to ``path``."""
-    text = ('# Calibration of q and Omega (cpg_gait.calibration): factors on harmonic '
+    text = ('# Calibration of q and Omega (cpg_gait.core.calibration): factors on harmonic '
             'balance,\n# written by cpg_sim calibrate. Valid only for the network whose '
             'fingerprint it holds.\n')
     Path(path).write_text(text + yaml.safe_dump(table.to_dict(), default_flow_style=None,
@@ -201,7 +200,7 @@ def write_table(table, path):
 
 def load_table(path):
     """Read a table written by :func:`write_table`."""
-    from .network import read_bounded
+    from cpg_gait.core.network import read_bounded
     text = read_bounded(Path(path), 4 << 20, 'calibration table')
     try:
         data = yaml.load(text, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))  # noqa: S506

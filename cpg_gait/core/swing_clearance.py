@@ -8,8 +8,8 @@ where the legs change roles at an instant and clearance is taken against the sta
 shows as a change of sign: the clearance just after the change is minus the clearance just
 before (the same two feet, swing and stance swapped), so they cannot both be ≥ 1 cm.
 :func:`centred_span` therefore says how much of a swing, centred, does clear. The walking
-preset's cycles (:mod:`cpg_gait.walk_preset`) and the walker's measured swings
-(:mod:`cpg_gait.walker`) are both given it.
+preset's cycles (:mod:`cpg_gait.walker.walk_preset`) and the walker's measured swings
+(:mod:`cpg_gait.walker.body`) are both given it.
 """
 
 import numpy as np

@@ -1,7 +1,7 @@
 """
 The ROS 2 node ``walker_sim``: dm_control's walker in MuJoCo as a robot on DDS.
 
-A thin shell around :class:`~cpg_gait.walker.WalkerSim`: it takes the robot map's joint
+A thin shell around :class:`~cpg_gait.walker.body.WalkerSim`: it takes the robot map's joint
 commands (``sensor_msgs/JointState`` on ``joint_commands``, the map ``walker``'s order), holds
 the last one, steps the body at 1 kHz of simulated time, ``real_time_factor`` × wall time,
 and publishes
@@ -27,9 +27,9 @@ import sys
 import threading
 import time
 
-from cpg_gait.network import ConfigError
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.walker import load_controller, MODES, TIMESTEP, WalkerSim
+from cpg_gait.core.network import ConfigError
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.walker.body import load_controller, MODES, TIMESTEP, WalkerSim
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor

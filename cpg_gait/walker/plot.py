@@ -1,7 +1,7 @@
 """
 The picture of a walker run: a strip of its poses and its joint tracking.
 
-Drawn from the simulated states that :func:`cpg_gait.walker.run_walk` records (every 10 ms):
+Drawn from the simulated states that :func:`cpg_gait.walker.body.run_walk` records (every 10 ms):
 the body's points in the plane (torso, knees, ankles, feet) and, per joint, the reference
 against the measured angle.
 """

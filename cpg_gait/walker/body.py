@@ -24,11 +24,10 @@ import math
 from pathlib import Path
 import time
 
+from cpg_gait.core.network import config_dir, ConfigError, unit_factor
+from cpg_gait.core.swing_clearance import centred_span, MIN_CLEARANCE
 import numpy as np
 import yaml
-
-from .network import config_dir, ConfigError, unit_factor
-from .swing_clearance import centred_span, MIN_CLEARANCE
 
 MODES = ('hung', 'boom', 'free')
 TIMESTEP = 1e-3  # s: one MuJoCo step per CPG step
@@ -158,7 +157,7 @@ class WalkerSim:
 
     Parameters
     ----------
-    robot: the robot map (:func:`~cpg_gait.robot_map.load_robot_map` ``('walker')``): its
+    robot: the robot map (:func:`~cpg_gait.robot.robot_map.load_robot_map` ``('walker')``): its
         ``joint_names`` order is the order of every joint array here.
     controller: a :class:`ControllerConfig`.
     mode: ``'hung'``, ``'boom'`` or ``'free'``.
@@ -507,7 +506,7 @@ class WalkResult:
 
 def predicted_speed(network, robot, omega, hip_amplitude_deg):
     """Return step length × ω/π [m/s] with the robot's legs and the preset's double support."""
-    from .kinematics import step_length
+    from cpg_gait.core.kinematics import step_length
     factor = unit_factor(network.unit, 'rad')
     knees = network.offset[0] + network.amplitude[0]  # Table 2's first row at φ9 = 0
     knee_a = knees[network.index('theta3')] * factor
@@ -577,7 +576,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     gen, ramp_at = _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait)
     reset = None
     if phase_reset_gain > 0.0:
-        from .phase_reset import PhaseReset
+        from cpg_gait.core.phase_reset import PhaseReset
         reset = PhaseReset(phase_reset_gain, max_phase_step,
                            touchdown_lag=robot.touchdown_lag)
     sim = WalkerSim(robot, controller, mode)
@@ -659,7 +658,7 @@ def _references(gen, n, to_rad, robot):
 
 def _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait):
     """Return the walk's PatternGenerator and when to ramp it to the gait (None: no ramp)."""
-    from .pattern_generator import PatternGenerator
+    from cpg_gait.core.pattern_generator import PatternGenerator
     first = (omega, hip_amplitude_deg) if start_gait is None else start_gait
     period = 2.0 * math.pi / first[0]
     gen = PatternGenerator(network, omega=first[0], hip_amplitude=first[1] * to_unit,
@@ -675,7 +674,7 @@ class _WalkMetrics:
     swings while 0 < φ9 < π). Clearance follows the feet instead: a swing runs from the step a
     foot goes light (below the controller's unloaded force, on its way to unloading) to its next
     loaded edge, and its clear span is the centred part of it over which the foot is at least
-    ``MIN_CLEARANCE`` above the floor (:func:`cpg_gait.swing_clearance.centred_span`, the
+    ``MIN_CLEARANCE`` above the floor (:func:`cpg_gait.core.swing_clearance.centred_span`, the
     measure the walking preset's cycles are given). Only swings that start from
     ``clearance_from`` [s] on count (the steady walk: ``run_walk`` passes the second half, as
     for the speed).

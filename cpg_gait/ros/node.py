@@ -1,16 +1,16 @@
 """
 The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern generator.
 
-A thin shell around :class:`~cpg_gait.pattern_generator.PatternGenerator`: a timer advances the
-core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
+A thin shell around :class:`~cpg_gait.core.pattern_generator.PatternGenerator`: a timer advances
+the core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
 parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
-The walking skill (:class:`~cpg_gait.skill.GaitSkill`) adds the service ``~/walk``, the
+The walking skill (:class:`~cpg_gait.robot.skill.GaitSkill`) adds the service ``~/walk``, the
 ``cmd_vel`` speed command, ``gait_phase``, touchdown phase resetting
 (``touchdown/leg_a``, ``touchdown/leg_b``) and a 1 Hz status on ``/diagnostics``.
 With a robot map (``robot_file``) :class:`RobotOutputs` also publishes the robot's joints and
 the formats of ros2_control's forward_command_controller and joint_trajectory_controller.
 All the mathematics is in the core, all the checks of what comes in are in
-:mod:`cpg_gait.inputs`.
+:mod:`cpg_gait.robot.inputs`.
 
 Units (REP 103): parameters and messages are in rad, rad/s, Hz and s. The network is
 integrated in its own unit (degrees for the paper's preset, see ``config/hip_knee.yaml``)
@@ -29,34 +29,34 @@ import threading
 import time
 
 from builtin_interfaces.msg import Duration
-from cpg_gait.diagnostics import gait_status
-from cpg_gait.inputs import check_parameter
-from cpg_gait.inputs import check_perturbation_size
-from cpg_gait.inputs import InputError
-from cpg_gait.inputs import JOINT_COUNT
-from cpg_gait.inputs import PARAMETERS
-from cpg_gait.inputs import parse_perturbation
-from cpg_gait.inputs import QUOTE_LENGTH
-from cpg_gait.inputs import quoted
-from cpg_gait.inputs import SPECS
-from cpg_gait.kinematics import DEFAULT_MODEL
-from cpg_gait.kinematics import step_length
-from cpg_gait.message_layout import float64_array_layout
-from cpg_gait.message_layout import float64_layout
-from cpg_gait.message_layout import joint_state_layout
-from cpg_gait.network import ConfigError
-from cpg_gait.network import default_network_path
-from cpg_gait.network import load_network
-from cpg_gait.network import unit_factor
-from cpg_gait.pattern_generator import DEFAULT_MAX_GAP
-from cpg_gait.pattern_generator import PatternGenerator
-from cpg_gait.phase_reset import PhaseReset
-from cpg_gait.robot_map import load_robot_map
-from cpg_gait.skill import GaitSkill
-from cpg_gait.skill import SpeedRefused
-from cpg_gait.speed import SpeedPolicy
-from cpg_gait.ticker import POLL_S
-from cpg_gait.ticker import Ticker
+from cpg_gait.core.kinematics import DEFAULT_MODEL
+from cpg_gait.core.kinematics import step_length
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import default_network_path
+from cpg_gait.core.network import load_network
+from cpg_gait.core.network import unit_factor
+from cpg_gait.core.pattern_generator import DEFAULT_MAX_GAP
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.phase_reset import PhaseReset
+from cpg_gait.robot.diagnostics import gait_status
+from cpg_gait.robot.inputs import check_parameter
+from cpg_gait.robot.inputs import check_perturbation_size
+from cpg_gait.robot.inputs import InputError
+from cpg_gait.robot.inputs import JOINT_COUNT
+from cpg_gait.robot.inputs import PARAMETERS
+from cpg_gait.robot.inputs import parse_perturbation
+from cpg_gait.robot.inputs import QUOTE_LENGTH
+from cpg_gait.robot.inputs import quoted
+from cpg_gait.robot.inputs import SPECS
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.robot.skill import GaitSkill
+from cpg_gait.robot.skill import SpeedRefused
+from cpg_gait.robot.speed import SpeedPolicy
+from cpg_gait.ros.message_layout import float64_array_layout
+from cpg_gait.ros.message_layout import float64_layout
+from cpg_gait.ros.message_layout import joint_state_layout
+from cpg_gait.ros.ticker import POLL_S
+from cpg_gait.ros.ticker import Ticker
 from diagnostic_msgs.msg import DiagnosticArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from diagnostic_msgs.msg import KeyValue
@@ -127,7 +127,7 @@ class StartupError(Exception):
 
 
 def descriptor(spec):
-    """Return the ``ParameterDescriptor`` of a :class:`~cpg_gait.inputs.ParameterSpec`."""
+    """Return the ``ParameterDescriptor`` of a :class:`~cpg_gait.robot.inputs.ParameterSpec`."""
     unit = f' Unit: {spec.unit}.' if spec.unit else ''
     result = ParameterDescriptor(
         name=spec.name, type=_TYPES[spec.kind], description=spec.description + unit,
@@ -184,7 +184,7 @@ class CpgNode(Node):
     The pattern generator as a node: parameters in, joint references out.
 
     Create it, add it to an executor, then call :meth:`start`, which starts the publishing
-    thread (:class:`~cpg_gait.ticker.Ticker`); the executor serves parameters, services and
+    thread (:class:`~cpg_gait.ros.ticker.Ticker`); the executor serves parameters, services and
     subscriptions, each callback with the node's lock. Raises :class:`StartupError` for a
     bad start-up parameter or network file (the node is destroyed first).
     """
@@ -573,7 +573,7 @@ class CpgNode(Node):
             self._trip_ns = now_ns
             self._guard_resets += 1
             position, velocity = self._skill.output_in('rad')
-        # serialized once, refilled in place (cpg_gait.message_layout)
+        # serialized once, refilled in place (cpg_gait.ros.message_layout)
         stamp = divmod(now_ns, 1_000_000_000)
         self._publisher.publish(self._layout.pack(stamp, position, velocity))
         self._phase_publisher.publish(self._phase_layout.pack((gen.phase,)))
@@ -827,7 +827,7 @@ class RobotOutputs:
 
     Built from the start-up parameters by :meth:`from_parameters` (None without a robot
     map). Each tick, :meth:`publish` maps the network's state through the robot map
-    (:mod:`cpg_gait.robot_map`) and sends ``joint_commands`` (JointState), the positions on
+    (:mod:`cpg_gait.robot.robot_map`) and sends ``joint_commands`` (JointState), the positions on
     ``forward_commands_topic`` (Float64MultiArray) and, at ``trajectory_rate``, the gait's own
     future on ``trajectory_topic`` (JointTrajectory), all stamped with the tick's time.
     Nothing is published beyond a joint's limits: a saturated joint is logged (throttled

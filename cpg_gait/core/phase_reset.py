@@ -6,7 +6,7 @@ of leg A at π (the hip minimum), each plus the robot's own ``touchdown_lag``: a
 land after the network's double support (a leaning thigh pair, a force threshold on the
 contact) would otherwise have every touchdown pull the phase back. :class:`PhaseReset` turns
 contact signals into calls of
-:meth:`~cpg_gait.pattern_generator.PatternGenerator.reset_phase`: a false → true edge of a
+:meth:`~cpg_gait.core.pattern_generator.PatternGenerator.reset_phase`: a false → true edge of a
 leg's contact is a touchdown; an edge closer than a quarter hip cycle to the last used one
 (either leg) is contact bounce and ignored; each used touchdown moves the whole network by
 ``gain`` × the wrapped phase error, at most ``max_step`` rad.

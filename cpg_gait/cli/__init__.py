@@ -1,0 +1,1 @@
+"""The command line ``cpg_sim``: simulate, walk, calibrate, draw the paper's figures."""

@@ -1,0 +1,1 @@
+"""The paper's model: Rayleigh oscillators, their coupling and the pattern generator (numpy)."""

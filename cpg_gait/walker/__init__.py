@@ -1,0 +1,1 @@
+"""The physical client: the references drive dm_control's planar walker in MuJoCo."""
