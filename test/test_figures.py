@@ -7,6 +7,7 @@ from cpg_gait.cli.figures import amplitude_recovery
 from cpg_gait.cli.figures import FIGURE_NAMES
 from cpg_gait.cli.figures import make_figures
 from cpg_gait.cli.figures import skill_runs
+from cpg_gait.cli.figures import SKILL_OMEGA
 from cpg_gait.cli.figures import SKILL_START
 from cpg_gait.cli.figures import SKILL_STOP
 from cpg_gait.cli.figures import SKILL_TOUCHDOWN_EARLY
@@ -107,7 +108,10 @@ def test_the_skill_figure_stops_starts_and_resets_the_phase():
     t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net)
     standing = (t > SKILL_STOP + 3.5 / 2.0 + 0.01) & (t < SKILL_START)   # blend 3.5 rad
     np.testing.assert_allclose(theta[standing], np.tile([3.0, 0.0, -3.0], (standing.sum(), 1)))
-    before, after = t < t_touchdown - 0.01, t > t_touchdown + 0.01
+    before, after = t < t_touchdown - 0.01, t > t_touchdown - 0.01
     np.testing.assert_array_equal(theta[before], plain[before])
     shift = (phase[after] - phase_plain[after] + math.pi) % (2 * math.pi) - math.pi
-    np.testing.assert_allclose(shift, SKILL_TOUCHDOWN_EARLY, atol=0.02)
+    # spread over half a hip cycle (core.phase_warp): from 0, never back, then all of it
+    arrived = t[after] > t_touchdown + math.pi / SKILL_OMEGA + 0.01
+    assert abs(shift[0]) < 0.01 and np.all(np.diff(shift[~arrived]) > -1e-3)
+    np.testing.assert_allclose(shift[arrived], SKILL_TOUCHDOWN_EARLY, atol=0.02)

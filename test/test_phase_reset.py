@@ -126,7 +126,7 @@ def test_bad_reset_arguments_are_refused_by_name(bad):
 
 def test_touchdown_edges_reset_the_phase_and_bounces_are_ignored():
     gen = settled(-0.3)   # leg B lands 0.3 rad early
-    reset = PhaseReset(gain=1.0, max_step=1.0)
+    reset = PhaseReset(gain=1.0, max_step=1.0, spread=False)   # the bare law, at once
     assert reset.contact(gen, 'leg_b', False) is None
     assert reset.contact(gen, 'leg_b', True) == pytest.approx(0.3, abs=0.02)
     assert abs(wrap(gen.phase)) < 1e-6
@@ -146,11 +146,11 @@ def test_touchdown_edges_reset_the_phase_and_bounces_are_ignored():
 def test_a_robots_lag_moves_where_touchdowns_are_expected(leg):
     lag = 0.33   # the walker's feet land this late after the network's double support
     gen = settled(touchdown_phase(leg) + lag)   # a touchdown where this body lands
-    reset = PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag)
+    reset = PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag, spread=False)
     assert abs(reset.touchdown(gen, leg)) < 0.01   # on time: hardly any shift
     gen = settled(touchdown_phase(leg))   # at the network's double support: 0.33 rad early
-    assert PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag).touchdown(gen, leg) == \
-        pytest.approx(lag, abs=0.01)
+    assert PhaseReset(gain=1.0, max_step=1.0, touchdown_lag=lag, spread=False) \
+        .touchdown(gen, leg) == pytest.approx(lag, abs=0.01)
     assert abs(wrap(gen.phase - touchdown_phase(leg) - lag)) < 1e-6
 
 

@@ -31,6 +31,7 @@ from cpg_gait.core.dynamics import oscillator_rates
 from cpg_gait.core.harmonic_balance import oscillator_parameters
 from cpg_gait.core.network import ConfigError, unit_factor
 from cpg_gait.core.phase_reset import check_gain, check_max_step
+from cpg_gait.core.phase_warp import PhaseWarp
 from cpg_gait.core.transition import map_state, Ramp
 import numpy as np
 
@@ -130,6 +131,8 @@ class PatternGenerator:
         self.switching = network.halves == 2 and network.hip is not None
         self._kick_limits = (0.0, 0.0)
         self._ramp = None
+        #: Phase shifts spread over time (:meth:`reset_phase` with ``spread``).
+        self.warp = PhaseWarp()
         self.correction = table_for(network) if correction == 'auto' else correction
         self.target = None
         self._predict_cache = None  # (gait, target, dt, look-ahead step) of the last predict
@@ -327,6 +330,7 @@ class PatternGenerator:
             theta, dtheta = np.array(self.parameters[0].amplitude), np.zeros(self._n)
         else:
             raise ConfigError(f'start must be one of {STARTS}, got {start!r}')
+        self.warp.clear()
         self.set_state(theta, dtheta)
 
     def set_state(self, theta, dtheta, unit=None):
@@ -465,21 +469,29 @@ class PatternGenerator:
         self._good = (self.y, self.half)
         return delta
 
-    def reset_phase(self, target_phase, gain=1.0, max_step=1.0):
+    def reset_phase(self, target_phase, gain=1.0, max_step=1.0, spread=False):
         """
         Move the phase toward ``target_phase`` by ``gain`` × the wrapped error; return the shift.
 
         The error target − φ9 is wrapped to [−π, π); the shift is gain × error clipped to
-        ±``max_step`` rad and applied by :meth:`shift_phase` (phase resetting at a touchdown:
-        leg B's at 0, leg A's at π).
+        ±``max_step`` rad (phase resetting at a touchdown: leg B's at 0, leg A's at π). With
+        ``spread`` False it is applied at once by :meth:`shift_phase`; with ``spread`` True it
+        is spread over the next half hip cycle by :attr:`warp`
+        (:mod:`cpg_gait.core.phase_warp`: no joint faster than 1.45× its own speed), the error
+        counting the shift still under way, and clipped to what one warp can make.
         """
         gain, max_step = check_gain(gain), check_max_step(max_step)
         if isinstance(target_phase, bool) or not isinstance(target_phase, (int, float)) \
                 or not math.isfinite(target_phase):
             raise ValueError(f'target_phase must be a finite number, got {target_phase!r}')
-        step = gain * _wrap(target_phase - self.phase)
+        ahead = self.warp.remaining(self.t) if spread else 0.0
+        step = gain * _wrap(target_phase - self.phase - ahead)
         step = min(max(step, -max_step), max_step)
-        return self.shift_phase(step)
+        if not spread:
+            return self.shift_phase(step)
+        if self._hip is None:
+            return 0.0
+        return self.warp.add(self.t, step, float(self.network.multiple[self._hip]) * self.omega)
 
     def _phase_of(self, y, half):
         hip = self._hip
@@ -557,6 +569,8 @@ class PatternGenerator:
         t0 = self.t
         y = self.y
         iv = self._n + self._hip if self.switching else None
+        warp = self.warp if self.warp else None
+        hk = h
         for k in range(steps):
             if self._ramp is not None:
                 t_now = t0 + k * h
@@ -564,14 +578,18 @@ class PatternGenerator:
                     self.y = y
                     self._follow_ramp(t_now)
                     y = self.y
-            y_new = step(y, h, self.gait.coefficients[self.half])
+            if warp is not None:  # the network's own time runs at the warp's rate
+                hk = h * warp.rate(t0 + (k + 0.5) * h)
+            y_new = step(y, hk, self.gait.coefficients[self.half])
             if iv is not None:
                 v = y_new[iv]
                 if (v > 0.0) if self.half == 0 else (v < 0.0):
-                    y_new, self.half = self._through_switch(y, self.half, h)
+                    y_new, self.half = self._through_switch(y, self.half, hk)
             y = y_new
         self.y = y
         self.t = t_target
+        if warp is not None:
+            warp.expire(t_target)
         return steps
 
     # -- guard -----------------------------------------------------------------------------
@@ -620,6 +638,7 @@ class PatternGenerator:
     def _recover(self):
         """Replace a bad state by the limit cycle at the hip phase of the last good one."""
         self.recoveries += 1
+        self.warp.clear()
         self.y, self.half = self._good
         theta, dtheta = self.limit_cycle_state(self.phase)
         self.set_state(theta, dtheta)

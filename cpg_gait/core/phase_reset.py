@@ -9,7 +9,8 @@ contact signals into calls of
 :meth:`~cpg_gait.core.pattern_generator.PatternGenerator.reset_phase`: a false → true edge of a
 leg's contact is a touchdown; an edge closer than a quarter hip cycle to the last used one
 (either leg) is contact bounce and ignored; each used touchdown moves the whole network by
-``gain`` × the wrapped phase error, at most ``max_step`` rad.
+``gain`` × the wrapped phase error, at most ``max_step`` rad, spread over the next half hip
+cycle (:mod:`cpg_gait.core.phase_warp`) so that no joint jumps or outruns its walking speed.
 """
 
 import math
@@ -63,14 +64,17 @@ class PhaseReset:
     touchdown_lag: hip phase [rad] by which the robot's touchdowns follow
         :data:`TOUCHDOWN_PHASE`, in [−π/2, π/2] (a robot map's ``touchdown_lag``; 0: at the
         network's double support).
+    spread: spread each shift over half a hip cycle (True, what a robot needs) or apply it at
+        once (False: the bare law, for analysis).
 
     Attributes ``used`` and ``ignored`` count touchdowns applied and dropped as bounce;
     ``last_shift`` is the last applied shift [rad].
 
     """
 
-    def __init__(self, gain=0.0, max_step=1.0, touchdown_lag=0.0):
+    def __init__(self, gain=0.0, max_step=1.0, touchdown_lag=0.0, spread=True):
         self.gain = check_gain(gain)
+        self.spread = bool(spread)
         self.max_step = check_max_step(max_step)
         self.touchdown_lag = check_touchdown_lag(touchdown_lag)
         self.used = 0
@@ -97,8 +101,8 @@ class PhaseReset:
         """
         Apply one touchdown of ``leg`` at time ``t`` (default ``generator.t``).
 
-        Returns the applied shift [rad], or None when the gain is 0 or the edge is within a
-        quarter hip cycle of the last used one.
+        Returns the applied (or, spread, the scheduled) shift [rad], or None when the gain is
+        0 or the edge is within a quarter hip cycle of the last used one.
         """
         target = touchdown_phase(leg) + self.touchdown_lag
         if self.gain == 0.0:
@@ -110,5 +114,5 @@ class PhaseReset:
             return None
         self._last_time = t
         self.used += 1
-        self.last_shift = generator.reset_phase(target, self.gain, self.max_step)
+        self.last_shift = generator.reset_phase(target, self.gain, self.max_step, self.spread)
         return self.last_shift

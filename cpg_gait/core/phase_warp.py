@@ -1,0 +1,93 @@
+"""
+A phase shift spread over time: the network runs a little faster or slower until it is done.
+
+A phase reset that moved the state at once would jump every joint (0.6 rad of hip phase moves
+a 2ω knee by 1.2 rad of its own phase within one tick). Instead the shift δ [rad of hip phase]
+is taken as a warp of the network's own time: for a while the state is integrated at a rate
+r = 1 + u(t) of the clock, and
+
+    u(t) = δ / (F·T) · (1 − cos(2π (t − t0) / T)),   0 ≤ t − t0 ≤ T,
+
+with F the hip's frequency and T half a hip cycle (π/F): ∫u dt = δ/F, so the hip's phase has
+moved by δ when the half-cycle ends, and u starts and ends at zero, so the references'
+velocities do not jump either. Every joint's speed is r times the one its motion has at that
+point of the orbit, never more than r times its largest walking speed. The excess is capped to
+[−1, MAX_EXCESS] (a retard can at most hold the motion still, an advance may run it at most
+1 + MAX_EXCESS times its own speed), which bounds one warp to δ ∈ [−π/2, π/2 · MAX_EXCESS].
+Warps that overlap add up, and their sum is clipped to the same band at every instant.
+"""
+
+import math
+
+#: Largest excess rate of a warp: joints move at most (1 + MAX_EXCESS)× their own speed, inside
+#: the walk/stand rule of 1.5× a joint's largest walking speed with room for the orbit's
+#: variation within one integration step.
+MAX_EXCESS = 0.45
+MIN_EXCESS = -1.0
+
+
+def warp_limits():
+    """Return the (smallest, largest) phase shift [rad] one warp of half a hip cycle can make."""
+    return 0.5 * math.pi * MIN_EXCESS, 0.5 * math.pi * MAX_EXCESS
+
+
+def excess_rate(t, start, duration, delta, frequency):
+    """Return u(t) of one warp (0 outside [start, start + duration])."""
+    s = t - start
+    if not 0.0 <= s <= duration:
+        return 0.0
+    return delta / (frequency * duration) * (1.0 - math.cos(2.0 * math.pi * s / duration))
+
+
+def moved(t, start, duration, delta):
+    """Return the part of ``delta`` [rad] a warp has made by time ``t``."""
+    s = min(max(t - start, 0.0), duration)
+    x = s / duration
+    return delta * (x - math.sin(2.0 * math.pi * x) / (2.0 * math.pi))
+
+
+class PhaseWarp:
+    """
+    The warps under way for one pattern generator: shifts in, a time rate out.
+
+    ``add`` schedules a shift over half a hip cycle from ``t``; ``rate(t)`` is the clock
+    factor at t (1 when idle); ``remaining(t)`` is what is still to come [rad], which a new
+    reset must count as done already.
+    """
+
+    def __init__(self):
+        self._warps = []  # (start [s], duration [s], delta [rad], frequency [rad/s])
+
+    def __bool__(self):
+        return bool(self._warps)
+
+    def add(self, t, delta, frequency):
+        """Schedule ``delta`` [rad of hip phase] from ``t`` [s], clipped to :func:`warp_limits`."""
+        if not (math.isfinite(delta) and math.isfinite(frequency) and frequency > 0.0):
+            raise ValueError(f'a warp needs a finite shift and frequency, got {delta!r}, '
+                             f'{frequency!r}')
+        low, high = warp_limits()
+        delta = min(max(float(delta), low), high)
+        if delta != 0.0:
+            self._warps.append((float(t), math.pi / frequency, delta, float(frequency)))
+        return delta
+
+    def rate(self, t):
+        """Return the clock factor r(t) = 1 + Σu, the sum clipped to [1 + MIN, 1 + MAX]."""
+        u = 0.0
+        for start, duration, delta, frequency in self._warps:
+            u += excess_rate(t, start, duration, delta, frequency)
+        return 1.0 + min(max(u, MIN_EXCESS), MAX_EXCESS)
+
+    def remaining(self, t):
+        """Return the shift [rad] the warps under way have still to make after ``t``."""
+        return sum(delta - moved(t, start, duration, delta)
+                   for start, duration, delta, _ in self._warps)
+
+    def expire(self, t):
+        """Drop the warps that have ended by ``t``."""
+        self._warps = [w for w in self._warps if t < w[0] + w[1]]
+
+    def clear(self):
+        """Drop every warp (the state was set anew)."""
+        self._warps = []
