@@ -18,6 +18,7 @@ script as real processes and stop them with SIGINT at teardown, asserting a clea
 
 import atexit
 import os
+import re
 from pathlib import Path
 import shutil
 import signal
@@ -56,6 +57,22 @@ def wait_until(predicate, timeout=TIMEOUT, what='the condition', poll=0.005):
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout:g} s waiting for {what}')
         time.sleep(poll)
+
+
+def log_time(stderr, words):
+    """
+    Return the node-clock time [s] of the first log line of ``stderr`` that holds ``words``.
+
+    rclpy stamps each line ``[LEVEL] [sec.nanosec] [name]: message`` when the node logs it:
+    a time on the node's own clock, as its messages' stamps are, however late the test
+    process reads either.
+    """
+    for line in stderr.splitlines():
+        if words in line:
+            match = re.match(r'\[\w+\] \[(\d+\.\d+)\]', line)
+            assert match, f'a log line without a time: {line!r}'
+            return float(match[1])
+    raise AssertionError(f'no log line with {words!r}')
 
 
 class Recorder:

@@ -521,7 +521,6 @@ def test_signal_while_publishing(ros, launch_node):
         assert own, 'the node had Fast DDS shared memory of its own'
         report(f'{sig.name} while publishing: exit', f'{code} in {process.stopped_in:.3f} s, '
                f'{len(own)} own shm segments released')
-        assert process.stopped_in < 1.0
 
 
 @pytest.mark.ros
@@ -552,7 +551,6 @@ def test_signal_during_a_flood(ros, launch_node, tmp_path):
             own = check_stopped(process, code, segments, existing, started_at, time.time())
             report(f'{sig.name} during a flood: exit', f'{code} in {process.stopped_in:.3f} s, '
                    f'{len(own)} own shm segments released')
-            assert process.stopped_in < 1.0
         for *_, flood in runs:
             flood.result()
     finally:

@@ -10,6 +10,7 @@ import math
 import threading
 import time
 
+from conftest import log_time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
@@ -122,8 +123,8 @@ def values(status):
 def test_walk_service_starts_and_stops_the_gait_smoothly_and_in_time(ros, launch_node):
     ns, omega, transition = '/skill_walk', 4.0, 0.5
     period = TWO_PI / omega
-    _, recorder = start(ros, launch_node, ns, f'omega:={omega}', 'start_walking:=false',
-                        f'transition_time:={transition}')
+    process, recorder = start(ros, launch_node, ns, f'omega:={omega}', 'start_walking:=false',
+                              f'transition_time:={transition}')
     t, position, velocity = wait_span(recorder, 0.0, 0.3)
     np.testing.assert_allclose(position, np.tile(STAND, (len(t), 1)), atol=1e-12)
     np.testing.assert_array_equal(velocity, 0.0)
@@ -152,7 +153,7 @@ def test_walk_service_starts_and_stops_the_gait_smoothly_and_in_time(ros, launch
     done = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1)
                           & np.all(velocity == 0.0, axis=1) & ~walking)
     assert done.size, 'the standing posture was not reached'
-    took = t[done[0]] - stopped
+    took = t[done[0]] - log_time(process.stderr, '~/walk false: stopping')   # node clock
     report('~/walk false: fastest joint while stopping / fastest while walking',
            f'{ratio:.3f} (largest acceleration ratio {accel_ratio:.3f})')
     report('~/walk false: posture reached after', f'{took:.3f} s (transition_time '
@@ -201,12 +202,16 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
     try:
         for v in (0.3, 0.6):
             commander.speed = v
-            commanded = time.time()
-            # settle: ramp + one cycle at about ω = π sqrt(v / 0.29), then three cycles
+            words = f'cmd_vel {v:.4g} m/s: '
+            wait_until(lambda: words in process.stderr, TIMEOUT, f'cmd_vel {v} taken')
+            commanded = log_time(process.stderr, words)   # the node's clock, as the stamps
+            # settle on the references' own cadence: the ramp, then one cycle at about
+            # ω = π sqrt(v / 0.29); measure the three cycles after that
             period = TWO_PI / (math.pi * math.sqrt(v / 0.2906))
-            wait_span(recorder, commanded, transition + period)
-            since = time.time()
-            t, position, velocity = wait_span(recorder, since, 3.2 * period)
+            t, position, velocity = wait_span(recorder, commanded,
+                                              transition + period + 3.2 * period)
+            keep = t >= commanded + transition + period
+            t, position, velocity = t[keep], position[keep], velocity[keep]
             amplitude, periods = hip_amplitude_and_period(t, position, velocity)
             measured = step_length(amplitude) * 2 / periods
             report(f'cmd_vel {v} m/s: speed measured from the references',
@@ -217,14 +222,16 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
             np.testing.assert_allclose(measured, v, rtol=0.03)
         commander.speed = None
         silent = time.time()
-        wait_until(lambda: 'no cmd_vel for 0.5 s: stopping' in process.stderr, TIMEOUT,
-                   'the cmd_vel timeout')
-        t, position, velocity = wait_span(recorder, silent, 0.5 + transition + 2.5 * period)
+        words = 'no cmd_vel for 0.5 s: stopping'
+        wait_until(lambda: words in process.stderr, TIMEOUT, 'the cmd_vel timeout')
+        timed_out = log_time(process.stderr, words)   # the node's clock, as the stamps
+        t, position, velocity = wait_span(recorder, timed_out, transition + 2.5 * period)
         standing = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1))
         assert standing.size
-        took = t[standing[0]] - silent
-        report('cmd_vel silent: posture reached after', f'{took:.3f} s (timeout 0.5 s)')
-        assert took <= 0.5 + transition + period   # timeout, then a stop as ~/walk false
+        took = t[standing[0]] - timed_out
+        report('cmd_vel silent: posture reached after', f'{took:.3f} s after the timeout '
+               f'(the last cmd_vel sent {timed_out - silent:+.3f} s before it)')
+        assert took <= transition + period   # after the timeout, a stop as ~/walk false
         commander.speed = 0.0   # linear.x = 0 stands: still standing, nothing refused
         commander.speed = 50.0  # beyond the reach: clamped, walks
         wait_until(lambda: 'clamped to' in process.stderr, TIMEOUT, 'the clamp WARN')
@@ -290,17 +297,23 @@ def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node)
     # without the reset the phase would go on at about ω (uniform to 0.007 rad at ω = 4)
     unshifted = wrap(phase[after] - (phase[before[-1]] + omega * (t[after] - t[before[-1]])))
     shifted = wrap(unshifted - shift)
-    moved = np.flatnonzero(np.abs(shifted) < np.abs(unshifted))
-    assert moved.size and t[after][moved[0]] - fired < 1.0
+    # the reset is spread over half a hip cycle (core.phase_warp): from where the phase starts
+    # to leave its unshifted course, it arrives within half a cycle and never jumps
+    moved = np.flatnonzero(np.abs(unshifted) > 0.005)
+    assert moved.size
     first = moved[0]
-    report('touchdown of leg B, gain 1: shift; next message off the expected phase by',
-           f'{shift:+.4f} rad; {shifted[first]:+.4f} rad (its phase '
-           f'{wrap(phase[after][first]):+.4f} rad, '
+    arrived = np.flatnonzero(t[after] >= t[after][first] + 0.5 * period)
+    assert arrived.size > 20
+    report('touchdown of leg B, gain 1: shift; off the expected phase half a cycle later by',
+           f'{shift:+.4f} rad; {shifted[arrived[0]]:+.4f} rad (its phase started to move '
            f'{1e3 * (t[after][first] - fired):.1f} ms after the touchdown was sent)')
     # 0.3 rad less the delays of the sleep and of the delivery (large on a loaded machine)
     assert abs(shift) > 0.05
     assert np.all(np.abs(unshifted[:first]) < 0.02), 'the phase moved before the touchdown'
-    assert np.all(np.abs(shifted[first:first + 20]) < 0.02)
+    assert np.all(np.abs(shifted[arrived[:20]]) < 0.02)
+    # no jump: between any two messages the phase advanced at most 1.45 ω Δt (and not back)
+    rate = np.diff(np.unwrap(phase[after])) / np.diff(t[after])
+    assert np.all(rate <= 1.5 * omega) and np.all(rate >= -0.01 * omega)
     # the whole network moved along its orbit: the hip's amplitude sqrt(θ9² + (θ̇9/ω)²)
     # stays that of the gait (the core's tests check every half-cycle amplitude)
     hip = np.hypot(position[:, HIP], velocity[:, HIP] / omega)
