@@ -18,8 +18,8 @@ script as real processes and stop them with SIGINT at teardown, asserting a clea
 
 import atexit
 import os
-import re
 from pathlib import Path
+import re
 import shutil
 import signal
 import subprocess

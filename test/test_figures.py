@@ -6,8 +6,8 @@ from cpg_gait.cli.figures import _sample
 from cpg_gait.cli.figures import amplitude_recovery
 from cpg_gait.cli.figures import FIGURE_NAMES
 from cpg_gait.cli.figures import make_figures
-from cpg_gait.cli.figures import skill_runs
 from cpg_gait.cli.figures import SKILL_OMEGA
+from cpg_gait.cli.figures import skill_runs
 from cpg_gait.cli.figures import SKILL_START
 from cpg_gait.cli.figures import SKILL_STOP
 from cpg_gait.cli.figures import SKILL_TOUCHDOWN_EARLY
