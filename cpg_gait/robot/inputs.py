@@ -1,9 +1,10 @@
 """
 Validation of what reaches the node from outside: parameters and perturbation messages.
 
-Pure functions without any ROS import, so they can be unit tested and fuzzed. The node
-(:mod:`cpg_gait.ros.node`) builds its parameter descriptors from :data:`PARAMETERS` and calls
-:func:`check_parameter` and :func:`parse_perturbation`; each raises :class:`InputError`
+Pure functions without any ROS import, so they can be unit tested and fuzzed. The node's
+ports (:mod:`cpg_gait.ros.parameters`, :mod:`cpg_gait.ros.perturbation_port`) build the
+parameter descriptors from :data:`PARAMETERS` and call :func:`check_parameter` and
+:func:`parse_perturbation`; each raises :class:`InputError`
 whose message is the reason in words, ready for a ``SetParametersResult`` or a log line.
 
 Units at this boundary are those of REP 103: angles in rad, angular velocities in rad/s,

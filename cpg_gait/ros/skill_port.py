@@ -1,0 +1,183 @@
+"""
+The walking skill's interface of ``cpg_node``: ``~/walk``, ``cmd_vel``, touchdowns, the phase.
+
+The skill itself (:class:`~cpg_gait.robot.skill.GaitSkill`: walk and stand, the speed policy,
+touchdown phase resetting) is robot-facing logic; this port is its ROS side: the service
+``~/walk`` (``std_srvs/srv/SetBool``), the speed command ``cmd_vel`` (``linear.x`` [m/s]), the
+contact states ``touchdown/leg_a`` and ``touchdown/leg_b`` (``std_msgs/msg/Bool``) and the hip
+phase [rad] on ``gait_phase`` each tick.
+"""
+
+from cpg_gait.core.network import ConfigError
+from cpg_gait.core.phase_reset import PhaseReset
+from cpg_gait.robot.skill import GaitSkill
+from cpg_gait.robot.skill import SpeedRefused
+from cpg_gait.robot.speed import SpeedPolicy
+from cpg_gait.ros.message_layout import float64_layout
+from cpg_gait.ros.port import locked
+from cpg_gait.ros.port import Port
+from cpg_gait.ros.port import QUEUE_DEPTH
+from cpg_gait.ros.port import StartupError
+from geometry_msgs.msg import Twist
+from std_msgs.msg import Bool
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool
+
+PHASE_TOPIC = 'gait_phase'
+CMD_VEL_TOPIC = 'cmd_vel'
+TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
+
+
+class SkillPort(Port):
+    """
+    The skill (:attr:`skill`) and its service and topics, from the start-up parameters.
+
+    Raises StartupError when the skill cannot use the standing posture. Needs the node's
+    generator and robot outputs (``None`` without a robot map) made first.
+    """
+
+    def __init__(self, node, value):
+        super().__init__(node)
+        robot = node._robot
+        try:
+            self.skill = GaitSkill(
+                node._gen, walking=value['start_walking'],
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=node._leg_model),
+                phase_reset=PhaseReset(
+                    value['phase_reset_gain'], value['max_phase_reset'],
+                    touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag),
+                gait_check=None if robot is None else robot.robot.check_gait)
+        except ConfigError as err:
+            raise StartupError(f'the standing posture cannot be used: {err}') from None
+        #: True while the speed comes from cmd_vel (the parameter cmd_vel_enabled).
+        self.cmd_vel_enabled = value['cmd_vel_enabled']
+        self._cmd_vel_timeout_ns = round(value['cmd_vel_timeout'] * 1e9)
+        self._cmd_vel_ns = node.get_clock().now().nanoseconds
+        self._phase_layout = float64_layout()
+        self._phase_publisher = node.create_publisher(Float64, PHASE_TOPIC, QUEUE_DEPTH)
+        self._walk_service = node.create_service(SetBool, '~/walk', self._on_walk)
+        self._cmd_vel = node.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel,
+                                                 QUEUE_DEPTH)
+        self._touchdowns = [
+            node.create_subscription(Bool, topic, self._touchdown_callback(leg), QUEUE_DEPTH)
+            for leg, topic in TOUCHDOWN_TOPICS.items()]
+        lag = self.skill.phase_reset.touchdown_lag
+        if lag:
+            node.get_logger().info(f'touchdowns expected {lag:.4g} rad of hip phase after '
+                                   "double support (the robot map's touchdown_lag)")
+        if not self.skill.walking:
+            node.get_logger().info('standing (start_walking false): call ~/walk true to walk')
+
+    # -- each tick (the ticker thread, with the lock) --------------------------------------
+
+    def watch_speed(self, now_ns):
+        """Stand the speed command down if cmd_vel has been silent for cmd_vel_timeout."""
+        if self.cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
+                and not self.skill.speed_stands:
+            words = self.skill.speed_timeout()
+            self._node.get_logger().info(
+                f'no cmd_vel for {self._cmd_vel_timeout_ns * 1e-9:g} s: {words}')
+
+    def publish_phase(self, phase):
+        """Publish the hip phase [rad] (message_layout bytes)."""
+        self._phase_publisher.publish(self._phase_layout.pack((phase,)))
+
+    # -- parameters ------------------------------------------------------------------------
+
+    def apply_parameters(self, changed):
+        """Apply accepted changes of the skill's parameters (post-set callback)."""
+        node = self._node
+        log = node.get_logger()
+        if 'walk_ratio' in changed:
+            self.skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'],
+                                                  model=node._leg_model)
+            log.info(f'walk_ratio {changed["walk_ratio"]:g}')
+        if 'phase_reset_gain' in changed:
+            self.skill.phase_reset.gain = changed['phase_reset_gain']
+            log.info(f'phase_reset_gain {changed["phase_reset_gain"]:g}')
+        if 'max_phase_reset' in changed:
+            self.skill.phase_reset.max_step = changed['max_phase_reset']
+            log.info(f'max_phase_reset {changed["max_phase_reset"]:g} rad')
+        if 'cmd_vel_timeout' in changed:
+            self._cmd_vel_timeout_ns = round(changed['cmd_vel_timeout'] * 1e9)
+            log.info(f'cmd_vel_timeout {changed["cmd_vel_timeout"]:g} s')
+        if 'cmd_vel_enabled' in changed and changed['cmd_vel_enabled'] != self.cmd_vel_enabled:
+            self.cmd_vel_enabled = changed['cmd_vel_enabled']
+            if self.cmd_vel_enabled:
+                self._cmd_vel_ns = node.get_clock().now().nanoseconds
+                log.info('cmd_vel_enabled true: the speed comes from cmd_vel (stands without '
+                         'one for cmd_vel_timeout s)')
+            else:
+                words = self.skill.speed_commands_off()
+                omega = node.get_parameter('omega').value
+                amplitude = node.get_parameter('hip_amplitude').value
+                node._gen.set_target(omega=omega, hip_amplitude=amplitude, unit='rad')
+                log.info(f'cmd_vel_enabled false: back to omega {omega:.4g} rad/s, '
+                         f'{node._gait_words(amplitude)} ({words})')
+
+    # -- executor callbacks ----------------------------------------------------------------
+
+    @locked
+    def _on_walk(self, request, response):
+        """Service ~/walk: true walks, false stands; the message says what happened."""
+        words = self.skill.walk(request.data)
+        response.success = True
+        response.message = words
+        self._node.get_logger().info(f'~/walk {str(request.data).lower()}: {words}')
+        return response
+
+    @locked
+    def _on_cmd_vel(self, msg):
+        """Take linear.x [m/s] as the walking speed (cmd_vel_enabled), 0 stands."""
+        node = self._node
+        log = node.get_logger()
+        if not self.cmd_vel_enabled:
+            suffix = node._throttled('cmd_vel off')
+            if suffix is not None:
+                log.info(f'cmd_vel ignored: cmd_vel_enabled is false{suffix}')
+            return
+        v = msg.linear.x
+        before = self.skill.speed_command
+        try:
+            used, words = self.skill.command_speed(v)
+        except SpeedRefused as err:
+            node._note_refusal()
+            suffix = node._throttled('cmd_vel refused')
+            if suffix is not None:
+                log.warning(f'cmd_vel refused: {err}{suffix}')
+            return
+        self._cmd_vel_ns = node.get_clock().now().nanoseconds
+        if used != v:
+            suffix = node._throttled('cmd_vel clamped')
+            if suffix is not None:
+                low, high = self.skill.speed_policy.reachable
+                log.warning(
+                    f'cmd_vel {v:g} m/s is beyond the reachable {low:.4g} .. {high:.4g} m/s: '
+                    f'clamped to {used:.4g} m/s{suffix}')
+        if used != before and not words.startswith('already'):
+            log.info(f'cmd_vel {used:.4g} m/s: {words}')
+        elif used != before:
+            suffix = node._throttled('cmd_vel speed')
+            if suffix is not None:
+                target = node._gen.target
+                log.info(
+                    f'cmd_vel {used:.4g} m/s: omega {target.omega:.4g} rad/s, '
+                    f'{node._gait_words(target.hip_amplitude * node._to_rad)}{suffix}')
+
+    def _touchdown_callback(self, leg):
+        def callback(msg):
+            self._on_touchdown(leg, msg.data)
+        return callback
+
+    @locked
+    def _on_touchdown(self, leg, loaded):
+        """Take a leg's contact state; a false -> true edge moves the phase."""
+        node = self._node
+        if node._t0_ns is not None:  # reset at the time of the touchdown, not of the last tick
+            node._advance()
+        shift = self.skill.contact(leg, bool(loaded))
+        if shift is not None:
+            suffix = node._throttled('touchdown')
+            if suffix is not None:
+                node.get_logger().info(
+                    f'touchdown {leg}: phase moved by {shift:+.4f} rad{suffix}')
