@@ -55,10 +55,16 @@ def test_set_parameter_changes_and_refuses(node):
 
 
 def test_kick_is_applied(node):
-    code, out = run_example('kick.py', 'knee_b', '--velocity', '0.3', '--topic',
-                            '/ex/perturbation')
+    code, out = run_example('kick.py', 'knee_b', '--velocity', '0.3', '--node',
+                            '/ex/cpg_node')
     assert code == 0, out
     wait_until(lambda: 'perturbation applied' in node.stderr, TIMEOUT, 'the kick applied')
+
+
+def test_kick_refused_exits_1_with_the_reason(node):
+    code, out = run_example('kick.py', 'ankle', '--velocity', '0.3', '--node', '/ex/cpg_node')
+    assert code == 1 and 'kick refused' in out and 'ankle' in out, out
+    wait_until(lambda: 'perturbation refused' in node.stderr, TIMEOUT, 'the refusal logged')
 
 
 def test_walk_stops_and_starts_the_gait(node):

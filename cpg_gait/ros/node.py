@@ -3,7 +3,8 @@ The ROS 2 node ``cpg_node``: hip and knee joint references from the pattern gene
 
 A thin shell around :class:`~cpg_gait.core.pattern_generator.PatternGenerator`: a timer advances
 the core to the node clock and publishes ``sensor_msgs/msg/JointState`` on ``joint_references``;
-parameters change the gait while it runs; ``perturbation`` messages kick the oscillators.
+parameters change the gait while it runs; ``perturbation`` messages kick the oscillators, and
+so does the service ``~/perturb``, which answers whether the kick was applied and why not.
 The walking skill (:class:`~cpg_gait.robot.skill.GaitSkill`) adds the service ``~/walk``, the
 ``cmd_vel`` speed command, ``gait_phase``, touchdown phase resetting
 (``touchdown/leg_a``, ``touchdown/leg_b``) and a 1 Hz status on ``/diagnostics``.
