@@ -92,6 +92,17 @@ def hip_amplitude_and_period(t, position, velocity, max_gap=0.05):
     return table['hip_amplitude'][whole], table['period'][whole]
 
 
+def wait_cycles(recorder, since, count):
+    """Wait for ``count`` whole hip cycles stamped after ``since``; return their (A, T)."""
+    def cycles():
+        t, position, velocity = arrays([m for m in recorder.messages() if stamp(m) >= since])
+        if len(t) < 3:
+            return None
+        amplitude, periods = hip_amplitude_and_period(t, position, velocity)
+        return (amplitude, periods) if amplitude.size >= count else None
+    return wait_until(cycles, 3 * TIMEOUT, f'{count} whole hip cycles', poll=0.1)
+
+
 class Diagnostics:
     """The node's statuses on /diagnostics, by fully qualified node name."""
 
@@ -206,13 +217,10 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
             wait_until(lambda: words in process.stderr, TIMEOUT, f'cmd_vel {v} taken')
             commanded = log_time(process.stderr, words)   # the node's clock, as the stamps
             # settle on the references' own cadence: the ramp, then one cycle at about
-            # ω = π sqrt(v / 0.29); measure the three cycles after that
+            # ω = π sqrt(v / 0.29); measure three whole cycles received after that (however
+            # long a loaded machine makes the test wait for them)
             period = TWO_PI / (math.pi * math.sqrt(v / 0.2906))
-            t, position, velocity = wait_span(recorder, commanded,
-                                              transition + period + 3.2 * period)
-            keep = t >= commanded + transition + period
-            t, position, velocity = t[keep], position[keep], velocity[keep]
-            amplitude, periods = hip_amplitude_and_period(t, position, velocity)
+            amplitude, periods = wait_cycles(recorder, commanded + transition + period, 3)
             measured = step_length(amplitude) * 2 / periods
             report(f'cmd_vel {v} m/s: speed measured from the references',
                    f'{measured.min():.4f} .. {measured.max():.4f} m/s '
@@ -225,10 +233,11 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
         words = 'no cmd_vel for 0.5 s: stopping'
         wait_until(lambda: words in process.stderr, TIMEOUT, 'the cmd_vel timeout')
         timed_out = log_time(process.stderr, words)   # the node's clock, as the stamps
-        t, position, velocity = wait_span(recorder, timed_out, transition + 2.5 * period)
-        standing = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1))
-        assert standing.size
-        took = t[standing[0]] - timed_out
+        standing = wait_until(lambda: [stamp(m) for m in recorder.messages()
+                                       if stamp(m) >= timed_out
+                                       and np.all(np.abs(np.array(m.position) - STAND) < 1e-9)],
+                              TIMEOUT, 'the standing posture')
+        took = standing[0] - timed_out
         report('cmd_vel silent: posture reached after', f'{took:.3f} s after the timeout '
                f'(the last cmd_vel sent {timed_out - silent:+.3f} s before it)')
         assert took <= transition + period   # after the timeout, a stop as ~/walk false
