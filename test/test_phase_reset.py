@@ -171,3 +171,51 @@ def test_gain_zero_is_off():
 def test_unknown_leg_is_refused_by_name():
     with pytest.raises(ValueError, match='leg_c'):
         PhaseReset(gain=1.0).touchdown(settled(0.0), 'leg_c')
+
+
+def _at_phase(omega, phase):
+    gen = PatternGenerator(NET, omega=omega, dt=DT)
+    theta, dtheta = gen.limit_cycle_state(phase)
+    gen.set_state(theta, dtheta)
+    return gen
+
+
+@pytest.mark.parametrize('omega', [0.5, 0.55, 0.6, 1.0, 4.0, 20.0])
+@pytest.mark.parametrize('leg', ['leg_a', 'leg_b'])
+def test_a_touchdown_half_a_cycle_off_never_raises_and_lands_on_its_phase(omega, leg):
+    # issue 22 item 1: an error of −π + d (d = 0.002–0.018) raised ValueError (NaN into
+    # math.ceil) or ZeroDivisionError at ω 0.5 and 0.6; the residual wrapped about the start
+    # turned an overshoot of a hair into a whole turn backward, where the orbit repels
+    expected = touchdown_phase(leg)
+    for d in (1e-6, 0.002, 0.005, 0.008, 0.012, 0.018, 0.05):
+        for error in (-math.pi + d, math.pi - d):
+            gen = _at_phase(omega, expected - error)
+            applied = gen.reset_phase(expected, gain=1.0, max_step=math.pi)
+            assert np.all(np.isfinite(gen.y))
+            if applied != 0.0:
+                assert abs(wrap(gen.phase - expected)) < 1e-6, (omega, d, error)
+
+
+@pytest.mark.parametrize('omega', [0.5, 0.6, 4.0])
+def test_reset_phase_off_the_limit_cycle_returns_a_finite_state_or_no_shift(omega):
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        gen = _at_phase(omega, rng.uniform(0.0, TWO_PI))
+        center, hold, _ = gen.bounds()
+        y = np.array(gen.y, float)
+        y[:3] += rng.uniform(-0.5, 0.5, 3) * np.array(hold)
+        gen.set_state(y[:3], y[3:])
+        before = np.array(gen.y, float)
+        applied = gen.reset_phase(rng.uniform(-math.pi, math.pi), gain=1.0,
+                                  max_step=math.pi)
+        assert np.all(np.isfinite(gen.y))
+        if applied == 0.0:
+            assert np.array_equal(np.array(gen.y, float), before)
+
+
+def test_the_switch_search_survives_a_flat_velocity():
+    # regula falsi between two equal velocities divided by zero
+    from cpg_gait.core.pattern_generator import _secant
+    assert _secant(0.0, 1.0, 0.0, 0.0) == 0.5
+    assert _secant(0.0, 1.0, 1.0, 1.0) == 0.5
+    assert 0.0 <= _secant(0.0, 1.0, -1.0, 1.0) <= 1.0

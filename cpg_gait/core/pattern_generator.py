@@ -453,12 +453,18 @@ class PatternGenerator:
             return 0.0
         # a numpy scalar here would turn the state, and every later step, into numpy arithmetic
         frequency = float(self.network.multiple[self._hip]) * self.omega
-        start = self.phase
+        goal = self.phase + delta
         y, half, remaining = self.y, self.half, delta
         for _ in range(4):  # the phase's speed varies along the orbit: correct the residual
-            y, half = self._flow(y, half, remaining / frequency)
-            moved = _wrap(self._phase_of(y, half) - start)
-            remaining = delta - moved
+            flowed = self._flow(y, half, remaining / frequency)
+            if flowed is None:  # the flow left the guard (or became non-finite): no shift
+                return 0.0
+            y, half = flowed
+            # the residual is wrapped about the goal, not about the start: a shift near ±π
+            # that overshoots by a hair is then a hair to go back, not a whole turn
+            remaining = -_wrap(self._phase_of(y, half) - goal)
+            if not math.isfinite(remaining):
+                return 0.0
             if abs(remaining) < 1e-9:
                 break
         previous = self.y, self.half
@@ -499,18 +505,30 @@ class PatternGenerator:
                          self.network.multiple[hip] * self.omega)
 
     def _flow(self, y, half, duration):
-        """Integrate (y, half) for ``duration`` s (negative: backward), current coefficients."""
+        """
+        Integrate (y, half) for ``duration`` s (negative: backward), current coefficients.
+
+        Returns None, instead of a state, when ``duration`` is not finite or longer than one
+        hip period, or when the flow leaves the guard's bounds (backward in time a Rayleigh
+        oscillator's limit cycle repels: off it, the state runs away).
+        """
         period = 2.0 * math.pi / (float(self.network.multiple[self._hip]) * self.omega)
+        if not (math.isfinite(duration) and abs(duration) <= period):
+            return None
         steps = max(1, math.ceil(abs(duration) / period * self.SHIFT_STEPS_PER_CYCLE))
         h = float(duration) / steps
         step = self.dynamics.step
         iv = self._n + self._hip
+        guard = self._bounds[2]
         for _ in range(steps):
             y_new = step(y, h, self.gait.coefficients[half])
             v = y_new[iv]
             if self.switching and ((v > 0.0) if half == 0 else (v < 0.0)):
                 y_new, half = self._through_switch(y, half, h)
             y = y_new
+            for i in range(self._n):
+                if not self._swing(y, i) <= guard[i]:  # NaN fails this too
+                    return None
         return y, half
 
     def _through_switch(self, y, half, h):
@@ -519,7 +537,7 @@ class PatternGenerator:
         iv = self._n + self._hip
         coefficients = self.gait.coefficients[half]
         lo, hi, v_lo, v_hi = 0.0, 1.0, y[iv], step(y, h, coefficients)[iv]
-        u = v_lo / (v_lo - v_hi)
+        u = _secant(lo, hi, v_lo, v_hi)
         for _ in range(4):  # regula falsi on the fraction u; converges in 2-3 iterations
             y_s = step(y, u * h, coefficients)
             v_s = y_s[iv]
@@ -529,7 +547,7 @@ class PatternGenerator:
                 lo, v_lo = u, v_s
             else:
                 hi, v_hi = u, v_s
-            u = lo + (hi - lo) * v_lo / (v_lo - v_hi)
+            u = _secant(lo, hi, v_lo, v_hi)
         else:
             y_s = step(y, u * h, coefficients)
         half = 1 - half
@@ -667,6 +685,13 @@ def target_solution(network, omega, hip_amplitude, phases):
     theta = network.offset[half] + amplitude * np.cos(arg)
     dtheta = -m * omega * amplitude * np.sin(arg)
     return theta, dtheta
+
+
+def _secant(lo, hi, v_lo, v_hi):
+    """Return the regula falsi point in [lo, hi] of v_lo, v_hi (the midpoint if it has none)."""
+    denominator = v_lo - v_hi
+    u = lo + (hi - lo) * v_lo / denominator if denominator != 0.0 else math.nan
+    return u if lo <= u <= hi else 0.5 * (lo + hi)  # NaN fails the test too
 
 
 def _wrap(angle):
