@@ -153,10 +153,12 @@ def test_alias_bomb_of_oscillators_is_refused_before_building_matrices(tmp_path)
     path.write_text(text)
     code, err = load_in_a_process(path)
     assert code == 3, err
-    assert f'100000 oscillators, more than the {MAX_OSCILLATORS}' in err
+    # refused before any oscillator is looked at: the aliases expand beyond the bound
+    assert 'YAML aliases are expanded' in err
+    assert MAX_OSCILLATORS < 100_000
 
 
-def test_alias_bomb_of_a_matrix_is_refused_by_its_shape(tmp_path):
+def test_alias_bomb_of_a_matrix_is_refused(tmp_path):
     row = '[' + ', '.join(['0.0'] * 1000) + ']'
     text = (PRESET + '\nbig_row: &r ' + row + '\n'
             'cross_frequency_coupling: [' + ', '.join(['*r'] * 100_000) + ']\n')
@@ -165,7 +167,7 @@ def test_alias_bomb_of_a_matrix_is_refused_by_its_shape(tmp_path):
     path.write_text(text)
     code, err = load_in_a_process(path)
     assert code == 3, err
-    assert 'cross_frequency_coupling must be a 3x3 matrix' in err and '100000 rows' in err
+    assert 'YAML aliases are expanded' in err
 
 
 def test_not_utf8_is_refused(tmp_path):

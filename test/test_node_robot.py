@@ -9,12 +9,14 @@ limits as refusals of gaits at start-up and at runtime and as saturation of a tr
 """
 
 import math
+import os
 import re
 import time
 
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
+from cpg_gait.robot.robot_map import load_robot_map
 import numpy as np
 import pytest
 
@@ -296,6 +298,37 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
 def test_bad_startups_exit_with_one_error_line(launch_node, args, words):
     process = launch_node('--ros-args', *args, label='bad')
     assert process.wait() == 1, process.output
+    errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1 and words in errors[0], process.stderr
+    assert 'Traceback' not in process.stderr
+
+
+@pytest.mark.parametrize('kind', ['fifo', 'bomb'])
+def test_a_fifo_or_an_alias_bomb_as_robot_file_exits_with_one_error_line(
+        launch_node, tmp_path, kind):
+    # issue 22 items 4, 5: a FIFO hung start-up until SIGINT; 560 bytes of aliases as a leg
+    # length grew RSS past 1 GB while the error message built repr() of the value
+    path = tmp_path / f'robot.{kind}'
+    if kind == 'fifo':
+        os.mkfifo(path)
+        words = 'not a regular file'
+    else:
+        width = 9
+        parts = ['&a0 [' + ', '.join(['1.0'] * width) + ']']
+        parts += [f'&a{k} [' + ', '.join([f'*a{k - 1}'] * width) + ']' for k in range(1, 9)]
+        path.write_text(open(load_robot_map('walker').name).read().replace(
+            'thigh: 0.45', 'thigh: [' + ', '.join(parts) + ']'))
+        words = 'aliases'
+    process = launch_node('--ros-args', '-p', f'robot_file:={path}', label='bad')
+    try:
+        code = process.wait()
+    finally:
+        if kind == 'fifo':   # never leave a node blocked on the FIFO
+            try:
+                os.close(os.open(path, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:
+                pass
+    assert code == 1, process.output
     errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
     assert len(errors) == 1 and words in errors[0], process.stderr
     assert 'Traceback' not in process.stderr

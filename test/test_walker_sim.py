@@ -1,6 +1,7 @@
 """``walker_sim`` over real DDS: clock, measured joints, touchdowns, odometry, clean exit."""
 
 import math
+import os
 from pathlib import Path
 import sys
 import threading
@@ -143,3 +144,31 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     assert last.pose.pose.position.z > 1.0  # walking, not sitting
     cpg.check_clean_exit(cpg.stop())
     walker.check_clean_exit(walker.stop())
+
+
+@pytest.mark.parametrize('kind', ['fifo', 'dev_zero', 'gains_list'])
+def test_a_bad_controller_file_exits_with_one_error_line(launch_node, tmp_path, kind):
+    # issue 22 item 6: a FIFO hung walker_sim (deaf to SIGINT and SIGTERM then), /dev/zero
+    # was read into a MemoryError, gains given as a list ended in a traceback
+    path = tmp_path / 'controller.yaml'
+    if kind == 'fifo':
+        os.mkfifo(path)
+    elif kind == 'dev_zero':
+        path = Path('/dev/zero')
+    else:
+        path.write_text('gains: [600.0, 40.0]\n')
+    process = launch_node('--ros-args', '-p', f'controller_file:={path}',
+                          executable=WALKER_SIM, label='walker_sim')
+    try:
+        code = process.wait()
+    finally:
+        if kind == 'fifo':
+            try:
+                os.close(os.open(path, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:
+                pass
+    assert code == 1, process.output
+    errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1, process.stderr
+    assert 'controller file' in errors[0] or 'gains' in errors[0], process.stderr
+    assert 'Traceback' not in process.stderr

@@ -9,14 +9,35 @@ network it was computed for by :func:`fingerprint`; its grid is the range of gai
 network is calibrated for. :func:`table_for` finds the package's table of a network.
 """
 
+import copy
 from dataclasses import dataclass, replace
 import hashlib
 import math
 from pathlib import Path
 
+from cpg_gait.core.files import shown
 from cpg_gait.core.network import config_dir, ConfigError
+from cpg_gait.core.network import parse_yaml, read_bounded
+from cpg_gait.core.network import unit_factor, UNITS
 import numpy as np
 import yaml
+
+#: Largest calibration table file read [bytes]: the package's is 40 kB.
+MAX_FILE_BYTES = 4 << 20
+#: The largest factor (or inverse) on q and on Ω a table may hold: harmonic balance is off
+#: by at most 16 % on q and 2 % on Ω over the node's range (config/hip_knee_calibration.yaml);
+#: a table beyond these is corrupt (Ω × 50 froze the output and tripped the guard).
+MAX_Q_FACTOR = 10.0
+MAX_OMEGA_FACTOR = 2.0
+
+
+def _array(value, name):
+    """Return ``value`` as a float array, or raise ConfigError naming ``name``."""
+    try:
+        return np.asarray(value, float)
+    except (TypeError, ValueError):
+        raise ConfigError(f'calibration table: {name} must be numbers, got {shown(value)}') \
+            from None
 
 
 @dataclass(frozen=True)
@@ -113,26 +134,63 @@ class CalibrationTable:
     """
 
     def __init__(self, fingerprint, omega, hip_amplitude, unit, q, Omega):
-        self.fingerprint = str(fingerprint)
-        self.omega = np.asarray(omega, float)
-        self.hip_amplitude = np.asarray(hip_amplitude, float)
-        self.unit = str(unit)
-        self.q = np.asarray(q, float)
-        self.Omega = np.asarray(Omega, float)
-        shape = (self.omega.size, self.hip_amplitude.size)
-        for name in ('q', 'Omega'):
-            value = getattr(self, name)
-            if value.ndim != 4 or value.shape[:2] != shape or \
-                    not np.all(np.isfinite(value)) or not np.all(value > 0):
-                raise ConfigError(f'calibration table: {name} must be {shape} x halves x n '
-                                  'positive numbers')
+        if not isinstance(fingerprint, str) or len(fingerprint) > 64:
+            raise ConfigError(f'calibration table: fingerprint must be a short text, got '
+                              f'{shown(fingerprint)}')
+        if unit not in UNITS:
+            raise ConfigError(f'calibration table: unit must be one of {UNITS}, got '
+                              f'{shown(unit)}')
+        self.fingerprint = fingerprint
+        self.omega = _array(omega, 'omega')
+        self.hip_amplitude = _array(hip_amplitude, 'hip_amplitude')
+        self.unit = unit
+        self.q = _array(q, 'q')
+        self.Omega = _array(Omega, 'Omega')
         for name in ('omega', 'hip_amplitude'):
             grid = getattr(self, name)
-            if grid.size < 2 or not np.all(np.diff(grid) > 0) or not grid[0] > 0:
+            if grid.ndim != 1 or grid.size < 2 or not np.all(np.isfinite(grid)) \
+                    or not np.all(np.diff(grid) > 0) or not grid[0] > 0:
                 raise ConfigError(f'calibration table: {name} must be an increasing grid '
                                   'of at least 2 numbers > 0')
+        shape = (self.omega.size, self.hip_amplitude.size)
+        for name, bound in (('q', MAX_Q_FACTOR), ('Omega', MAX_OMEGA_FACTOR)):
+            value = getattr(self, name)
+            if value.ndim != 4 or value.shape[:2] != shape or value.shape[2] not in (1, 2) \
+                    or value.shape[3] < 1 or not np.all(np.isfinite(value)) \
+                    or not np.all(value > 0):
+                raise ConfigError(f'calibration table: {name} must be {shape} x halves x n '
+                                  f'positive numbers, got shape {value.shape}')
+            worst = float(np.max(np.abs(np.log(value))))
+            if worst > math.log(bound):
+                raise ConfigError(
+                    f'calibration table: a factor on {name} of {math.exp(worst):.4g} (or its '
+                    f'inverse) is beyond the {bound:g} a calibration of harmonic balance can '
+                    'need: the table is corrupt')
+        if self.q.shape != self.Omega.shape:
+            raise ConfigError(f'calibration table: q {self.q.shape} and Omega '
+                              f'{self.Omega.shape} must have the same shape')
         self._log_q, self._log_w = np.log(self.q), np.log(self.Omega)
         self._log_grid = (np.log(self.omega), np.log(self.hip_amplitude))
+
+    def for_network(self, network):
+        """
+        Return this table for ``network``: its shape checked, its grid in the network's unit.
+
+        Raises ConfigError unless it holds one factor per half and oscillator of the network
+        (a single column would broadcast to every oscillator).
+        """
+        want = (network.halves, network.size)
+        if self.q.shape[2:] != want:
+            raise ConfigError(f'calibration table: q and Omega hold {self.q.shape[2]} halves x '
+                              f'{self.q.shape[3]} oscillators per gait; the network has '
+                              f'{want[0]} x {want[1]}')
+        if self.unit == network.unit:
+            return self
+        table = copy.copy(self)
+        table.unit = network.unit
+        table.hip_amplitude = self.hip_amplitude * unit_factor(self.unit, network.unit)
+        table._log_grid = (self._log_grid[0], np.log(table.hip_amplitude))
+        return table
 
     @property
     def limits(self):
@@ -185,8 +243,10 @@ class CalibrationTable:
                        data['unit'], data['q'], data['Omega'])
         except KeyError as err:
             raise ConfigError(f'calibration table lacks {err}') from None
+        except ConfigError:
+            raise
         except (TypeError, ValueError) as err:
-            raise ConfigError(f'calibration table: {err}') from None
+            raise ConfigError(f'calibration table: {str(err)[:160]}') from None
 
 
 def write_table(table, path):
@@ -200,13 +260,20 @@ def write_table(table, path):
 
 def load_table(path):
     """Read a table written by :func:`write_table`."""
-    from cpg_gait.core.network import read_bounded
-    text = read_bounded(Path(path), 4 << 20, 'calibration table')
+    text = read_bounded(Path(path), MAX_FILE_BYTES, 'calibration table')
+    data = parse_yaml(text, 'calibration table', path)
     try:
-        data = yaml.load(text, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))  # noqa: S506
-    except yaml.YAMLError:
-        raise ConfigError(f'calibration table {str(path)!r} is not valid YAML') from None
-    return CalibrationTable.from_dict(data)
+        return CalibrationTable.from_dict(data)
+    except ConfigError as err:
+        raise _naming(err, path) from None
+
+
+def _naming(err, path):
+    """Return the ConfigError ``err`` with the table's path in its words."""
+    words = str(err)
+    for prefix in ('calibration table: ', 'calibration table '):
+        words = words[len(prefix):] if words.startswith(prefix) else words
+    return ConfigError(f'calibration table {str(path)!r}: {words}')
 
 
 #: The package's calibration tables, found by their network's fingerprint.
@@ -234,6 +301,9 @@ def table_for(network):
             if path.is_file():
                 table = load_table(path)
                 if table.fingerprint == key:
-                    _TABLES[key] = table
+                    try:
+                        _TABLES[key] = table.for_network(network)
+                    except ConfigError as err:
+                        raise _naming(err, path) from None
                     break
     return _TABLES[key]

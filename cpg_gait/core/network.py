@@ -17,12 +17,11 @@ q computed from it belongs to that unit and to no other.
 
 from dataclasses import dataclass, replace
 import math
-import os
 from pathlib import Path
-import stat
 
+from cpg_gait.core import files
+from cpg_gait.core.files import shown
 import numpy as np
-import yaml
 
 UNITS = ('deg', 'rad')
 
@@ -34,11 +33,8 @@ MAX_FILE_BYTES = 1 << 20
 #: coupling matrices of 1000 take 16 MB. Larger networks are built in code (presets).
 MAX_OSCILLATORS = 1000
 
-# libyaml's parser when PyYAML was built with it: about ten times faster
-_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
-
-class ConfigError(ValueError):
+class ConfigError(files.FileError):
     """A network description that cannot be used, with the reason in words."""
 
 
@@ -46,7 +42,7 @@ def unit_factor(from_unit, to_unit):
     """Return the factor that converts an angle from ``from_unit`` to ``to_unit``."""
     for unit in (from_unit, to_unit):
         if unit not in UNITS:
-            raise ConfigError(f'unknown angle unit {unit!r} (expected one of {UNITS})')
+            raise ConfigError(f'unknown angle unit {shown(unit)} (expected one of {UNITS})')
     if from_unit == to_unit:
         return 1.0
     return 180.0 / math.pi if from_unit == 'rad' else math.pi / 180.0
@@ -110,7 +106,7 @@ class Network:
         if len(self.joints) != n or len(set(self.joints)) != n or len(set(self.names)) != n:
             raise ConfigError('oscillator names and joint indices must be unique, one each')
         if self.unit not in UNITS:
-            raise ConfigError(f'unit must be one of {UNITS}, got {self.unit!r}')
+            raise ConfigError(f'unit must be one of {UNITS}, got {shown(self.unit)}')
         for name in ('delta', 'amplitude', 'offset', 'phase', 'same', 'cross'):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ConfigError(f'{name} holds a non-finite number')
@@ -123,14 +119,14 @@ class Network:
         if np.any(np.diag(self.same) != 0) or np.any(np.diag(self.cross) != 0):
             raise ConfigError('an oscillator cannot be coupled to itself')
         if not (math.isfinite(self.omega) and self.omega > 0):
-            raise ConfigError(f'omega must be a finite number > 0, got {self.omega!r}')
+            raise ConfigError(f'omega must be a finite number > 0, got {shown(self.omega)}')
         if self.hip is not None and not 0 <= self.hip < n:
             raise ConfigError(f'hip index {self.hip} out of range')
         if self.halves == 2 and self.hip is None:
             raise ConfigError('two halves need a hip oscillator whose phase selects them')
         if self.stand is not None and (np.shape(self.stand) != (n,)
                                        or not np.all(np.isfinite(self.stand))):
-            raise ConfigError(f'stand must be {n} finite angles, got {self.stand!r}')
+            raise ConfigError(f'stand must be {n} finite angles, got {shown(self.stand)}')
         for array in (self.multiple, self.delta, self.amplitude, self.offset, self.phase,
                       self.same, self.cross, self.stand):
             if array is not None:
@@ -189,7 +185,7 @@ class Network:
     def with_coupling_scale(self, scale):
         """Return a copy with every coupling c multiplied by ``scale`` (0 uncouples)."""
         if not math.isfinite(scale) or scale < 0:
-            raise ConfigError(f'coupling scale must be a finite number >= 0, got {scale!r}')
+            raise ConfigError(f'coupling scale must be a finite number >= 0, got {shown(scale)}')
         return replace(self, same=self.same * scale, cross=self.cross * scale)
 
     def in_unit(self, unit):
@@ -236,7 +232,7 @@ def _per_half(value, name, osc_name):
     try:
         return [float(v) for v in values]
     except (TypeError, ValueError):
-        raise ConfigError(f'{osc_name}.{name} must hold numbers, got {value!r}') from None
+        raise ConfigError(f'{osc_name}.{name} must hold numbers, got {shown(value)}') from None
 
 
 def network_from_dict(data):
@@ -254,7 +250,8 @@ def network_from_dict(data):
     for k, osc in enumerate(oscillators):
         if not isinstance(osc, dict):
             raise ConfigError(f'oscillator #{k} must be a mapping')
-        name = str(osc.get('name', f'theta{k}'))
+        name = osc.get('name', f'theta{k}')
+        name = name if isinstance(name, str) else shown(name)
         try:
             names.append(name)
             joints.append(int(osc.get('joint', k)))
@@ -262,19 +259,19 @@ def network_from_dict(data):
             delta.append(float(osc['delta']))
             phase.append(float(osc.get('phase', 0.0)))
         except KeyError as err:
-            raise ConfigError(f'oscillator {name!r} lacks {err}') from None
+            raise ConfigError(f'oscillator {shown(name)} lacks {err}') from None
         except (TypeError, ValueError) as err:
-            raise ConfigError(f'oscillator {name!r}: {err}') from None
+            raise ConfigError(f'oscillator {shown(name)}: {str(err)[:160]}') from None
         if 'amplitude' not in osc:
-            raise ConfigError(f"oscillator {name!r} lacks 'amplitude'")
+            raise ConfigError(f"oscillator {shown(name)} lacks 'amplitude'")
         amplitude.append(_per_half(osc['amplitude'], 'amplitude', name))
         offset.append(_per_half(osc.get('offset', 0.0), 'offset', name))
         if 'stand' in osc:
             value = osc['stand']
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value):
-                raise ConfigError(f'oscillator {name!r}: stand must be a finite number, '
-                                  f'got {value!r}')
+                raise ConfigError(f'oscillator {shown(name)}: stand must be a finite number, '
+                                  f'got {shown(value)}')
             stand.append(float(value))
     if stand and len(stand) != len(names):
         raise ConfigError("give 'stand' for every oscillator or for none")
@@ -285,12 +282,12 @@ def network_from_dict(data):
     hip = data.get('hip')
     if hip is not None:
         if hip not in names:
-            raise ConfigError(f'hip {hip!r} is not one of the oscillators {names}')
+            raise ConfigError(f'hip {shown(hip)} is not one of the oscillators {names}')
         hip = names.index(hip)
     try:
         omega = float(data.get('omega', 1.0))
     except (TypeError, ValueError):
-        raise ConfigError(f"omega must be a number, got {data.get('omega')!r}") from None
+        raise ConfigError(f"omega must be a number, got {shown(data.get('omega'))}") from None
     return Network(
         names=tuple(names), joints=tuple(joints), multiple=np.array(multiple),
         delta=np.array(delta), amplitude=amplitude, offset=offset, phase=np.array(phase),
@@ -303,15 +300,8 @@ def network_from_dict(data):
 def load_network(path=None):
     """Read a network file; the package's ``hip_knee.yaml`` when ``path`` is None."""
     path = Path(path) if path is not None else default_network_path()
-    text = read_bounded(path, MAX_FILE_BYTES, 'network file')
-    try:
-        data = yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
-    except yaml.YAMLError as err:
-        where = getattr(err, 'problem_mark', None)
-        at = f' at line {where.line + 1}, column {where.column + 1}' if where else ''
-        reason = getattr(err, 'problem', None) or type(err).__name__
-        raise ConfigError(f'network file {str(path)!r} is not valid YAML{at}: {reason}') \
-            from None
+    data = parse_yaml(read_bounded(path, MAX_FILE_BYTES, 'network file'), 'network file',
+                      path)
     try:
         return network_from_dict(data)
     except ConfigError as err:
@@ -322,31 +312,15 @@ def read_bounded(path, limit, what):
     """
     Return the text of the regular file ``path`` if it holds at most ``limit`` bytes.
 
-    Anything else raises ConfigError at once, naming ``what`` and the path: a FIFO or a
-    device is refused without reading (opened non-blocking, so a FIFO without a writer
-    cannot block), and at most ``limit`` + 1 bytes are ever read.
+    :func:`cpg_gait.core.files.read_bounded` raising ConfigError: a FIFO or a device is
+    refused without reading, at most ``limit`` + 1 bytes are ever read.
     """
-    name = str(path)
-    try:
-        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, 'O_CLOEXEC', 0))
-    except OSError as err:
-        raise ConfigError(f'cannot read {what} {name!r}: {err.strerror}') from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ConfigError(f'{what} {name!r} is not a regular file')
-        os.set_blocking(fd, True)
-        with os.fdopen(fd, 'rb', closefd=False) as f:
-            data = f.read(limit + 1)
-    except OSError as err:
-        raise ConfigError(f'cannot read {what} {name!r}: {err.strerror}') from None
-    finally:
-        os.close(fd)
-    if len(data) > limit:
-        raise ConfigError(f'{what} {name!r} is larger than {limit} bytes')
-    try:
-        return data.decode('utf-8')
-    except UnicodeDecodeError as err:
-        raise ConfigError(f'{what} {name!r} is not UTF-8 text (byte {err.start})') from None
+    return files.read_bounded(path, limit, what, error=ConfigError)
+
+
+def parse_yaml(text, what, name):
+    """Return parsed YAML, or raise ConfigError (:func:`cpg_gait.core.files.parse_yaml`)."""
+    return files.parse_yaml(text, what, name, error=ConfigError)
 
 
 def config_dir():

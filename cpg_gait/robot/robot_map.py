@@ -62,13 +62,15 @@ from dataclasses import dataclass
 import math
 from pathlib import Path
 
+from cpg_gait.core.files import shown
 from cpg_gait.core.kinematics import LegModel
 from cpg_gait.core.network import config_dir
 from cpg_gait.core.network import ConfigError
+from cpg_gait.core.network import parse_yaml
+from cpg_gait.core.network import read_bounded
 from cpg_gait.core.network import unit_factor
 from cpg_gait.core.phase_reset import check_touchdown_lag
 import numpy as np
-import yaml
 
 #: The hip-knee network's oscillators, in its order (the default a map is checked against).
 OSCILLATORS = ('theta3', 'theta9', 'theta12')
@@ -342,19 +344,19 @@ class RobotMap:
 def _number(value, what):
     """Return ``value`` as a finite float, or raise ConfigError naming ``what``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f'{what} must be a number, got {value!r}')
+        raise ConfigError(f'{what} must be a number, got {shown(value)}')
     value = float(value)
     if not math.isfinite(value):
-        raise ConfigError(f'{what} must be finite, got {value!r}')
+        raise ConfigError(f'{what} must be finite, got {shown(value)}')
     return value
 
 
 def _pair(value, what):
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise ConfigError(f'{what} must be a list [lower, upper], got {value!r}')
+        raise ConfigError(f'{what} must be a list [lower, upper], got {shown(value)}')
     low, high = (_number(v, what) for v in value)
     if not low < high:
-        raise ConfigError(f'{what} must have lower < upper, got {value!r}')
+        raise ConfigError(f'{what} must have lower < upper, got {shown(value)}')
     return low, high
 
 
@@ -373,13 +375,17 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
                           'joints, description, touchdown_lag)')
     if 'unit' not in data:
         raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
-    factor = unit_factor(str(data['unit']), 'rad')
+    if not isinstance(data['unit'], str):
+        raise ConfigError(f"unit must be 'deg' or 'rad', got {shown(data['unit'])}")
+    if not isinstance(data.get('description', ''), str):
+        raise ConfigError(f"description must be text, got {shown(data['description'])}")
+    factor = unit_factor(data['unit'], 'rad')
     leg_model = _leg_model(data.get('leg'))
     try:  # the one check, PhaseReset's, in its unit
         lag = check_touchdown_lag(
             _number(data.get('touchdown_lag', 0.0), 'touchdown_lag') * factor)
     except ValueError as err:
-        raise ConfigError(f'touchdown_lag {data["touchdown_lag"]!r} {data["unit"]}: {err}') \
+        raise ConfigError(f'touchdown_lag {shown(data["touchdown_lag"])} {data["unit"]}: {err}') \
             from None
     joints = data.get('joints')
     names = _joint_names(joints)
@@ -414,7 +420,7 @@ def _leg_model(leg):
     lengths = {k: _number(v, f'leg.{k}') for k, v in leg.items()}
     for k, v in lengths.items():
         if not (v > 0 or (k == 'foot' and v == 0)):
-            raise ConfigError(f'leg.{k} must be > 0 m, got {v!r}')
+            raise ConfigError(f'leg.{k} must be > 0 m, got {shown(v)}')
     return LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
                     foot=lengths.get('foot', 0.0))
 
@@ -428,12 +434,12 @@ def _joint_names(joints):
     names = []
     for k, joint in enumerate(joints):
         if not isinstance(joint, dict):
-            raise ConfigError(f'joint #{k} must be a mapping, got {joint!r}')
+            raise ConfigError(f'joint #{k} must be a mapping, got {shown(joint)}')
         joint_name = joint.get('name')
         if not isinstance(joint_name, str) or not joint_name.strip():
-            raise ConfigError(f'joint #{k} needs a non-empty string name, got {joint_name!r}')
+            raise ConfigError(f'joint #{k} needs a non-empty string name, got {shown(joint_name)}')
         if joint_name in names:
-            raise ConfigError(f'joint {joint_name!r} is named twice')
+            raise ConfigError(f'joint {shown(joint_name)} is named twice')
         names.append(joint_name)
     return names
 
@@ -442,20 +448,20 @@ def _joint_header(joint, name):
     """Return (kind, lower, upper, velocity limit) of a joint, in the map's unit."""
     allowed = {'name', 'limits', 'velocity_limit', 'offset', *KINDS}
     if set(joint) - allowed:
-        raise ConfigError(f'joint {name!r}: unknown key(s) '
+        raise ConfigError(f'joint {shown(name)}: unknown key(s) '
                           f'{sorted(map(str, set(joint) - allowed))}')
     kinds = [k for k in KINDS if k in joint]
     if len(kinds) != 1:
-        raise ConfigError(f'joint {name!r} needs exactly one of {list(KINDS)}, got '
+        raise ConfigError(f'joint {shown(name)} needs exactly one of {list(KINDS)}, got '
                           f'{kinds or "none"}')
     if 'limits' not in joint or 'velocity_limit' not in joint:
-        raise ConfigError(f'joint {name!r} needs limits [lower, upper] and velocity_limit')
-    low, high = _pair(joint['limits'], f'joint {name!r} limits')
-    vmax = _number(joint['velocity_limit'], f'joint {name!r} velocity_limit')
+        raise ConfigError(f'joint {shown(name)} needs limits [lower, upper] and velocity_limit')
+    low, high = _pair(joint['limits'], f'joint {shown(name)} limits')
+    vmax = _number(joint['velocity_limit'], f'joint {shown(name)} velocity_limit')
     if vmax <= 0:
-        raise ConfigError(f'joint {name!r} velocity_limit must be > 0, got {vmax!r}')
+        raise ConfigError(f'joint {shown(name)} velocity_limit must be > 0, got {shown(vmax)}')
     if 'offset' in joint and kinds[0] != 'oscillators':
-        raise ConfigError(f'joint {name!r}: offset belongs to an oscillators joint')
+        raise ConfigError(f'joint {shown(name)}: offset belongs to an oscillators joint')
     return kinds[0], low, high, vmax
 
 
@@ -463,22 +469,22 @@ def _oscillators_joint(joint, name, oscillators):
     """Return (coefficient row, offset) of a joint that follows the oscillators linearly."""
     terms = joint['oscillators']
     if not isinstance(terms, dict) or not terms:
-        raise ConfigError(f'joint {name!r} oscillators must map oscillator names to '
-                          f'coefficients, got {terms!r}')
+        raise ConfigError(f'joint {shown(name)} oscillators must map oscillator names to '
+                          f'coefficients, got {shown(terms)}')
     row = np.zeros(len(oscillators))
     for osc, c in terms.items():
         if osc not in oscillators:
-            raise ConfigError(f'joint {name!r}: unknown oscillator {osc!r} (the '
+            raise ConfigError(f'joint {shown(name)}: unknown oscillator {shown(osc)} (the '
                               f'network has {list(oscillators)})')
-        row[oscillators.index(osc)] = _number(c, f'joint {name!r} coefficient of {osc}')
-    return row, _number(joint.get('offset', 0.0), f'joint {name!r} offset')
+        row[oscillators.index(osc)] = _number(c, f'joint {shown(name)} coefficient of {osc}')
+    return row, _number(joint.get('offset', 0.0), f'joint {shown(name)} offset')
 
 
 def _fixed_joint(joint, name, low, high):
     """Return the angle of a fixed joint, which must lie within its limits."""
-    value = _number(joint['fixed'], f'joint {name!r} fixed')
+    value = _number(joint['fixed'], f'joint {shown(name)} fixed')
     if not low <= value <= high:
-        raise ConfigError(f'joint {name!r}: fixed angle {value!r} is outside its '
+        raise ConfigError(f'joint {shown(name)}: fixed angle {shown(value)} is outside its '
                           f'limits {[low, high]!r}')
     return value
 
@@ -488,24 +494,24 @@ def _foot_rule(joint, name, joints, names, factor):
     rule = joint['foot']
     keys = {'thigh', 'knee', 'angle', 'axes'}
     if not isinstance(rule, dict) or not {'thigh', 'knee'} <= set(rule) or set(rule) - keys:
-        raise ConfigError(f'joint {name!r} foot must be a mapping with thigh, knee '
-                          f'and optional angle, axes; got {rule!r}')
+        raise ConfigError(f'joint {shown(name)} foot must be a mapping with thigh, knee '
+                          f'and optional angle, axes; got {shown(rule)}')
     refs = []
     for role in ('thigh', 'knee'):
         ref = rule[role]
         if ref not in names:
-            raise ConfigError(f'joint {name!r}: foot {role} {ref!r} is not a joint '
+            raise ConfigError(f'joint {shown(name)}: foot {role} {shown(ref)} is not a joint '
                               f'of this map')
         if 'foot' in joints[names.index(ref)]:
-            raise ConfigError(f'joint {name!r}: foot {role} {ref!r} must be an '
+            raise ConfigError(f'joint {shown(name)}: foot {role} {shown(ref)} must be an '
                               'oscillators or fixed joint, not another foot')
         refs.append(names.index(ref))
-    angle = _number(rule.get('angle', 0.0), f'joint {name!r} foot angle') * factor
+    angle = _number(rule.get('angle', 0.0), f'joint {shown(name)} foot angle') * factor
     axes = rule.get('axes', [1, 1, 1])
     if not isinstance(axes, list) or len(axes) != 3 or any(
             a not in (1, -1) or isinstance(a, bool) for a in axes):
-        raise ConfigError(f'joint {name!r} foot axes must be three signs (1 or -1) '
-                          f'for thigh, knee, ankle; got {axes!r}')
+        raise ConfigError(f'joint {shown(name)} foot axes must be three signs (1 or -1) '
+                          f'for thigh, knee, ankle; got {shown(axes)}')
     return refs[0], refs[1], angle, tuple(float(a) for a in axes)
 
 
@@ -517,7 +523,7 @@ def robot_map_path(name_or_path):
     ``config/robots/<name>.yaml``; anything else is a path.
     """
     if not isinstance(name_or_path, (str, Path)) or not str(name_or_path).strip():
-        raise ConfigError(f'a robot map is a name or a path, got {name_or_path!r}')
+        raise ConfigError(f'a robot map is a name or a path, got {shown(name_or_path)}')
     text = str(name_or_path)
     if '/' not in text and not text.endswith('.yaml'):
         return config_dir() / 'robots' / f'{text}.yaml'
@@ -540,25 +546,13 @@ def load_robot_map(name_or_path, oscillators=OSCILLATORS):
     path = robot_map_path(name_or_path)
     bare = str(name_or_path) != str(path)
     try:
-        with open(path, 'rb') as stream:
-            raw = stream.read(MAX_FILE_BYTES + 1)
-    except OSError as err:
-        if bare:
-            raise ConfigError(f'no robot map {str(name_or_path)!r} in {path.parent} '
+        text = read_bounded(path, MAX_FILE_BYTES, 'robot map')
+    except ConfigError:
+        if bare and not path.exists():
+            raise ConfigError(f'no robot map {shown(str(name_or_path))} in {path.parent} '
                               f'(available: {available_robot_maps()})') from None
-        raise ConfigError(f'cannot read robot map {str(path)!r}: {err.strerror}') from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ConfigError(f'robot map {str(path)!r} is larger than {MAX_FILE_BYTES} bytes')
-    try:
-        data = yaml.safe_load(raw.decode('utf-8'))
-    except UnicodeDecodeError:
-        raise ConfigError(f'robot map {str(path)!r} is not UTF-8 text') from None
-    except yaml.YAMLError as err:
-        where = getattr(err, 'problem_mark', None)
-        at = f' at line {where.line + 1}, column {where.column + 1}' if where else ''
-        reason = getattr(err, 'problem', None) or type(err).__name__
-        raise ConfigError(f'robot map {str(path)!r} is not valid YAML{at}: {reason}') \
-            from None
+        raise
+    data = parse_yaml(text, 'robot map', path)
     try:
         return robot_map_from_dict(data, tuple(oscillators), name=str(path))
     except ConfigError as err:

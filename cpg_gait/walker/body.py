@@ -24,10 +24,11 @@ import math
 from pathlib import Path
 import time
 
+from cpg_gait.core.files import shown
 from cpg_gait.core.network import config_dir, ConfigError, unit_factor
+from cpg_gait.core.network import parse_yaml, read_bounded
 from cpg_gait.core.swing_clearance import centred_span, MIN_CLEARANCE
 import numpy as np
-import yaml
 
 MODES = ('hung', 'boom', 'free')
 TIMESTEP = 1e-3  # s: one MuJoCo step per CPG step
@@ -60,9 +61,19 @@ def model_path():
     return path
 
 
+def import_mujoco():
+    """Return the ``mujoco`` module, or raise ConfigError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError as err:
+        raise ConfigError(f'mujoco is not installed ({err.msg}): pip install .[walker]') \
+            from None
+    return mujoco
+
+
 def load_model(timestep=TIMESTEP):
     """Return the walker's ``mujoco.MjModel`` with its timestep set to ``timestep`` [s]."""
-    import mujoco
+    mujoco = import_mujoco()
     model = mujoco.MjModel.from_xml_path(str(model_path()))
     model.opt.timestep = float(timestep)
     return model
@@ -102,53 +113,100 @@ class ControllerConfig:
     hung_height: float
 
 
+#: Largest controller file read [bytes]; the package's is 3 kB.
+MAX_CONTROLLER_BYTES = 64 * 1024
+#: Bounds of the controller's numbers: far beyond any walker, short of where the physics
+#: breaks (a hung torso 1e308 m up tracked with a 79 deg RMS error; gains of 1e308 overflow
+#: the torques to inf - inf = NaN).
+MAX_GAIN = 1e6
+MAX_FORCE_N = 1e5
+MAX_TIME_S = 10.0
+MAX_HUNG_HEIGHT_M = 2.0
+MAX_TORSO_PITCH_DEG = 45.0
+CONTROLLER_KEYS = ('gains', 'bias_feedforward', 'stance_feedforward', 'torso_pitch_deg',
+                   'boom', 'balance', 'loaded_force_n', 'unloaded_force_n', 'unload_time_s',
+                   'scuff_force_n', 'hung_height_m')
+
+
+def _real(value, what, low, high):
+    """Return ``value`` as a float in [low, high], or raise ConfigError naming ``what``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f'{what} must be a number, got {shown(value)}')
+    value = float(value)
+    if not (math.isfinite(value) and low <= value <= high):
+        raise ConfigError(f'{what} must be a finite number in [{low:g}, {high:g}], '
+                          f'got {shown(value)}')
+    return value
+
+
 def _pd(data, name):
-    try:
-        kp, kd = float(data['kp']), float(data['kd'])
-    except (TypeError, KeyError, ValueError):
-        raise ConfigError(f'{name} needs numbers kp and kd, got {data!r}') from None
-    if not (math.isfinite(kp) and math.isfinite(kd) and kp >= 0 and kd >= 0):
-        raise ConfigError(f'{name}: kp and kd must be finite and >= 0, got {kp!r}, {kd!r}')
-    return kp, kd
+    if not isinstance(data, dict) or set(data) != {'kp', 'kd'}:
+        raise ConfigError(f'{name} needs numbers kp and kd, got {shown(data)}')
+    return (_real(data['kp'], f'{name}: kp', 0.0, MAX_GAIN),
+            _real(data['kd'], f'{name}: kd', 0.0, MAX_GAIN))
 
 
-def _positive(data, key, path):
-    try:
-        value = float(data[key])
-    except (TypeError, KeyError, ValueError):
-        raise ConfigError(f'{path}: {key} must be a number, got {data.get(key)!r}') from None
-    if not (math.isfinite(value) and value >= 0):
-        raise ConfigError(f'{path}: {key} must be finite and >= 0, got {value!r}')
+def _positive(data, key, path, high=MAX_FORCE_N):
+    if key not in data:
+        raise ConfigError(f'{path}: {key} must be a number, got nothing')
+    return _real(data[key], f'{path}: {key}', 0.0, high)
+
+
+def _flag(data, key, path):
+    value = data.get(key, False)
+    if not isinstance(value, bool):
+        raise ConfigError(f'{path}: {key} must be true or false, got {shown(value)}')
     return value
 
 
 def load_controller(path=None):
-    """Read the controller file (the package's ``walker_controller.yaml`` when None)."""
+    """
+    Read the controller file (the package's ``walker_controller.yaml`` when None).
+
+    A bounded read of a regular file (a FIFO or ``/dev/zero`` is refused at once), YAML of a
+    bounded size, and every value checked for its type and range: anything else raises
+    ConfigError naming the file and the value.
+    """
     path = Path(path) if path is not None else config_dir() / 'walker_controller.yaml'
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f'cannot read controller file {str(path)!r}: {err}') from None
+    text = read_bounded(path, MAX_CONTROLLER_BYTES, 'controller file')
+    data = parse_yaml(text, 'controller file', path)
+    where = shown(str(path), 300)
     if not isinstance(data, dict):
-        raise ConfigError(f'{path}: expected a mapping')
-    gains = data.get('gains') or {}
+        raise ConfigError(f'{where}: expected a mapping')
+    unknown = set(data) - set(CONTROLLER_KEYS)
+    if unknown:
+        raise ConfigError(f'{where}: unknown key(s) {shown(sorted(map(str, unknown)))} '
+                          f'(expected {", ".join(CONTROLLER_KEYS)})')
+    gains = data.get('gains')
+    if not isinstance(gains, dict):
+        raise ConfigError(f'{where}: gains must map {", ".join(JOINT_KINDS)} to '
+                          f'{{kp, kd}}, got {shown(gains)}')
     missing = set(JOINT_KINDS) - set(gains)
     if missing:
-        raise ConfigError(f'{path}: gains missing for {sorted(missing)}')
-    pitch = _positive({'v': abs(float(data.get('torso_pitch_deg', 0.0)))}, 'v', path)
-    pitch = math.copysign(pitch, float(data.get('torso_pitch_deg', 0.0)))
+        raise ConfigError(f'{where}: gains missing for {sorted(missing)}')
+    extra = set(gains) - set(JOINT_KINDS)
+    if extra:
+        raise ConfigError(f'{where}: gains for unknown joint kinds '
+                          f'{shown(sorted(map(str, extra)))} (expected {", ".join(JOINT_KINDS)})')
+    pitch = _real(data.get('torso_pitch_deg', 0.0), f'{where}: torso_pitch_deg',
+                  -MAX_TORSO_PITCH_DEG, MAX_TORSO_PITCH_DEG)
+    loaded = _positive(data, 'loaded_force_n', where)
+    unloaded = _positive(data, 'unloaded_force_n', where)
+    if not unloaded <= loaded:
+        raise ConfigError(f'{where}: unloaded_force_n ({unloaded:g} N) must not exceed '
+                          f'loaded_force_n ({loaded:g} N)')
     return ControllerConfig(
-        gains={k: _pd(gains[k], f'{path}: gains.{k}') for k in JOINT_KINDS},
-        bias_feedforward=bool(data.get('bias_feedforward', False)),
-        stance_feedforward=bool(data.get('stance_feedforward', False)),
+        gains={k: _pd(gains[k], f'{where}: gains.{k}') for k in JOINT_KINDS},
+        bias_feedforward=_flag(data, 'bias_feedforward', where),
+        stance_feedforward=_flag(data, 'stance_feedforward', where),
         torso_pitch=math.radians(pitch),
-        boom=_pd(data.get('boom'), f'{path}: boom'),
-        balance=_pd(data.get('balance'), f'{path}: balance'),
-        loaded_force=_positive(data, 'loaded_force_n', path),
-        unloaded_force=_positive(data, 'unloaded_force_n', path),
-        unload_time=_positive(data, 'unload_time_s', path),
-        scuff_force=_positive(data, 'scuff_force_n', path),
-        hung_height=_positive(data, 'hung_height_m', path))
+        boom=_pd(data.get('boom'), f'{where}: boom'),
+        balance=_pd(data.get('balance'), f'{where}: balance'),
+        loaded_force=loaded,
+        unloaded_force=unloaded,
+        unload_time=_positive(data, 'unload_time_s', where, MAX_TIME_S),
+        scuff_force=_positive(data, 'scuff_force_n', where),
+        hung_height=_positive(data, 'hung_height_m', where, MAX_HUNG_HEIGHT_M))
 
 
 class WalkerSim:
@@ -165,7 +223,7 @@ class WalkerSim:
     """
 
     def __init__(self, robot, controller, mode='boom'):
-        import mujoco
+        mujoco = import_mujoco()
         if mode not in MODES:
             raise ConfigError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
         self._mj = mujoco
