@@ -136,3 +136,54 @@ def test_the_prediction_of_the_output_is_the_output():
     np.testing.assert_allclose(dtheta, [g[1] for g in got], atol=1e-12)
     assert skill.posture.standing
     np.testing.assert_allclose(theta[-1], np.radians(stand_posture(NET)))
+
+
+def test_a_reversal_onto_a_longer_blend_turns_back_with_consistent_velocities():
+    # issue 22 item 7: ω 4, transition_time 0, walk false; mid-blend transition_time 10 and
+    # walk true: the new Hermite scaled ṡ by the longer duration and overshot below s = 0;
+    # s was clamped and ṡ was not: 370 of 400 messages held the posture with 1.3 rad/s
+    gen = PatternGenerator(NET, omega=4.0, transition_time=0.0)
+    skill = GaitSkill(gen)
+    stand = np.array(skill.posture.stand)
+
+    def stop(s):
+        s.walk(False)
+
+    def reverse(s):
+        s.gen.transition_time = 10.0
+        assert s.walk(True) == 'reversed: walking again'
+    t, p, v = run(skill, 4.0, [(0.0, stop), (0.4, reverse)])
+    after = t > 0.4 + TICK
+    # never the posture again once reversed
+    assert np.all(np.abs(p[after] - stand).max(axis=1) > 1e-3)
+    # the published velocity is the positions' derivative (no frozen position with velocity)
+    dp = np.gradient(p, t, axis=0)
+    assert np.abs(dp - v)[after][1:-1].max() < 0.05 * np.abs(v).max()
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_any_sequence_of_reversals_keeps_s_in_range_and_its_rate_its_derivative(seed):
+    rng = np.random.default_rng(seed)
+    posture = WalkStand([0.0], walking=True)
+    t, walking, events = 0.0, True, []
+    for _ in range(12):
+        t += rng.uniform(0.01, 1.0)
+        walking = not walking
+        events.append((t, walking, rng.choice([0.05, 0.5, 1.0, 10.0, 100.0])))
+    times = np.arange(0.0, t + 3.0, 1e-3)
+    s, rate = [], []
+    pending = list(events)
+    for now in times:
+        while pending and pending[0][0] <= now:
+            at, walk, duration = pending.pop(0)
+            posture.set_walking(walk, at, duration)
+        posture.update(now)
+        value, slope = posture.weight_at(now)
+        s.append(value)
+        rate.append(slope)
+    s, rate = np.array(s), np.array(rate)
+    assert np.all((0.0 <= s) & (s <= 1.0))
+    # where s is at a bound, ṡ is 0; elsewhere ṡ is the derivative of s
+    assert np.all(rate[(s == 0.0) | (s == 1.0)] == 0.0)
+    derivative = np.gradient(s, times)
+    assert np.abs(derivative - rate)[1:-1].max() < 0.05 * max(np.abs(rate).max(), 1.0)

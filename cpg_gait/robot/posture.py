@@ -46,6 +46,51 @@ def blend_duration(transition_time, omega):
     return max(float(transition_time), MIN_BLEND_RADIANS / float(omega))
 
 
+def _hermite(u, s0, m0, s1):
+    """Return the cubic Hermite from (s0, slope m0) to (s1, slope 0) at u ∈ [0, 1]."""
+    uu = u * u
+    return (2 * uu * u - 3 * uu + 1) * s0 + (uu * u - 2 * uu + u) * m0 \
+        + (3 * uu - 2 * uu * u) * s1
+
+
+def _within(s0, m0, s1, low=0.0, high=1.0):
+    """Return True when the Hermite from (s0, m0) to (s1, 0) stays within [low, high]."""
+    # its slope is (1 − u)·(6u(s1 − s0) + (1 − 3u)·m0): one extremum inside, at most
+    denominator = 6.0 * (s1 - s0) - 3.0 * m0
+    if denominator == 0.0:
+        return low <= s0 <= high
+    u = -m0 / denominator
+    return not 0.0 < u < 1.0 or low <= _hermite(u, s0, m0, s1) <= high
+
+
+def reversal_duration(s0, rate, s1, duration):
+    """
+    Return the blend duration [s] from (s, ṡ) = (``s0``, ``rate``) to ``s1``: at most ``duration``.
+
+    The Hermite curve takes ṡ0 = ``rate`` as its start slope scaled by the duration: on a
+    reversal (ṡ0 pointing away from s1) a long blend would carry s on beyond 0 or 1 first,
+    where the output cannot go (s was clamped to the posture while ṡ was not: positions
+    held with velocities of 1.3 rad/s). The duration is shortened to the longest whose curve
+    goes on in the old direction by at most half of the room left there (and never beyond
+    s1): s and ṡ stay continuous, and the output turns back without reaching the posture.
+    A blend from rest (ṡ0 = 0) keeps ``duration``.
+    """
+    if s1 >= s0:
+        bounds = (0.5 * s0, 1.0)
+    else:
+        bounds = (0.0, s0 + 0.5 * (1.0 - s0))
+    if rate == 0.0 or _within(s0, rate * duration, s1, *bounds):
+        return duration
+    low, high = 0.0, duration
+    for _ in range(60):  # the overshoot grows with the duration: bisect on it
+        middle = 0.5 * (low + high)
+        if _within(s0, rate * middle, s1, *bounds):
+            low = middle
+        else:
+            high = middle
+    return low if low > 0.0 else duration
+
+
 class WalkStand:
     """
     The gait's weight s in the output, and the blend of the output toward the posture.
@@ -96,10 +141,12 @@ class WalkStand:
         reversed_ = self._ramp is not None
         self.walking = walking
         duration = float(duration)
+        target = 1.0 if walking else 0.0
         if duration <= 0.0:
-            self._s, self._rate, self._ramp = (1.0 if walking else 0.0), 0.0, None
+            self._s, self._rate, self._ramp = target, 0.0, None
         else:
-            self._ramp = (t, duration, self._s, self._rate * duration, 1.0 if walking else 0.0)
+            duration = reversal_duration(self._s, self._rate, target, duration)
+            self._ramp = (t, duration, self._s, self._rate * duration, target)
         if walking:
             return 'reversed: walking again' if reversed_ else 'starting to walk'
         return 'reversed: stopping' if reversed_ else 'stopping'
@@ -119,7 +166,9 @@ class WalkStand:
         s = (2 * uu * u - 3 * uu + 1) * s0 + (uu * u - 2 * uu + u) * m0 \
             + (3 * uu - 2 * uu * u) * s1
         rate = ((6 * uu - 6 * u) * (s0 - s1) + (3 * uu - 4 * u + 1) * m0) / duration
-        return min(max(s, 0.0), 1.0), rate
+        if not 0.0 <= s <= 1.0:  # a rounding error's worth (reversal_duration keeps it in)
+            return min(max(s, 0.0), 1.0), 0.0
+        return s, rate
 
     def update(self, t):
         """Move s along the blend to time ``t`` [s]; end the blend at its end."""
