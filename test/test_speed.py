@@ -121,3 +121,45 @@ def test_speed_zero_and_the_timeout_stand_and_a_speed_walks_again():
     assert 'standing until a speed > 0' in skill.walk(True)
     assert skill.command_speed(0.5)[1] == 'reversed: walking again'
     assert skill.speed_commands_off() == 'already starting to walk'
+
+
+def walker_skill(**kwargs):
+    from cpg_gait.robot.robot_map import load_robot_map
+    robot = load_robot_map('walker')
+    checks = []
+
+    def check(generator, omega, hip_amplitude):
+        checks.append((omega, hip_amplitude))
+        robot.check_gait(generator, omega, hip_amplitude)
+    gen = PatternGenerator(NET, omega=1.0, **kwargs)
+    skill = GaitSkill(gen, speed_policy=SpeedPolicy(model=robot.leg_model), gait_check=check)
+    return skill, checks
+
+
+def test_a_speed_that_varies_slightly_reaches_its_gait():
+    # issue 22 item 8: cmd_vel at 20 Hz alternating 0.5994/0.6006 m/s left ω at 3.1-3.2
+    # after 12 s against 3.74: each change restarted the smoothstep from slope zero
+    skill, _ = walker_skill()
+    target = skill.speed_policy.split(0.6)[0]
+    assert target == pytest.approx(3.74, abs=0.01)
+    t = 0.0
+    for k in range(240):
+        skill.command_speed(0.5994 if k % 2 else 0.6006)
+        t += 0.05
+        skill.advance_to(t)
+    assert skill.gen.omega == pytest.approx(target, rel=2e-3)
+
+
+def test_alternating_speeds_check_each_gait_once():
+    # each change cost 3.7 ms of gait check under the node's lock: a 1 kHz flood
+    # alternating 0.3/0.6 m/s halved the node's rate
+    skill, checks = walker_skill()
+    for k in range(200):
+        skill.command_speed(0.3 if k % 2 else 0.6)
+        skill.advance_to(skill.t + 1e-3)
+    assert len(checks) == 2
+    # a refusal is remembered too, and still refused
+    from cpg_gait.robot import skill as module
+    for k in range(module.GAIT_CACHE_SIZE + 5):   # the cache stays bounded
+        skill.command_speed(0.3 + 1e-4 * k)
+    assert len(skill._gaits) == module.GAIT_CACHE_SIZE

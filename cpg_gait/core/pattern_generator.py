@@ -219,8 +219,9 @@ class PatternGenerator:
     def retarget(self, gait):
         """Start the ramp from the current gait to a resolved :class:`Gait`."""
         self.target = gait
-        self._ramp = Ramp(self.t, self.transition_time, (self.omega, gait.omega),
-                          (self.hip_amplitude, gait.hip_amplitude))
+        self._ramp = Ramp.continued(self._ramp, self.t, self.transition_time,
+                                    (self.omega, gait.omega),
+                                    (self.hip_amplitude, gait.hip_amplitude))
         self._last_update = self.t
         if not self.preserve_phase or self.transition_time <= 0:
             self._follow_ramp(self.t)
@@ -675,8 +676,11 @@ def target_solution(network, omega, hip_amplitude, phases):
     phases = np.atleast_1d(np.asarray(phases, float))
     hip = network.hip
     switching = network.halves == 2 and hip is not None
-    half = np.array([half_of(math.cos(p), -math.sin(p)) for p in phases.tolist()], int) \
-        if switching else np.zeros(phases.shape, int)
+    if switching:  # half_of(cos φ, −sin φ), vectorised
+        velocity, displacement = -np.sin(phases), np.cos(phases)
+        half = np.where((velocity < 0.0) | ((velocity == 0.0) & (displacement > 0.0)), 0, 1)
+    else:
+        half = np.zeros(phases.shape, int)
     rows = np.array([network.amplitudes(h, hip_amplitude if hip is not None else None)
                      for h in range(network.halves)])
     m = network.multiple

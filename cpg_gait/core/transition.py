@@ -22,10 +22,28 @@ def smoothstep(s):
     return s * s * (3.0 - 2.0 * s)
 
 
+def _hermite(u, x0, m0, x1):
+    """Return the cubic from (x0, slope m0 per unit u) to (x1, slope 0) at u ∈ [0, 1]."""
+    uu = u * u
+    return x0 + (3.0 * uu - 2.0 * uu * u) * (x1 - x0) + (uu * u - 2.0 * uu + u) * m0
+
+
+def _hermite_rate(u, x0, m0, x1):
+    """Return the derivative per unit u of :func:`_hermite`."""
+    return (6.0 * u - 6.0 * u * u) * (x1 - x0) + (3.0 * u * u - 4.0 * u + 1.0) * m0
+
+
 @dataclass(frozen=True)
 class Ramp:
     """
     A smooth change of (ω, A_h) from ``(omega[0], hip_amplitude[0])`` to the second values.
+
+    From rest it is the smoothstep. A ramp that replaces one under way starts at its rates
+    (``rates``, per second: :meth:`continued`), so that a target changed again and again (a
+    cmd_vel that varies slightly at 20 Hz) still gets there: a smoothstep restarted from
+    slope zero each time never did. Each value follows the cubic Hermite from its value and
+    rate to its target with slope zero, never beyond the target (the rate is dropped when it
+    points away from it, and the duration shortened where it would carry the value past).
 
     Attributes
     ----------
@@ -33,6 +51,7 @@ class Ramp:
     duration: its length [s]; 0 jumps at once.
     omega: (from, to) hip frequency [rad/s].
     hip_amplitude: (from, to) A_h in the network's unit, or (None, None) without a hip.
+    rates: (dω/dt, dA_h/dt) at the start [per s]; (0, 0) from rest.
 
     """
 
@@ -40,6 +59,28 @@ class Ramp:
     duration: float
     omega: tuple
     hip_amplitude: tuple
+    rates: tuple = (0.0, 0.0)
+
+    @classmethod
+    def continued(cls, previous, t, duration, omega, hip_amplitude):
+        """
+        Return the ramp from ``omega[0]``, ``hip_amplitude[0]`` at ``t`` carrying on ``previous``.
+
+        ``previous`` is the ramp under way (or None: from rest); its rates at ``t`` become the
+        new ramp's start rates where they point at the new targets.
+        """
+        duration = float(duration)
+        if previous is None or duration <= 0.0:
+            return cls(t, duration, omega, hip_amplitude)
+        rates = []
+        for (x0, x1), rate in zip((omega, hip_amplitude), previous.rates_at(t)):
+            if x0 is None or rate == 0.0 or (x1 - x0) * rate <= 0.0:
+                rates.append(0.0)
+                continue
+            # a monotone cubic needs m0 ≤ 3·(x1 − x0): shorten the ramp rather than overshoot
+            duration = min(duration, 3.0 * (x1 - x0) / rate)
+            rates.append(rate)
+        return cls(t, duration, omega, hip_amplitude, tuple(rates))
 
     @property
     def end(self):
@@ -48,10 +89,26 @@ class Ramp:
 
     def at(self, t):
         """Return (ω, A_h, done) on the ramp at time ``t``."""
-        s = 1.0 if self.duration <= 0 else smoothstep((t - self.start) / self.duration)
+        if self.duration <= 0:
+            return self.omega[1], self.hip_amplitude[1], True
+        u = min(max((t - self.start) / self.duration, 0.0), 1.0)
         a0, a1 = self.hip_amplitude
-        return (self.omega[0] + s * (self.omega[1] - self.omega[0]),
-                None if a0 is None else a0 + s * (a1 - a0), s >= 1.0)
+        w_rate, a_rate = self.rates
+        return (_hermite(u, self.omega[0], w_rate * self.duration, self.omega[1]),
+                None if a0 is None else _hermite(u, a0, a_rate * self.duration, a1),
+                u >= 1.0)
+
+    def rates_at(self, t):
+        """Return (dω/dt, dA_h/dt) [per s] on the ramp at time ``t`` (0 beyond it)."""
+        if self.duration <= 0 or t >= self.end:
+            return 0.0, 0.0
+        u = max((t - self.start) / self.duration, 0.0)
+        a0, a1 = self.hip_amplitude
+        w_rate, a_rate = self.rates
+        return (_hermite_rate(u, self.omega[0], w_rate * self.duration, self.omega[1])
+                / self.duration,
+                0.0 if a0 is None else
+                _hermite_rate(u, a0, a_rate * self.duration, a1) / self.duration)
 
 
 def map_state(theta, dtheta, omega_ratio, hip=None, hip_offset=0.0, amplitude_ratio=1.0):

@@ -13,6 +13,7 @@ Walking needs both a walk request (:meth:`walk`) and, once speed commands are in
 above zero that is not stale (:meth:`command_speed`, :meth:`speed_timeout`).
 """
 
+from collections import OrderedDict
 import math
 
 from cpg_gait.core.network import ConfigError
@@ -23,6 +24,10 @@ from cpg_gait.robot.posture import stand_posture
 from cpg_gait.robot.posture import WalkStand
 from cpg_gait.robot.speed import SpeedPolicy
 import numpy as np
+
+
+#: Speed-command gaits whose check and resolve are kept (see GaitSkill._checked_gait).
+GAIT_CACHE_SIZE = 64
 
 
 class SpeedRefused(ValueError):
@@ -63,6 +68,7 @@ class GaitSkill:
         self.requested = bool(walking)
         self.speed_stands = False  # the last speed command was 0, or speed commands timed out
         self.speed_command = None  # the last speed used [m/s]
+        self._gaits = OrderedDict()  # (ω, A_h [rad], dt) -> checked Gait or ConfigError
 
     # -- the generator's running interface ---------------------------------------------------
 
@@ -182,15 +188,37 @@ class GaitSkill:
         target = self.gen.target
         if not (math.isclose(omega, target.omega, rel_tol=1e-9)
                 and math.isclose(amplitude, target.hip_amplitude, rel_tol=1e-9)):
-            try:
-                if self.gait_check is not None:
-                    self.gait_check(self.gen, omega, hip_amplitude)
-                self.gen.set_target(omega=omega, hip_amplitude=amplitude)
-            except ConfigError as err:
-                raise SpeedRefused(f'speed {v!r} m/s: {err}') from None
+            gait = self._checked_gait(omega, hip_amplitude, amplitude)
+            if isinstance(gait, ConfigError):
+                raise SpeedRefused(f'speed {v!r} m/s: {gait}')
+            self.gen.retarget(gait)
         self.speed_stands = False
         self.speed_command = used
         return used, self._apply()
+
+    def _checked_gait(self, omega, hip_amplitude, amplitude):
+        """
+        Return the resolved Gait of (ω, A_h) that the gait check passed, or its ConfigError.
+
+        The check and the resolve cost about 4 ms on the walker map; a cmd_vel that
+        alternates between a few speeds pays them once per speed (the last
+        ``GAIT_CACHE_SIZE`` gaits, refusals included, are kept).
+        """
+        key = (omega, hip_amplitude, self.gen.dt)
+        cache = self._gaits
+        if key in cache:
+            cache.move_to_end(key)
+            return cache[key]
+        try:
+            if self.gait_check is not None:
+                self.gait_check(self.gen, omega, hip_amplitude)
+            result = self.gen.resolve(omega=omega, hip_amplitude=amplitude)
+        except ConfigError as err:
+            result = err
+        cache[key] = result
+        if len(cache) > GAIT_CACHE_SIZE:
+            cache.popitem(last=False)
+        return result
 
     def speed_timeout(self):
         """Stand because speed commands stopped; return what happened in words."""
