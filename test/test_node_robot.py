@@ -303,15 +303,20 @@ def test_bad_startups_exit_with_one_error_line(launch_node, args, words):
     assert 'Traceback' not in process.stderr
 
 
-@pytest.mark.parametrize('kind', ['fifo', 'bomb'])
-def test_a_fifo_or_an_alias_bomb_as_robot_file_exits_with_one_error_line(
+@pytest.mark.parametrize('kind', ['fifo', 'bomb', '1.0e+300', '1.0e-320'])
+def test_a_fifo_an_alias_bomb_or_absurd_legs_as_robot_file_exit_with_one_error_line(
         launch_node, tmp_path, kind):
-    # issue 22 items 4, 5: a FIFO hung start-up until SIGINT; 560 bytes of aliases as a leg
-    # length grew RSS past 1 GB while the error message built repr() of the value
+    # issue 22 items 4, 5, 10: a FIFO hung start-up until SIGINT; 560 bytes of aliases as a
+    # leg length grew RSS past 1 GB while the error message built repr() of the value; a
+    # thigh of 1e300 or 1e-320 m passed the loader and ended in a traceback
     path = tmp_path / f'robot.{kind}'
     if kind == 'fifo':
         os.mkfifo(path)
         words = 'not a regular file'
+    elif kind.startswith('1.0e'):
+        path.write_text(open(load_robot_map('walker').name).read().replace(
+            'thigh: 0.45', f'thigh: {kind}'))
+        words = 'leg.thigh must be within'
     else:
         width = 9
         parts = ['&a0 [' + ', '.join(['1.0'] * width) + ']']

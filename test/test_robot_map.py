@@ -228,7 +228,13 @@ BAD = [
     (lambda d: d.update(unit='grad'), 'unknown angle unit'),
     (lambda d: d.pop('unit'), "needs 'unit'"),
     (lambda d: d.pop('leg'), "'leg'"),
-    (lambda d: d['leg'].update(thigh=-0.45), 'leg.thigh must be > 0'),
+    (lambda d: d['leg'].update(thigh=-0.45), 'leg.thigh must be within'),
+    # issue 22 item 10: 1e300 overflowed SpeedPolicy, 1e-320 gave 'the step length does not
+    # grow', each a traceback at the node's start-up
+    (lambda d: d['leg'].update(thigh=1e300), 'leg.thigh must be within'),
+    (lambda d: d['leg'].update(thigh=1e-320), 'leg.thigh must be within'),
+    (lambda d: d['leg'].update(shank=0.0), 'leg.shank must be within'),
+    (lambda d: d['leg'].update(foot=1e300), 'leg.foot must be within'),
     (lambda d: d['leg'].update(shank=float('nan')), 'leg.shank must be finite'),
     (lambda d: d['leg'].update(knee=0.1), 'unknown key'),
     (lambda d: d.update(joints=[]), "non-empty list 'joints'"),

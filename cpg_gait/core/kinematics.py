@@ -45,6 +45,12 @@ _POINT_NAMES = ('hip', 'knee_a', 'ankle_a', 'toe_a', 'knee_b', 'ankle_b', 'toe_b
 _STANCE_RULES = ('lowest', 'hip')
 
 
+#: The range of a leg segment's length [m]: from a toy's to ten times a human's. Beyond it the
+#: arithmetic of the speed policy and the step length breaks down (overflow, denormals).
+MIN_SEGMENT_M = 0.01
+MAX_SEGMENT_M = 10.0
+
+
 @dataclass(frozen=True)
 class LegModel:
     """
@@ -66,15 +72,17 @@ class LegModel:
     foot: float = 0.14
 
     def __post_init__(self):
-        """Check that the lengths are finite, femur and tibia positive, foot not negative."""
+        """Check the lengths: femur and tibia in [1 cm, 10 m], foot 0 or up to 10 m."""
         for name in ('femur', 'tibia', 'foot'):
             value = getattr(self, name)
-            if not np.isfinite(value):
-                raise ValueError(f'{name} must be finite, got {value!r}')
-        if self.femur <= 0.0 or self.tibia <= 0.0:
-            raise ValueError('femur and tibia must be positive')
-        if self.foot < 0.0:
-            raise ValueError('foot must not be negative')
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                    or not np.isfinite(value):
+                raise ValueError(f'{name} must be a finite number [m], got {value!r}')
+            low = 0.0 if name == 'foot' else MIN_SEGMENT_M
+            if not low <= value <= MAX_SEGMENT_M:
+                # 1e300 m overflowed the speed policy, 1e-320 m gave no step length at all
+                raise ValueError(f'{name} must be within [{low:g}, {MAX_SEGMENT_M:g}] m, '
+                                 f'got {value!r}')
 
 
 #: The paper's model (Table 3): femur 0.37 m, tibia 0.37 m, foot 0.14 m.

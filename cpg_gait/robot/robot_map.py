@@ -63,7 +63,7 @@ import math
 from pathlib import Path
 
 from cpg_gait.core.files import shown
-from cpg_gait.core.kinematics import LegModel
+from cpg_gait.core.kinematics import LegModel, MAX_SEGMENT_M, MIN_SEGMENT_M
 from cpg_gait.core.network import config_dir
 from cpg_gait.core.network import ConfigError
 from cpg_gait.core.network import parse_yaml
@@ -419,10 +419,15 @@ def _leg_model(leg):
                           'shank, foot)')
     lengths = {k: _number(v, f'leg.{k}') for k, v in leg.items()}
     for k, v in lengths.items():
-        if not (v > 0 or (k == 'foot' and v == 0)):
-            raise ConfigError(f'leg.{k} must be > 0 m, got {shown(v)}')
-    return LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
-                    foot=lengths.get('foot', 0.0))
+        low = 0.0 if k == 'foot' else MIN_SEGMENT_M
+        if not low <= v <= MAX_SEGMENT_M or (k != 'foot' and v <= 0):
+            raise ConfigError(f'leg.{k} must be within [{low:g}, {MAX_SEGMENT_M:g}] m, '
+                              f'got {shown(v)}')
+    try:
+        return LegModel(femur=lengths['thigh'], tibia=lengths['shank'],
+                        foot=lengths.get('foot', 0.0))
+    except ValueError as err:
+        raise ConfigError(f'leg: {err}') from None
 
 
 def _joint_names(joints):
