@@ -337,3 +337,21 @@ def test_a_fifo_an_alias_bomb_or_absurd_legs_as_robot_file_exit_with_one_error_l
     errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
     assert len(errors) == 1 and words in errors[0], process.stderr
     assert 'Traceback' not in process.stderr
+
+
+def test_a_standing_posture_beyond_the_limits_is_refused_at_start_up(launch_node, tmp_path):
+    # issue 22 item 11: refused at start-up naming the joint, as a gait is refused
+    from cpg_gait.core.network import default_network_path
+    import yaml
+    data = yaml.safe_load(default_network_path().read_text())
+    for osc, value in zip(data['oscillators'], (3.0, 80.0, -3.0)):
+        osc['stand'] = value
+    path = tmp_path / 'standing.yaml'
+    path.write_text(yaml.safe_dump(data))
+    process = launch_node('--ros-args', '-p', f'network_file:={path}',
+                          '-p', 'robot_file:=walker', label='bad')
+    assert process.wait() == 1, process.output
+    errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1, process.stderr
+    assert 'standing posture' in errors[0] and 'left_hip' in errors[0], process.stderr
+    assert 'Traceback' not in process.stderr

@@ -346,3 +346,22 @@ def test_signs_on_the_mujoco_walker():
     for side in ('right', 'left'):
         foot = data.body(f'{side}_foot').xmat.reshape(3, 3)
         np.testing.assert_allclose(foot, torso, atol=1e-9)
+
+
+def network_standing_at(hip_stand):
+    from cpg_gait.core.network import default_network_path, network_from_dict
+    data = yaml.safe_load(default_network_path().read_text())
+    for osc, value in zip(data['oscillators'], (3.0, hip_stand, -3.0)):
+        osc['stand'] = value
+    return network_from_dict(data)
+
+
+def test_a_standing_posture_beyond_the_limits_is_refused_naming_the_joint():
+    # issue 22 item 11: a hip stand of 80 deg puts left_hip at -30 deg against -20 deg; it
+    # was accepted and published saturated, with a WARN every second calling it a transient
+    gen = PatternGenerator(network_standing_at(80.0))
+    with pytest.raises(LimitError, match=r'standing posture: left_hip would reach -30\.00 deg'):
+        WALKER.check_gait(gen)
+    WALKER.check_gait(PatternGenerator(network_standing_at(20.0)))  # within: accepted
+    with pytest.raises(LimitError, match='right_hip'):
+        WALKER.check_posture(np.radians([3.0, 250.0, -3.0]))

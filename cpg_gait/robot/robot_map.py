@@ -70,6 +70,7 @@ from cpg_gait.core.network import parse_yaml
 from cpg_gait.core.network import read_bounded
 from cpg_gait.core.network import unit_factor
 from cpg_gait.core.phase_reset import check_touchdown_lag
+from cpg_gait.robot.posture import stand_posture
 import numpy as np
 
 #: The hip-knee network's oscillators, in its order (the default a map is checked against).
@@ -337,6 +338,23 @@ class RobotMap:
         violation = self.first_violation(theta, dtheta, POSITION_MARGIN, VELOCITY_MARGIN)
         if violation is not None:
             raise LimitError(f'{violation} (robot map {self.name})')
+        network = generator.network
+        self.check_posture(stand_posture(network) * unit_factor(network.unit, 'rad'))
+
+    def check_posture(self, theta, what='the standing posture'):
+        """
+        Raise LimitError unless the posture ``theta`` [rad, network order] is within limits.
+
+        The walk/stand blend ends there: a posture beyond a joint's range would be published
+        saturated for as long as the robot stands (a foot joint is clipped by its rule, and
+        never refused). Every joint between it and the gait's cycle is a blend of the two, so
+        a gait that passes :meth:`first_violation` and a posture that passes this one keep
+        every position of the blend within limits.
+        """
+        theta = np.atleast_2d(np.asarray(theta, float))
+        violation = self.first_violation(theta, np.zeros_like(theta))
+        if violation is not None:
+            raise LimitError(f'{what}: {violation} (robot map {self.name})')
 
 
 # -- loading -----------------------------------------------------------------------------------
