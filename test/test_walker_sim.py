@@ -172,3 +172,51 @@ def test_a_bad_controller_file_exits_with_one_error_line(launch_node, tmp_path, 
     assert len(errors) == 1, process.stderr
     assert 'controller file' in errors[0] or 'gains' in errors[0], process.stderr
     assert 'Traceback' not in process.stderr
+
+
+def test_out_of_range_commands_are_clipped_with_a_warning(ros, launch_node):
+    # issue 22 item 17: positions of +-1e308 were clipped without a word, velocities of
+    # +-1e308 taken (numpy printed an overflow RuntimeWarning)
+    node = launch_node(executable=WALKER_SIM, label='walker_sim')
+    states = ros.recorder('joint_states')
+    pub = ros.publisher('joint_commands')
+    names, q = stance_command()
+    huge = np.array(q)
+    huge[0] = 1e308
+    msg = command_msg(names, huge)
+    msg.velocity = [-1e308] + [0.0] * (len(q) - 1)
+    for _ in range(5):
+        pub.publish(msg)
+    wait_until(lambda: 'clipped' in node.stderr, TIMEOUT, 'a WARN that the command was clipped')
+    states.wait_for(2)
+    warnings = [line for line in node.stderr.splitlines() if 'clipped' in line]
+    assert 'WARN' in warnings[0] and names[0] in warnings[0] and '1e+308' in warnings[0]
+    assert len(warnings) <= 2  # throttled
+    last = states.last()
+    assert np.all(np.isfinite(last.position)) and np.all(np.isfinite(last.velocity))
+    assert 'RuntimeWarning' not in node.stderr and 'overflow' not in node.stderr
+    node.check_clean_exit(node.stop())
+
+
+def test_a_second_walker_sim_exits_and_another_clock_source_is_reported(ros, launch_node):
+    # issue 22 item 9: two walker_sim nodes ran side by side without a word; cpg_node's
+    # output jumped as /clock went back and forth
+    from rosgraph_msgs.msg import Clock
+    first = launch_node(executable=WALKER_SIM, label='walker_sim_first')
+    ros.recorder('/clock', Clock).wait_for(1)
+    second = launch_node(executable=WALKER_SIM, label='walker_sim_second')
+    assert second.wait() == 1, second.output
+    errors = [line for line in second.stderr.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1 and 'another node named /walker_sim is running' in errors[0], \
+        second.stderr
+    assert 'Traceback' not in second.stderr
+    # another simulation under another name: both run, the first says so once
+    other = launch_node('--ros-args', '-r', '__node:=walker_sim_b', executable=WALKER_SIM,
+                        label='walker_sim_other')
+    wait_until(lambda: 'other publishers' in first.stderr, TIMEOUT,
+               'a WARN about another /clock source')
+    line = [x for x in first.stderr.splitlines() if 'other publishers' in x][0]
+    assert 'WARN' in line and '/walker_sim_b' in line
+    other.check_clean_exit(other.stop())
+    assert first.popen.poll() is None  # the first goes on
+    first.check_clean_exit(first.stop())

@@ -1,9 +1,10 @@
 """
-The single-instance check of ``cpg_node``: one pattern generator per fully-qualified name.
+The single-instance check of ``cpg_node`` and ``walker_sim``: one node per fully-qualified name.
 
-Two nodes of one name on one topic would drive one robot with two gaits. Each node publishes,
-on a hidden private topic, its start time (:data:`START_TOKEN`); for DUPLICATE_WINDOW_S after
-its start a node looks for another of its name and stops if that one was there first.
+Two nodes of one name on one topic would drive one robot with two gaits (two ``walker_sim``:
+two simulations on one ``/clock``). Each node publishes, on a hidden private topic, its start
+time (:data:`START_TOKEN`); for DUPLICATE_WINDOW_S after its start a node looks for another of
+its name and stops if that one was there first.
 """
 
 import time
@@ -32,8 +33,14 @@ class SingleInstance(Port):
     looks from :meth:`start` on.
     """
 
-    def __init__(self, node):
-        super().__init__(node)
+    def __init__(self, node, on_duplicate=None, what=None):
+        # a port of cpg_node, or the same check for another node (walker_sim): no lock needed
+        self._node = node
+        self._lock = getattr(node, '_lock', None)
+        #: ``on_duplicate(reason)`` stops the node; cpg_node's default stops its ticker.
+        self._on_duplicate = on_duplicate
+        #: What two nodes of the name would do, in words (for the reason).
+        self._what = what
         self._started_ns = time.time_ns()
         self._token = node.create_publisher(JointState, f'~/{START_TOKEN}{self._started_ns}', 1)
         self._timer = None
@@ -74,10 +81,11 @@ class SingleInstance(Port):
             if first or (tokenless and now - self._tokenless_since >= TOKENLESS_S):
                 since = (f'started {(self._started_ns - min(first)) * 1e-9:.3f} s before '
                          'this one' if first else 'it shows no start time: taken for the first')
+                what = self._what or ('two pattern generators would publish on '
+                                      f'{node._publisher.topic_name}')
                 self._stop_for(
                     f'another node named {node.get_fully_qualified_name()} is running '
-                    f'({since}): two pattern generators would publish on '
-                    f'{node._publisher.topic_name}; this one exits')
+                    f'({since}): {what}; this one exits')
                 return
             if tokenless:
                 return  # looking on, past the window if need be
@@ -87,9 +95,12 @@ class SingleInstance(Port):
 
     def _stop_for(self, reason):
         """Stop publishing and looking; ``main`` logs ``reason`` and exits with 1."""
+        self._stop_looking()
+        if self._on_duplicate is not None:
+            self._on_duplicate(reason)
+            return
         self._node.failure = reason
         self._node._ticker.stop()
-        self._stop_looking()
 
     def _stop_looking(self):
         if self._timer is not None:

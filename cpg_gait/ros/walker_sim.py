@@ -19,6 +19,11 @@ at that pose in its mode's start (on the ground for ``boom`` and ``free``). Para
 (read-only): ``mode`` hung|boom|free (default boom), ``real_time_factor`` (default 1),
 ``state_rate`` [Hz of simulated time] for joint_states and odom (default 200),
 ``controller_file`` (default the package's ``walker_controller.yaml``).
+
+A command beyond the map's position or velocity limits is clipped to them, with a throttled
+WARN naming the joint. A second ``walker_sim`` of the same fully-qualified name exits with
+one ERROR line (:mod:`cpg_gait.ros.single_instance`, ``cpg_node``'s rule); another node that
+publishes ``/clock`` besides this one is named in a WARN, once for each new set.
 """
 
 import math
@@ -29,6 +34,7 @@ import time
 
 from cpg_gait.core.network import ConfigError
 from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.ros.single_instance import SingleInstance
 from cpg_gait.walker.body import load_controller, MODES, TIMESTEP, WalkerSim
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -49,6 +55,8 @@ NODE_NAME = 'walker_sim'
 MAX_STEPS_PER_TICK = 100  # a stalled process skips simulated time rather than spiral
 MAX_REAL_TIME_FACTOR = 100.0
 THROTTLE_S = 1.0
+#: Interval [s, steady] of the look for other publishers of /clock.
+CLOCK_SOURCES_S = 1.0
 
 
 class StartupError(Exception):
@@ -64,6 +72,12 @@ class WalkerSimNode(Node):
 
     def __init__(self):
         super().__init__(NODE_NAME)
+        #: Why the node must stop (another node of its name was there first), or None.
+        self.failure = None
+        # First of all, so that another node of this name sees it with the name.
+        self._instance = SingleInstance(
+            self, on_duplicate=self._stop_for,
+            what='two simulations would publish /clock and drive the robot')
         read_only = ParameterDescriptor(read_only=True)
         mode = self.declare_parameter('mode', 'boom', read_only).value
         rtf = self.declare_parameter('real_time_factor', 1.0, read_only).value
@@ -102,9 +116,33 @@ class WalkerSimNode(Node):
         self._timer = None
 
     def start(self):
-        """Start the wall-clock timer that steps the simulation."""
+        """Start the wall-clock timer that steps the simulation; look for another of its name."""
         self._start = time.monotonic()
         self._timer = self.create_timer(TIMESTEP, self._tick, clock=self._wall)
+        self._instance.start()
+        self._clock_sources = ()
+        self._clock_timer = self.create_timer(CLOCK_SOURCES_S, self._look_at_clock_sources,
+                                              clock=self._wall)
+
+    def _stop_for(self, reason):
+        """Stop stepping; :func:`main` logs ``reason`` and exits with 1."""
+        self.failure = reason
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+
+    def _look_at_clock_sources(self):
+        """WARN once for each new set of other nodes that publish /clock too."""
+        me = (self.get_name(), self.get_namespace())
+        others = tuple(sorted({
+            (info.node_namespace.rstrip('/') + '/' + info.node_name)
+            for info in self.get_publishers_info_by_topic('/clock')
+            if (info.node_name, info.node_namespace) != me}))
+        if others and others != self._clock_sources:
+            self.get_logger().warning(
+                f'/clock has other publishers besides this simulation: {list(others)}; a '
+                'node on sim time sees two clocks (its time goes back and forth)')
+        self._clock_sources = others
 
     def _warn(self, text):
         now = time.monotonic()
@@ -124,7 +162,18 @@ class WalkerSimNode(Node):
             self._warn('joint_commands refused: positions and velocities must be '
                        f'{len(self._names)} finite numbers each')
             return
-        q = np.clip(q, self.robot.lower, self.robot.upper)
+        outside = (q < self.robot.lower) | (q > self.robot.upper)
+        fast = np.abs(dq) > self.robot.velocity_limit
+        if outside.any() or fast.any():
+            j = int(np.argmax(outside | fast))
+            what = (f'position {q[j]:.6g} rad outside [{self.robot.lower[j]:.4g}, '
+                    f'{self.robot.upper[j]:.4g}]' if outside[j] else
+                    f'velocity {dq[j]:.6g} rad/s beyond +-{self.robot.velocity_limit[j]:.4g}')
+            self._warn(f'joint_commands clipped to the limits of the map walker: '
+                       f'{self._names[j]} {what} ({int(outside.sum() + fast.sum())} values '
+                       'beyond their limits)')
+            q = np.clip(q, self.robot.lower, self.robot.upper)
+            dq = np.clip(dq, -self.robot.velocity_limit, self.robot.velocity_limit)
         if self._command is None:
             self.sim.reset(self.sim.command_for(q))
             self._t0 = self._t - self.sim.t  # the body's clock starts at 0 on reset
@@ -215,8 +264,11 @@ def main(args=None):
             node = WalkerSimNode()
             executor.add_node(node)
             node.start()
-            while rclpy.ok() and not _Stop.received:
+            while rclpy.ok() and not _Stop.received and not node.failure:
                 executor.spin_once(timeout_sec=0.1)
+            if node.failure and not _Stop.received:
+                node.get_logger().error(node.failure)
+                code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except StartupError as err:
