@@ -219,3 +219,18 @@ def test_the_switch_search_survives_a_flat_velocity():
     assert _secant(0.0, 1.0, 0.0, 0.0) == 0.5
     assert _secant(0.0, 1.0, 1.0, 1.0) == 0.5
     assert 0.0 <= _secant(0.0, 1.0, -1.0, 1.0) <= 1.0
+
+
+@pytest.mark.parametrize('omega', [0.5, 0.6, 4.0])
+def test_a_spread_touchdown_half_a_cycle_off_keeps_the_state_finite(omega):
+    # the node's path (PhaseReset spreads the shift over half a hip cycle): the same errors
+    # of −π + d never raise, and the run goes on finite and inside the guard
+    for d in (0.002, 0.008, 0.018):
+        gen = _at_phase(omega, math.pi - d)
+        reset = PhaseReset(gain=1.0, max_step=math.pi)
+        reset.touchdown(gen, 'leg_b')
+        end = gen.t + TWO_PI / omega
+        while gen.t < end:
+            gen.advance_to(min(gen.t + 0.01, end))
+            assert np.all(np.isfinite(gen.y))
+        assert gen.recoveries == 0
