@@ -91,11 +91,15 @@ class PhaseReset:
         sample (default ``generator.t``); ``act=False`` only records it (e.g. while
         standing). Returns the applied shift [rad] of a used touchdown, else None.
         """
-        touchdown_phase(leg)
-        previous, self._loaded[leg] = self._loaded[leg], bool(loaded)
-        if act and previous is False and loaded:
+        if act and self.edge(leg, loaded):
             return self.touchdown(generator, leg, t)
         return None
+
+    def edge(self, leg, loaded):
+        """Record a contact state of ``leg``; return True on a touchdown: a false → true step."""
+        touchdown_phase(leg)
+        previous, self._loaded[leg] = self._loaded[leg], bool(loaded)
+        return previous is False and bool(loaded)
 
     def touchdown(self, generator, leg, t=None):
         """

@@ -15,6 +15,13 @@ point of the orbit, never more than r times its largest walking speed. The exces
 [−1, MAX_EXCESS] (a retard can at most hold the motion still, an advance may run it at most
 1 + MAX_EXCESS times its own speed), which bounds one warp to δ ∈ [−π/2, π/2 · MAX_EXCESS].
 Warps that overlap add up, and their sum is clipped to the same band at every instant.
+
+Sensory feedback acts on the same rate (:mod:`cpg_gait.robot.feedback`): ``bias`` is an excess
+from entrainment to the body's measured motion, added before the clip, and ``gate`` ∈ [0, 1]
+multiplies the whole rate, so that the network's time can be held (gate 0) at the end of a swing
+until the foot touches down:
+
+    r(t) = gate · clip(1 + Σu + bias, 1 + MIN_EXCESS, 1 + MAX_EXCESS).
 """
 
 import math
@@ -57,9 +64,13 @@ class PhaseWarp:
 
     def __init__(self):
         self._warps = []  # (start [s], duration [s], delta [rad], frequency [rad/s])
+        #: Excess rate from feedback (entrainment), added to the warps' before the clip.
+        self.bias = 0.0
+        #: Factor on the whole rate in [0, 1]: 0 holds the network's time (a touchdown gate).
+        self.gate = 1.0
 
     def __bool__(self):
-        return bool(self._warps)
+        return bool(self._warps) or self.bias != 0.0 or self.gate != 1.0
 
     def add(self, t, delta, frequency):
         """Schedule ``delta`` [rad of hip phase] from ``t`` [s], clipped to :func:`warp_limits`."""
@@ -73,11 +84,11 @@ class PhaseWarp:
         return delta
 
     def rate(self, t):
-        """Return the clock factor r(t) = 1 + Σu, the sum clipped to [1 + MIN, 1 + MAX]."""
-        u = 0.0
+        """Return the clock factor r(t) = gate · (1 + clip(Σu + bias, MIN, MAX))."""
+        u = self.bias
         for start, duration, delta, frequency in self._warps:
             u += excess_rate(t, start, duration, delta, frequency)
-        return 1.0 + min(max(u, MIN_EXCESS), MAX_EXCESS)
+        return self.gate * (1.0 + min(max(u, MIN_EXCESS), MAX_EXCESS))
 
     def remaining(self, t):
         """Return the shift [rad] the warps under way have still to make after ``t``."""
@@ -89,5 +100,7 @@ class PhaseWarp:
         self._warps = [w for w in self._warps if t < w[0] + w[1]]
 
     def clear(self):
-        """Drop every warp (the state was set anew)."""
+        """Drop every warp and the feedback on the rate (the state was set anew)."""
         self._warps = []
+        self.bias = 0.0
+        self.gate = 1.0

@@ -196,6 +196,7 @@ class RobotMap:
                 self.joint_names, self.coefficients, self.offset, *self._lists)]
         self._feet_rows = [(j, t, k, float(a), *map(float, axes))
                            for j, t, k, a, axes in foot]
+        self._thighs = sorted({int(f[1]) for f in foot})
         for array in (self.coefficients, self.offset, self.lower, self.upper,
                       self.velocity_limit):
             array.setflags(write=False)
@@ -238,17 +239,23 @@ class RobotMap:
         self._feet(position, velocity)
         return position, velocity
 
-    def map_lists(self, theta, dtheta):
+    def map_lists(self, theta, dtheta, shift=None, tilt=0.0):
         """
         Return (positions, velocities, saturated) as lists: :meth:`map_checked` without numpy.
 
         ``theta`` [rad] and ``dtheta`` [rad/s] are sequences of floats in the network's
         order. Plain float arithmetic: at n = 3 numpy's per-call overhead would cost ten
         times more (the node calls this every tick, and for every trajectory point).
+
+        Sensory feedback (:mod:`cpg_gait.robot.feedback`) enters as ``shift``, per joint [rad]
+        added to the linear joints before the limits and the foot rule (the feet follow it),
+        and ``tilt`` [rad] added to the thighs of the foot rules (the hips) after it: the map's
+        thigh angles are then from the vertical, the joints' from a torso pitched by ``tilt``.
+        Every position stays within its limits either way.
         """
         position, velocity, saturated = [], [], []
-        for name, terms, offset, low, high, limit in self._rows:
-            p, v = offset, 0.0
+        for k, (name, terms, offset, low, high, limit) in enumerate(self._rows):
+            p, v = offset if shift is None else offset + shift[k], 0.0
             for i, c in terms:
                 p += c * theta[i]
                 v += c * dtheta[i]
@@ -272,6 +279,13 @@ class RobotMap:
                 v = limit if v > 0 else -limit
             position[j] = p
             velocity[j] = v
+        if tilt:
+            for j in self._thighs:
+                p, low, high = position[j] + tilt, self._lists[0][j], self._lists[1][j]
+                if not low <= p <= high:
+                    saturated.append(self.joint_names[j])
+                    p, velocity[j] = (low if not p >= low else high), 0.0
+                position[j] = p
         return position, velocity, tuple(saturated)
 
     def map_checked(self, theta, dtheta):

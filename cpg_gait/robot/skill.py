@@ -47,11 +47,14 @@ class GaitSkill:
     gait_check: optional ``check(generator, omega, hip_amplitude_rad)`` raising ConfigError
         for a gait the robot cannot do (e.g. ``RobotMap.check_gait``, its joint limits); a
         speed command whose gait it refuses is refused.
+    feedback: optional :class:`~cpg_gait.robot.feedback.SensoryFeedback`: sets the
+        generator's rate before each advance, takes the touchdowns first (a touchdown that
+        ends no swing resets nothing) and corrects the joint references (:meth:`map`).
 
     """
 
     def __init__(self, generator, walking=True, speed_policy=None, phase_reset=None,
-                 gait_check=None):
+                 gait_check=None, feedback=None):
         self.gen = generator
         self.network = generator.network
         self.unit = generator.unit
@@ -65,6 +68,9 @@ class GaitSkill:
         self.speed_policy = speed_policy or SpeedPolicy()
         self.phase_reset = phase_reset or PhaseReset()
         self.gait_check = gait_check
+        self.feedback = feedback
+        if feedback is not None:
+            feedback.start(generator.phase)
         self.requested = bool(walking)
         self.speed_stands = False  # the last speed command was 0, or speed commands timed out
         self.speed_command = None  # the last speed used [m/s]
@@ -78,8 +84,11 @@ class GaitSkill:
         return self.gen.t
 
     def advance_to(self, t):
-        """Integrate the generator to ``t`` [s]; return its step count."""
-        return self.gen.advance_to(t)
+        """Integrate the generator to ``t`` [s] (its rate set by the feedback); return steps."""
+        gen = self.gen
+        if self.feedback is not None and t > gen.t:
+            self.feedback.update(gen.t, gen, t - gen.t)
+        return gen.advance_to(t)
 
     @property
     def y(self):
@@ -102,10 +111,31 @@ class GaitSkill:
     # -- output ----------------------------------------------------------------------------
 
     def output(self):
-        """Return (positions, velocities) to publish now, network unit, as lists."""
-        y = self.gen.y
+        """
+        Return (positions, velocities) to publish now, network unit, as lists.
+
+        The velocities are the state's times the rate its own time runs at (a held network
+        has none): the derivative of the positions published.
+        """
+        gen = self.gen
+        y = gen.y
         n = self.network.size
-        return self.posture.output(self.gen.t, list(y[:n]), list(y[n:]))
+        rate = gen.warp.rate(gen.t) if gen.warp else 1.0
+        velocities = list(y[n:]) if rate == 1.0 else [rate * v for v in y[n:]]
+        return self.posture.output(gen.t, list(y[:n]), velocities)
+
+    def joint_references(self, robot, theta, dtheta):
+        """
+        Return the robot's (positions, velocities, saturated) of an output in rad.
+
+        ``robot.map_lists`` with the feedback's corrections, placement measured against the
+        commanded speed (none: against standing still, the bare speed term).
+        """
+        if self.feedback is None or not self.walking:
+            return robot.map_lists(theta, dtheta)
+        reference = self.speed_command if self.speed_command is not None else 0.0
+        shift, tilt = self.feedback.shifts(self.gen.t, reference)
+        return robot.map_lists(theta, dtheta, shift, tilt)
 
     def output_in(self, unit):
         """Return (positions, velocities) to publish now, converted to ``unit``."""
@@ -236,10 +266,16 @@ class GaitSkill:
     def contact(self, leg, loaded, t=None):
         """Feed a leg's contact state; return the phase shift of a used touchdown or None."""
         act = self.walking and not self.in_transition
-        return self.phase_reset.contact(self.gen, leg, loaded, t, act=act)
+        if not (self.phase_reset.edge(leg, loaded) and act):
+            return None
+        return self.touchdown(leg, t)
 
     def touchdown(self, leg, t=None):
         """Apply a touchdown of ``leg`` ('leg_a', 'leg_b') while walking; shift or None."""
         if not self.walking or self.in_transition:
             return None
+        feedback = self.feedback
+        if feedback is not None and not feedback.touchdown(leg, self.gen.phase) \
+                and feedback.gains.hold:
+            return None   # held gaits end a swing at its own leg's touchdown only
         return self.phase_reset.touchdown(self.gen, leg, t)

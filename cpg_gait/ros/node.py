@@ -313,7 +313,7 @@ class CpgNode(Node):
                     'continues from where it was', throttle_duration_sec=THROTTLE_S)
             self._t0_ns = now_ns - round(gen.t * 1e9)
             elapsed = gen.t
-        gen.advance_to(elapsed)
+        self._skill.advance_to(elapsed)   # the feedback sets the rate first
         if gen.skipped_time != self._skipped_time:
             self.get_logger().warning(
                 f'stalled: {gen.skipped_time - self._skipped_time:.3f} s of the gait skipped '

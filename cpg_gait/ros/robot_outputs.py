@@ -117,7 +117,8 @@ class RobotOutputs(Port):
 
         ``stamp`` is the tick's time as (sec, nanosec), ``now_ns`` the same in nanoseconds.
         """
-        position, velocity, saturated = self.robot.map_lists(theta, dtheta)
+        skill = self._node._skill
+        position, velocity, saturated = skill.joint_references(self.robot, theta, dtheta)
         if saturated:
             self._saturated(saturated)
         self._commands.publish(self._commands_layout.pack(stamp, position, velocity))
@@ -136,5 +137,6 @@ class RobotOutputs(Port):
         msg = self._trajectory_msg
         msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
         for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
-            point.positions, point.velocities, _ = self.robot.map_lists(th, dth)
+            point.positions, point.velocities, _ = self._node._skill.joint_references(
+                self.robot, th, dth)
         self._trajectory.publish(msg)

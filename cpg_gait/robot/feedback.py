@@ -1,0 +1,333 @@
+"""
+Sensory feedback into the pattern generator: its timing and the step's placement follow the body.
+
+The node (:mod:`cpg_gait.ros.feedback_port`) and the in-process walker
+(:func:`cpg_gait.walker.body.run_walk`) feed the same :class:`SensoryFeedback` with the same
+signals; nothing here imports ROS or MuJoCo. Each law is a term with a gain, off at 0:
+
+**Touchdown gate** (``feedback_hold`` = w_h [rad], contacts). The swing leg's progress is
+ψ = wrap(φ9 − lag − φ0) with φ0 = 0 while leg A swings and π while leg B does (their
+touchdowns belong at φ9 = π + lag and lag). The network's time runs at ``gate`` × its rate
+(:mod:`cpg_gait.core.phase_warp`), with the gate's target g((π − ψ)/w_h), g(x) = x(2 − x) on
+[0, 1]: the motion slows smoothly and holds at the end of the swing, θ9 at its extreme, until the
+swing foot touches down. The touchdown swaps the legs' roles; the gate then opens at
+most 1/``HOLD_RELEASE`` per second (never a jump), and the touchdown's phase reset (spread,
+:mod:`cpg_gait.core.phase_reset`) moves the phase to where that touchdown belongs. A hold longer
+than one hip period is released with a warning (a foot that never lands must not freeze the
+gait).
+
+**Entrainment** (``feedback_entrainment`` = K_e [rad/s], ``joint_states``). The measured hip
+angle θ9ᵐ comes from the two hip joints (their θ9 coefficients c: θ9ᵐ = (q₁ − q₂)/(c₁ − c₂),
+in which the torso's pitch cancels), its phase φᵐ = atan2(−θ̇9ᵐ/ω, θ9ᵐ) with A_h's scale
+removed, and the network's rate gets the excess K_e/ω · sin(φᵐ − φ9): the oscillators follow the
+body's measured motion continuously, not only at touchdowns (a Kuramoto coupling to the body).
+
+**Gravity** (``feedback_gravity`` = k_g ∈ [0, 1], ``imu``). The map's hip angles are taken as
+thigh angles from the vertical: every hip reference gets + k_g · pitch, so that the thighs keep
+their angle to gravity when the torso pitches (a torso pitched forward by p needs its hips
+flexed by p more). The map's foot rule still sees the thighs' world angles.
+
+**Placement** (``feedback_placement_offset`` = c_d [rad/m], ``feedback_placement_speed`` =
+c_v [rad/(m/s)]; ``odom``, ``joint_states``, ``imu``). The swing thigh's target moves forward
+by b(ψ) · (c_d · d + c_v · (v − v_ref)), with v the measured forward speed, v_ref the commanded
+one (cmd_vel, or the gait's predicted speed), d the hip's horizontal distance ahead of the
+stance ankle (from the stance leg's measured hip and knee, the pitch and the leg lengths) and b
+a smoothstep over the first ``PLACEMENT_FADE`` of the swing (a swing starts where the last one
+ended). The foot rule follows the moved thigh.
+
+An input older than ``feedback_timeout`` switches its terms off (the gate opens, the excess and
+the shifts fade to zero); a non-finite or out-of-range sample is refused and never used.
+"""
+
+from dataclasses import dataclass
+import math
+
+from cpg_gait.core.network import unit_factor
+
+TWO_PI = 2.0 * math.pi
+#: Time constant [s] of the gate's opening after a touchdown.
+HOLD_RELEASE = 0.03
+#: Fraction of a swing over which the placement term fades in.
+PLACEMENT_FADE = 0.5
+#: Earliest swing progress (fraction of π) at which a touchdown ends the swing.
+EARLIEST_TOUCHDOWN = 0.4
+#: Largest accepted magnitudes of the inputs (beyond: refused).
+LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
+#: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
+SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
+OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
+
+
+class FeedbackRefused(ValueError):
+    """A sensor sample that is not used, with the reason in words."""
+
+
+@dataclass(frozen=True)
+class FeedbackGains:
+    """The gains of the feedback terms (0: off); see the module's text for each law."""
+
+    entrainment: float = 0.0        # K_e [rad/s]
+    hold: float = 0.0               # w_h [rad]
+    gravity: float = 0.0            # k_g [1]
+    placement_offset: float = 0.0   # c_d [rad/m]
+    placement_speed: float = 0.0    # c_v [rad/(m/s)]
+    timeout: float = 0.1            # [s]
+
+    @property
+    def active(self):
+        """Return True when at least one term is on."""
+        return any((self.entrainment, self.hold, self.gravity, self.placement_offset,
+                    self.placement_speed))
+
+
+def _finite(value, what, limit):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise FeedbackRefused(f'{what} must be a finite number, got {value!r}')
+    if abs(value) > limit:
+        raise FeedbackRefused(f'{what} {value:.6g} is beyond ±{limit:g}')
+    return float(value)
+
+
+def smoothstep(x):
+    """Return 3x² − 2x³ on [0, 1], 0 below, 1 above."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def swing_progress(phase, swing, lag):
+    """Return ψ [rad] of the ``swing`` leg at hip phase φ9: 0 at lift-off, π at touchdown."""
+    return (phase - lag - SWING_START[swing] + 0.9 * math.pi) % TWO_PI - 0.9 * math.pi
+
+
+def hold_target(progress, width):
+    """Return the gate's target in [0, 1]: 1 in the swing, closing over ``width`` before π."""
+    x = (math.pi - progress) / width
+    if x >= 1.0:
+        return 1.0
+    return 0.0 if x <= 0.0 else x * (2.0 - x)
+
+
+def measured_phase(theta9, dtheta9, omega):
+    """Return φ9 of a measured hip angle and rate (θ9 = A cos φ9, θ̇9 = −Aω sin φ9)."""
+    return math.atan2(-dtheta9 / omega, theta9) % TWO_PI
+
+
+def entrainment_excess(gain, omega, measured, phase):
+    """Return the rate excess K_e/ω · sin(φᵐ − φ9) (dimensionless)."""
+    return gain / omega * math.sin(measured - phase)
+
+
+def stance_offset(thigh_world, knee, thigh_length, shank_length):
+    """Return d [m]: the hip's horizontal distance ahead of the stance ankle."""
+    return (thigh_length * math.sin(thigh_world)
+            + shank_length * math.sin(thigh_world + knee))
+
+
+class SensoryFeedback:
+    """
+    The feedback terms for one pattern generator and one robot map.
+
+    Parameters
+    ----------
+    robot: the :class:`~cpg_gait.robot.robot_map.RobotMap` (its hips: the two joints with θ9
+        coefficients of opposite sign; its knees: the joints of the same legs with θ3 or θ12;
+        its leg lengths; its touchdown lag).
+    gains: a :class:`FeedbackGains`.
+
+    Feed samples with :meth:`joints`, :meth:`imu`, :meth:`odom` and :meth:`touchdown`;
+    :meth:`update` once per tick sets the generator's rate; :meth:`shifts` returns the joint
+    reference corrections for :meth:`~cpg_gait.robot.robot_map.RobotMap.map_lists`.
+
+    """
+
+    def __init__(self, robot, gains=None):
+        self.robot = robot
+        self.gains = gains or FeedbackGains()
+        self.lag = robot.touchdown_lag
+        self._hips = self._hip_pair(robot)
+        self._knees = self._knee_of(robot)
+        self.swing = 'leg_a'
+        self.gate = 1.0
+        self.held_since = None
+        self.released = 0        # holds released by the timeout
+        self.refused = 0
+        self._joints = None      # (t, {name: (position, velocity)})
+        self._imu = None         # (t, pitch, pitch rate)
+        self._odom = None        # (t, forward speed)
+        self.progress = 0.0
+        self.measured = None     # φᵐ of the last update, or None
+        self.excess = 0.0
+
+    # -- the map's legs ----------------------------------------------------------------------
+
+    @staticmethod
+    def _hip_pair(robot):
+        """Return {leg: (joint index, θ9 coefficient)} of the two hips, leg B's with c > 0."""
+        if 'theta9' not in robot.oscillators:
+            return {}
+        column = robot.coefficients[:, robot.oscillators.index('theta9')]
+        hips = {}
+        for j, c in enumerate(column.tolist()):
+            if robot.kind[j] == 'oscillators' and c != 0.0:
+                leg = 'leg_b' if c > 0 else 'leg_a'
+                hips.setdefault(leg, (j, c))
+        return hips if len(hips) == 2 else {}
+
+    @staticmethod
+    def _knee_of(robot):
+        """Return {leg: knee joint index}: the joints driven by θ3 (leg A) and θ12 (leg B)."""
+        knees = {}
+        for leg, name in (('leg_a', 'theta3'), ('leg_b', 'theta12')):
+            if name in robot.oscillators:
+                column = robot.coefficients[:, robot.oscillators.index(name)]
+                driven = [j for j, c in enumerate(column.tolist()) if c != 0.0]
+                if driven:
+                    knees[leg] = driven[0]
+        return knees
+
+    # -- inputs --------------------------------------------------------------------------------
+
+    def joints(self, t, names, positions, velocities):
+        """Take the measured names, positions [rad] and velocities [rad/s]; refuse bad ones."""
+        if not (len(names) == len(positions) == len(velocities)):
+            raise FeedbackRefused('joint_states needs as many positions and velocities as '
+                                  f'names, got {len(names)}/{len(positions)}/{len(velocities)}')
+        wanted = set(self.robot.joint_names)
+        sample = {}
+        for name, p, v in zip(names, positions, velocities):
+            if name in wanted:
+                sample[name] = (_finite(p, f'{name} position', LIMITS['angle'] * 2),
+                                _finite(v, f'{name} velocity', LIMITS['rate']))
+        missing = [self.robot.joint_names[j] for j, _ in self._hips.values()
+                   if self.robot.joint_names[j] not in sample]
+        if missing:
+            raise FeedbackRefused(f'joint_states lacks the hips {missing}')
+        self._joints = (float(t), sample)
+
+    def imu(self, t, pitch, pitch_rate):
+        """Take the torso's pitch [rad, + forward] and pitch rate [rad/s]; refuse bad ones."""
+        self._imu = (float(t), _finite(pitch, 'pitch', LIMITS['angle']),
+                     _finite(pitch_rate, 'pitch rate', LIMITS['rate']))
+
+    def odom(self, t, speed):
+        """Take the measured forward speed [m/s]; refuse a bad one."""
+        self._odom = (float(t), _finite(speed, 'forward speed', LIMITS['speed']))
+
+    def fresh(self, kind, t):
+        """Return True when the last ``kind`` sample ('joints', 'imu', 'odom') is fresh at t."""
+        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom}[kind]
+        return sample is not None and -1e-9 <= t - sample[0] <= self.gains.timeout
+
+    def stale(self, t):
+        """Return the inputs that an active term needs and that are missing or stale."""
+        g = self.gains
+        needs = {'joints': g.entrainment or g.placement_offset,
+                 'imu': g.gravity or g.placement_offset,
+                 'odom': g.placement_speed}
+        return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
+
+    # -- contacts ------------------------------------------------------------------------------
+
+    def touchdown(self, leg, phase):
+        """
+        Take a touchdown of ``leg`` at hip phase ``phase``; return True when it ends a swing.
+
+        Only the swing leg's touchdown after ``EARLIEST_TOUCHDOWN`` of its swing counts (a
+        scuff at lift-off does not); it swaps the roles and lets the gate open.
+        """
+        if leg != self.swing:
+            return False
+        if swing_progress(phase, leg, self.lag) < EARLIEST_TOUCHDOWN * math.pi:
+            return False
+        self.swing = OTHER[leg]
+        self.held_since = None
+        return True
+
+    def start(self, phase):
+        """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
+        self.swing = ('leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi
+                      else 'leg_b')
+        self.gate, self.held_since = 1.0, None
+
+    # -- per tick ------------------------------------------------------------------------------
+
+    def update(self, t, generator, dt):
+        """Set the generator's gate and entrainment excess for the next ``dt`` seconds."""
+        g = self.gains
+        warp = generator.warp
+        phase = generator.phase
+        self.progress = swing_progress(phase, self.swing, self.lag)
+        target = 1.0
+        if g.hold:
+            target = hold_target(self.progress, g.hold)
+            if target < 0.5:
+                if self.held_since is None:
+                    self.held_since = t
+                elif t - self.held_since > TWO_PI / generator.omega:
+                    target = 1.0   # a foot that never lands: walk on
+                    self.released += 1
+                    self.start(phase + math.pi)
+        # down at once (the target is smooth in phase), up at most 1/HOLD_RELEASE per second
+        self.gate = target if target <= self.gate else min(target, self.gate + dt / HOLD_RELEASE)
+        warp.gate = self.gate
+        self.excess = 0.0
+        self.measured = None
+        if g.entrainment and self.fresh('joints', t):
+            measured = self.measured_hip()
+            to_rad = unit_factor(generator.unit, 'rad')
+            scale = generator.hip_amplitude * to_rad
+            if measured is not None and scale > 0.0:
+                hip = generator.network.hip
+                center = generator.parameters[generator.half].offset[hip] * to_rad
+                self.measured = measured_phase((measured[0] - center) / scale,
+                                               measured[1] / scale, generator.omega)
+                self.excess = entrainment_excess(g.entrainment, generator.omega,
+                                                 self.measured, phase)
+        warp.bias = self.excess
+
+    def measured_hip(self):
+        """Return the measured (θ9 [rad], θ̇9 [rad/s]) from the two hips, or None."""
+        if not self._hips or self._joints is None:
+            return None
+        sample = self._joints[1]
+        (ja, ca), (jb, cb) = self._hips['leg_a'], self._hips['leg_b']
+        names = self.robot.joint_names
+        qa, va = sample[names[ja]]
+        qb, vb = sample[names[jb]]
+        return (qb - qa) / (cb - ca), (vb - va) / (cb - ca)
+
+    def stance_distance(self):
+        """Return d [m] of the stance leg from measured joints and pitch, or None."""
+        stance = OTHER[self.swing]
+        if stance not in self._hips or stance not in self._knees or self._joints is None \
+                or self._imu is None:
+            return None
+        names = self.robot.joint_names
+        sample = self._joints[1]
+        hip = sample[names[self._hips[stance][0]]][0]
+        knee = sample[names[self._knees[stance]]][0]
+        leg = self.robot.leg_model
+        return stance_offset(hip - self._imu[1], knee, leg.thigh, leg.shank)
+
+    def shifts(self, t, speed_reference):
+        """
+        Return (per-joint shifts [rad] before the foot rule, tilt [rad] of the hips after it).
+
+        ``speed_reference`` [m/s] is v_ref of the placement term (None: its speed part off).
+        """
+        g = self.gains
+        shift = [0.0] * self.robot.size
+        tilt = 0.0
+        if g.gravity and self.fresh('imu', t):
+            tilt = g.gravity * self._imu[1]
+        if self.swing in self._hips and (g.placement_offset or g.placement_speed):
+            move = 0.0
+            if g.placement_offset and self.fresh('joints', t) and self.fresh('imu', t):
+                d = self.stance_distance()
+                move += g.placement_offset * d if d is not None else 0.0
+            if g.placement_speed and speed_reference is not None and self.fresh('odom', t):
+                move += g.placement_speed * (self._odom[1] - speed_reference)
+            fade = smoothstep(max(self.progress, 0.0) / (math.pi * PLACEMENT_FADE))
+            shift[self._hips[self.swing][0]] = fade * move
+        return shift, tilt
