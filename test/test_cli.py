@@ -66,6 +66,26 @@ def test_plot_option_writes_a_png(tmp_path):
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+def test_simulate_plot_names_the_joints_and_marks_every_event(tmp_path, monkeypatch):
+    from cpg_gait.cli import figures
+    drawn = []
+    real = figures.plot_trajectory
+    monkeypatch.setattr(figures, 'plot_trajectory',
+                        lambda *a, **k: drawn.append(real(*a, **k)))
+    png = tmp_path / 'p.png'
+    assert main(['simulate', '--omega', '4', '--duration', '10', '--csv',
+                 str(tmp_path / 'p.csv'), '--plot', str(png), '--at', '2:walk=false',
+                 '--at', '4:walk=true', '--touchdown', '6.1:b', '--at', '7:speed=0.5',
+                 '--perturb', '9:3:0:0.35']) == 0
+    (plot,) = drawn
+    assert plot['traces'] == ['knee θ3', 'hip θ9', 'knee θ12']
+    assert plot['events'] == [(2.0, 'walk=false'), (4.0, 'walk=true'), (6.1, 'touchdown b'),
+                              (7.0, 'speed=0.5'), (9.0, 'kick θ3')]
+    assert plot['legend_outside']
+    assert 'cpg_sim' not in plot['title'] and 'ω = 4 rad/s' in plot['title'] \
+        and 'A_h = 50°' in plot['title']
+
+
 def test_step_length_json(capsys):
     assert main(['step-length', '--hip-amplitude-deg', '50', '40', '30', '--json']) == 0
     rows = json.loads(capsys.readouterr().out)

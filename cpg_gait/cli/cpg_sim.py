@@ -175,6 +175,12 @@ def _simulate(args):
                 gen.resolve(omega_v, amplitude_v, unit='rad')
             except ConfigError as err:
                 raise SpeedRefused(f'speed {action.speed:g} m/s: {err}') from None
+    # what the plot marks and says, before the run moves the target
+    words = ([('perturb', f'kick θ{p.split(":")[1]}') for p in args.perturb]
+             + [('at', a.partition(':')[2]) for a in args.at]
+             + [('touchdown', f'touchdown {d.partition(":")[2]}') for d in args.touchdown])
+    marks = [(t, kind, text) for (t, _), (kind, text) in zip(events, words)]
+    title = _plot_title(args, gen)
     traj = simulate(skill, duration, sample=sample, events=events).in_unit('rad')
     header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
     data = np.column_stack([traj.t, traj.theta, traj.dtheta])
@@ -185,11 +191,23 @@ def _simulate(args):
     if args.plot:
         from cpg_gait.cli.figures import plot_trajectory
         try:
-            plot_trajectory(traj, args.plot)
+            plot_trajectory(traj, args.plot, title=title, events=marks)
         except OSError as err:
             raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
     print(f'wrote {len(traj.t)} samples of {duration:g} s to {args.csv}')
     return 0
+
+
+def _plot_title(args, gen):
+    """Say what the plot shows: the gait it starts at, how q and Ω were found, the start."""
+    target = gen.target
+    hip = math.degrees(target.hip_amplitude) if gen.network.unit == 'rad' \
+        else target.hip_amplitude
+    how = 'harmonic balance alone' if args.harmonic_balance else 'calibrated'
+    scale = '' if float(args.coupling_scale) == 1.0 else \
+        f', coupling × {float(args.coupling_scale):g}'
+    return (f'Knee and hip references: ω = {target.omega:g} rad/s, A_h = {hip:.3g}° '
+            f'({how}{scale}), start {args.start}')
 
 
 def _step_length(args):

@@ -327,26 +327,58 @@ def _pyplot():
     return plt
 
 
-def plot_trajectory(traj, path, title='cpg_sim simulate'):
+#: Trace names of the paper's oscillators, by network name.
+TRACE_NAMES = {'theta3': 'knee θ3', 'theta9': 'hip θ9', 'theta12': 'knee θ12'}
+#: Line style of each kind of event mark of :func:`plot_trajectory`.
+EVENT_STYLES = {'at': ('0.35', '--'), 'touchdown': ('tab:purple', ':'), 'perturb': ('k', '-.')}
+EVENT_WORDS = {'at': 'change (--at)', 'touchdown': 'touchdown (--touchdown)',
+               'perturb': 'kick (--perturb)'}
+
+
+def plot_trajectory(traj, path, title=None, events=()):
     """
     Write a PNG of every angle of a :class:`~cpg_gait.core.simulation.Trajectory` against time.
 
-    The angles are drawn in degrees whatever the trajectory's unit. Raises OSError when the
-    file cannot be written.
+    The angles are drawn in degrees whatever the trajectory's unit, each named by its joint
+    (knee θ3, hip θ9, knee θ12 for the paper's network). ``events`` are ``(t, kind, text)``
+    with ``kind`` one of ``at``, ``touchdown``, ``perturb``: each is a vertical line at ``t``
+    labelled ``text`` above the axes. The legend sits right of the axes, off the data.
+    Returns what was drawn: ``{'title', 'traces', 'events', 'legend_outside'}``. Raises
+    OSError when the file cannot be written.
     """
     plt = _pyplot()
     traj = traj.in_unit('deg')
-    fig, ax = plt.subplots(figsize=(10, 4), dpi=DPI)
+    title = title or 'Joint references of the pattern generator'
+    fig, ax = plt.subplots(figsize=(11, 4.4), dpi=DPI)
+    traces, marks = [], []
     try:
         for k, name in enumerate(traj.names):
-            ax.plot(traj.t, traj.theta[:, k], label=name)
-        ax.set(xlabel='time [s]', ylabel='angle [deg]', title=title)
+            label = TRACE_NAMES.get(name, name)
+            color = COLORS[k] if len(traj.names) == len(COLORS) else None
+            ax.plot(traj.t, traj.theta[:, k], label=label, color=color, lw=1.2)
+            traces.append(label)
+        kinds = set()
+        for t_event, kind, text in sorted(events, key=lambda e: e[0]):
+            color, style = EVENT_STYLES[kind]
+            ax.axvline(t_event, color=color, ls=style, lw=1.1,
+                       label=None if kind in kinds else EVENT_WORDS[kind])
+            kinds.add(kind)
+            ax.text(t_event, 1.01, text, transform=ax.get_xaxis_transform(), rotation=45,
+                    ha='left', va='bottom', fontsize=8, color=color)
+            marks.append((t_event, text))
+        ax.set_xlim(traj.t[0], traj.t[-1])
+        ax.set(xlabel='time [s]', ylabel='angle [deg]')
+        ax.set_title(title, pad=46 if marks else 6)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc='upper right')
+        legend = ax.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=9,
+                           borderaxespad=0.0)
         fig.tight_layout()
         fig.savefig(path)
+        fig.canvas.draw()
+        outside = legend.get_window_extent().x0 >= ax.get_window_extent().x1
     finally:
         plt.close(fig)
+    return {'title': title, 'traces': traces, 'events': marks, 'legend_outside': outside}
 
 
 def skill_runs(net, duration=20.0, step=STEP):
@@ -379,30 +411,33 @@ def skill_runs(net, duration=20.0, step=STEP):
 def _skill_figure(plt, net, path, step):
     """Draw a stop, a start and a phase reset of the walking skill."""
     t, theta, plain, phase, phase_plain, t_touchdown = skill_runs(net, step=step)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7), sharex=True,
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(14, 7), sharex=True,
                                       gridspec_kw={'height_ratios': [3, 2]})
     for j in range(net.size):
         top.plot(t, theta[:, j], color=COLORS[j], lw=1.3, label=LABELS[j])
     top.plot(t, plain[:, net.hip], color=COLORS[net.hip], lw=1.0, ls=':',
              label=r'hip $\theta_9$ without the touchdown')
     bottom.plot(t, phase, color='k', lw=1.3,
-                label=r'gait phase $\varphi_9$ (the oscillators run on while standing)')
+                label='gait phase $\\varphi_9$ (the oscillators\nrun on while standing)')
     bottom.plot(t, phase_plain, color='0.5', lw=1.0, ls=':', label='without the touchdown')
-    for ax in (top, bottom):
-        ax.axvline(SKILL_STOP, color='tab:purple', ls='--', lw=1.2, label='~/walk false')
-        ax.axvline(SKILL_START, color='tab:olive', ls='--', lw=1.2, label='~/walk true')
+    for ax, labelled in ((top, True), (bottom, False)):
+        ax.axvline(SKILL_STOP, color='tab:purple', ls='--', lw=1.2,
+                   label='~/walk false' if labelled else None)
+        ax.axvline(SKILL_START, color='tab:olive', ls='--', lw=1.2,
+                   label='~/walk true' if labelled else None)
         ax.axvline(t_touchdown, color='tab:orange', ls='-', lw=1.2,
-                   label=f'touchdown of leg B, {SKILL_TOUCHDOWN_EARLY} rad early (gain 1)')
+                   label=f'touchdown of leg B,\n{SKILL_TOUCHDOWN_EARLY} rad early (gain 1)'
+                   if labelled else None)
         ax.grid(True, alpha=0.4)
     top.set_ylabel('output angle [deg]')
-    top.legend(loc='upper right', ncol=3, fontsize=8, framealpha=0.9)
+    top.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     top.set_title(f'Walking skill at ω = {SKILL_OMEGA:g} rad/s: stop into the standing '
                   'posture (hip 0°, knees 3° / −3°), start, phase reset at a touchdown')
     bottom.set_ylabel(r'$\varphi_9$ [rad]')
     bottom.set_xlabel('time t [s]')
     bottom.set_xlim(t[0], t[-1])
-    bottom.legend(loc='upper left', ncol=3, fontsize=8, framealpha=0.9)
-    bottom.set_ylim(-0.2, 2 * math.pi + 2.0)
+    bottom.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
+    bottom.set_ylim(-0.2, 2 * math.pi + 0.2)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
