@@ -3,6 +3,7 @@
 import json
 
 from cpg_gait.cli.cpg_sim import main
+from cpg_gait.walker.plot import plot_windows
 import pytest
 
 pytest.importorskip('mujoco')
@@ -33,7 +34,37 @@ def test_walk_writes_exactly_the_json_keys_and_a_plot(tmp_path):
     (['--omega', 'nan'], 'omega'),
     (['--phase-reset-gain', '2'], 'phase reset gain'),
     (['--network', '/nonexistent.yaml'], 'nonexistent'),
+    (['--plot-window', '0.05'], 'A:B'),
+    (['--plot-window', 'x:0.1'], 'A'),
+    (['--plot-window', '0.05:0.5'], 'B'),
+    (['--plot-window', '0.08:0.02'], 'after A'),
 ])
 def test_walk_refuses_bad_input_naming_it(args, message, capsys):
     assert main(['walk', '--duration', '0.1'] + args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_plot_windows_default_to_the_whole_short_run_else_the_end_and_every_push():
+    assert plot_windows(12.0) == [(0.0, 12.0)]
+    assert plot_windows(19.9, [(15.0, 150.0, 0.2)]) == [(0.0, 19.9)]
+    assert plot_windows(30.0) == [(26.0, 30.0)]
+    assert plot_windows(30.0, [(15.0, 150.0, 0.2)]) == [(14.0, 17.2), (26.0, 30.0)]
+    # pushes near each other or near the end share a span; one at 0 starts at 0
+    assert plot_windows(30.0, [(0.5, 100.0, 0.1), (15.0, 150.0, 0.2), (16.0, -150.0, 0.2),
+                               (27.0, 50.0, 0.5)]) == [(0.0, 2.6), (14.0, 18.2), (26.0, 30.0)]
+    assert plot_windows(30.0, [(15.0, 150.0, 0.2)], window=(3.0, 5.5)) == [(3.0, 5.5)]
+
+
+def test_walk_plot_takes_its_window_and_keeps_the_legend_off_the_data(tmp_path, monkeypatch):
+    from cpg_gait.walker import plot
+    drawn = []
+    real = plot.plot_walk
+    monkeypatch.setattr(plot, 'plot_walk', lambda *a, **k: drawn.append(real(*a, **k)))
+    png = tmp_path / 'w.png'
+    assert main(['walk', '--mode', 'hung', '--duration', '2', '--push', '1:150:0.2',
+                 '--plot', str(png), '--plot-window', '0.5:1.5']) == 0
+    assert drawn == [{'spans': [(0.5, 1.5)], 'legend_outside': True}]
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    drawn.clear()
+    assert main(['walk', '--mode', 'hung', '--duration', '2', '--plot', str(png)]) == 0
+    assert drawn == [{'spans': [(0.0, 2.0)], 'legend_outside': True}]

@@ -36,6 +36,9 @@ def add_parsers(sub):
                       help='touchdown phase resetting gain in [0, 1] (0: off)')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
+    walk.add_argument('--plot-window', default=None, metavar='A:B',
+                      help='seconds A to B of the run in the plot (default: the whole run if '
+                           'under 20 s, else the last 4 s and every push)')
     walk.set_defaults(run=_walk)
     preset = sub.add_parser('walk-preset', help='search the walking preset, write its YAML')
     preset.add_argument('--output', default=str(config_dir() / DEFAULT_NETWORK))
@@ -61,6 +64,18 @@ def parse_push(text):
     return start, force, duration
 
 
+def parse_window(text, duration):
+    """Parse ``A:B`` (s) into a span of the run, 0 <= A < B <= ``duration``."""
+    parts = text.split(':')
+    if len(parts) != 2:
+        raise UsageError(f'--plot-window {text!r}: expected A:B (seconds of the run)')
+    start = _number(parts[0], f'--plot-window {text!r}: A', 0.0, duration)
+    end = _number(parts[1], f'--plot-window {text!r}: B', 0.0, duration)
+    if end <= start:
+        raise UsageError(f'--plot-window {text!r}: B must be after A')
+    return start, end
+
+
 def _walk(args):
     from cpg_gait.robot.robot_map import load_robot_map
     from cpg_gait.walker.body import load_controller, MODES, run_walk
@@ -71,6 +86,7 @@ def _walk(args):
     duration = _number(args.duration, 'duration [s]', 0.0, MAX_DURATION, low_open=True)
     gain = _number(args.phase_reset_gain, 'phase reset gain', 0.0, 1.0)
     pushes = [parse_push(p) for p in args.push]
+    window = None if args.plot_window is None else parse_window(args.plot_window, duration)
     network = load_network(args.network or config_dir() / DEFAULT_NETWORK)
     robot = load_robot_map('walker')
     controller = load_controller(args.controller)
@@ -86,8 +102,9 @@ def _walk(args):
     if args.plot:
         from cpg_gait.walker.plot import plot_walk
         try:
-            plot_walk(result, robot, args.plot, title=(
-                f'{args.mode}, omega {omega:g} rad/s, A_h {amplitude:g} deg'))
+            plot_walk(result, robot, args.plot, window=window, pushes=pushes, title=(
+                f'{args.mode}, ω = {omega:g} rad/s, A_h = {amplitude:g}°'
+                + (f', phase reset {gain:g}' if gain else '')))
         except OSError as err:
             raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
     fall = f'fell at {result.fall_time_s} s' if result.fell else 'no fall'
