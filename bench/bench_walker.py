@@ -331,18 +331,18 @@ def speed_figure(rows, path):
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
-    fig, ax = plt.subplots(figsize=(9, 3.6), dpi=110)
+    fig, ax = plt.subplots(figsize=(10.5, 3.6), dpi=110)
     gaits = sorted({(r['omega'], r['hip_amplitude_deg']) for r in rows})
     for k, gain in enumerate((0.0, RESET)):
         values = [next(r['speed_ratio'] for r in rows if r['phase_reset_gain'] == gain
                        and (r['omega'], r['hip_amplitude_deg']) == g) for g in gaits]
         ax.bar([i + 0.4 * k for i in range(len(gaits))], values, width=0.4,
                label=f'phase reset gain {gain:g}')
-    ax.axhline(0.8, color='k', ls='--', lw=1, label='target 0.8')
+    ax.axhline(0.8, color='k', ls='--', lw=1, label='pass mark 0.8')
     ax.set_xticks([i + 0.2 for i in range(len(gaits))],
                   [f'ω {w:g}\nA {a:g}°' for w, a in gaits])
     ax.set(ylabel='speed / predicted', title='walker on the boom: walking preset, from rest')
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(True, axis='y', alpha=0.3)
     fig.tight_layout()
     fig.savefig(path)
