@@ -206,8 +206,10 @@ def _plot_title(args, gen):
     how = 'harmonic balance alone' if args.harmonic_balance else 'calibrated'
     scale = '' if float(args.coupling_scale) == 1.0 else \
         f', coupling × {float(args.coupling_scale):g}'
+    start = {'limit-cycle': 'started on the limit cycle', 'rest': 'started from rest',
+             'table2': "started from Table 2's values"}.get(args.start, args.start)
     return (f'Knee and hip references: ω = {target.omega:g} rad/s, A_h = {hip:.3g}° '
-            f'({how}{scale}), start {args.start}')
+            f'({how}{scale}), {start}')
 
 
 def _step_length(args):
