@@ -22,8 +22,9 @@ The physical client's targets, measured: dm_control's walker driven by the refer
 Run: ``nice -n 10 .venv/bin/python bench/bench_walker.py [--quick]``. Prints the tables,
 writes ``bench/walker_results.json``, merges the ``walker`` entry (its tables: the walker
 section of ``bench/RESULTS.md``) into ``bench/results.json`` and draws
-``docs/img/walker_boom.png`` (a pose strip and tracking) and ``docs/img/walker_speed.png``;
-with --quick (10 s runs) everything goes to ``bench/scratch/``.
+``docs/img/walker_boom.png`` (poses and both legs around the +150 N push, with resetting)
+and ``docs/img/walker_speed.png``; with --quick (10 s runs) everything goes to
+``bench/scratch/``.
 """
 
 import argparse
@@ -105,6 +106,7 @@ class Bench:
         self.controller = load_controller()
         self.rtf = []
         self.plotted = None
+        self.plotted_push = None
 
     def walk(self, mode, omega, amplitude, duration=None, controller=None, **kw):
         """Run one walk; keep its real-time factor."""
@@ -185,8 +187,11 @@ class Bench:
             base = next(row for row in boom if row['phase_reset_gain'] == gain
                         and (row['omega'], row['hip_amplitude_deg']) == PUSH)
             for force in (150.0, -150.0):
-                r = self.walk('boom', *PUSH, pushes=[(self.duration / 2, force, 0.2)],
-                              phase_reset_gain=gain, record=False)
+                keep = gain == RESET and force > 0  # the run docs/img/walker_boom.png draws
+                push = [(self.duration / 2, force, 0.2)]
+                r = self.walk('boom', *PUSH, pushes=push, phase_reset_gain=gain, record=keep)
+                if keep:
+                    self.plotted_push = (r, push)
                 ratio = r.distance_m / base['distance_m'] if base['distance_m'] > 0 else 0.0
                 rows.append({'phase_reset_gain': gain, 'force_n': force, 'fell': r.fell,
                              'distance_m': round(r.distance_m, 2),
@@ -319,9 +324,10 @@ def figures(bench, out, img):
     """Draw the pose strip of the plotted run and the speed bars into ``img``."""
     img.mkdir(parents=True, exist_ok=True)
     from cpg_gait.walker.plot import plot_walk
-    plot_walk(bench.plotted, bench.robot, img / 'walker_boom.png',
-              title=f'boom, walking preset, phase reset {RESET:g}, omega {PUSH[0]:g} rad/s, '
-                    f'A_h {PUSH[1]:g} deg')
+    run, push = bench.plotted_push
+    plot_walk(run, bench.robot, img / 'walker_boom.png', pushes=push,
+              title=f'boom, walking preset, phase reset {RESET:g}, ω = {PUSH[0]:g} rad/s, '
+                    f'A_h = {PUSH[1]:g}°, push {push[0][1]:+g} N at {push[0][0]:g} s')
     speed_figure(out['boom'], img / 'walker_speed.png')
     print(f'wrote {img / "walker_boom.png"}, {img / "walker_speed.png"}')
 
