@@ -51,7 +51,9 @@ class GaitFollower(Node):
         self.last = None  # (stamp [s], {name: (q_ref, dq_ref)})
         self.start = None
         self.count = 0
-        self.create_subscription(JointState, topic, self.on_reference, 10)
+        # deep enough to keep every reference while this process waits for the CPU: the
+        # simulation runs on their stamps, and a lost one is a longer step
+        self.create_subscription(JointState, topic, self.on_reference, 100)
 
     def on_reference(self, msg):
         """Integrate every joint up to this message's stamp, then compare it with the message."""
