@@ -22,8 +22,9 @@ The physical client's targets, measured: dm_control's walker driven by the refer
 Run: ``nice -n 10 .venv/bin/python bench/bench_walker.py [--quick]``. Prints the tables,
 writes ``bench/walker_results.json``, merges the ``walker`` entry (its tables: the walker
 section of ``bench/RESULTS.md``) into ``bench/results.json`` and draws
-``docs/img/walker_boom.png`` (a pose strip and tracking) and ``docs/img/walker_speed.png``;
-with --quick (10 s runs) everything goes to ``bench/scratch/``.
+``docs/img/walker_boom.png`` (poses and both legs around the +150 N push, with resetting)
+and ``docs/img/walker_speed.png``; with --quick (10 s runs) everything goes to
+``bench/scratch/``.
 """
 
 import argparse
@@ -105,6 +106,7 @@ class Bench:
         self.controller = load_controller()
         self.rtf = []
         self.plotted = None
+        self.plotted_push = None
 
     def walk(self, mode, omega, amplitude, duration=None, controller=None, **kw):
         """Run one walk; keep its real-time factor."""
@@ -185,8 +187,11 @@ class Bench:
             base = next(row for row in boom if row['phase_reset_gain'] == gain
                         and (row['omega'], row['hip_amplitude_deg']) == PUSH)
             for force in (150.0, -150.0):
-                r = self.walk('boom', *PUSH, pushes=[(self.duration / 2, force, 0.2)],
-                              phase_reset_gain=gain, record=False)
+                keep = gain == RESET and force > 0  # the run docs/img/walker_boom.png draws
+                push = [(self.duration / 2, force, 0.2)]
+                r = self.walk('boom', *PUSH, pushes=push, phase_reset_gain=gain, record=keep)
+                if keep:
+                    self.plotted_push = (r, push)
                 ratio = r.distance_m / base['distance_m'] if base['distance_m'] > 0 else 0.0
                 rows.append({'phase_reset_gain': gain, 'force_n': force, 'fell': r.fell,
                              'distance_m': round(r.distance_m, 2),
@@ -319,9 +324,10 @@ def figures(bench, out, img):
     """Draw the pose strip of the plotted run and the speed bars into ``img``."""
     img.mkdir(parents=True, exist_ok=True)
     from cpg_gait.walker.plot import plot_walk
-    plot_walk(bench.plotted, bench.robot, img / 'walker_boom.png',
-              title=f'boom, walking preset, phase reset {RESET:g}, omega {PUSH[0]:g} rad/s, '
-                    f'A_h {PUSH[1]:g} deg')
+    run, push = bench.plotted_push
+    plot_walk(run, bench.robot, img / 'walker_boom.png', pushes=push,
+              title=f'boom, walking preset, phase reset {RESET:g}, ω = {PUSH[0]:g} rad/s, '
+                    f'A_h = {PUSH[1]:g}°, push {push[0][1]:+g} N at {push[0][0]:g} s')
     speed_figure(out['boom'], img / 'walker_speed.png')
     print(f'wrote {img / "walker_boom.png"}, {img / "walker_speed.png"}')
 
@@ -331,18 +337,18 @@ def speed_figure(rows, path):
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
-    fig, ax = plt.subplots(figsize=(9, 3.6), dpi=110)
+    fig, ax = plt.subplots(figsize=(10.5, 3.6), dpi=110)
     gaits = sorted({(r['omega'], r['hip_amplitude_deg']) for r in rows})
     for k, gain in enumerate((0.0, RESET)):
         values = [next(r['speed_ratio'] for r in rows if r['phase_reset_gain'] == gain
                        and (r['omega'], r['hip_amplitude_deg']) == g) for g in gaits]
         ax.bar([i + 0.4 * k for i in range(len(gaits))], values, width=0.4,
                label=f'phase reset gain {gain:g}')
-    ax.axhline(0.8, color='k', ls='--', lw=1, label='target 0.8')
+    ax.axhline(0.8, color='k', ls='--', lw=1, label='pass mark 0.8')
     ax.set_xticks([i + 0.2 for i in range(len(gaits))],
                   [f'ω {w:g}\nA {a:g}°' for w, a in gaits])
     ax.set(ylabel='speed / predicted', title='walker on the boom: walking preset, from rest')
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc='upper left', bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(True, axis='y', alpha=0.3)
     fig.tight_layout()
     fig.savefig(path)
