@@ -32,8 +32,13 @@ c_v [rad/(m/s)]; ``odom``, ``joint_states``, ``imu``). The swing thigh's target 
 by b(ψ) · (c_d · d + c_v · (v − v_ref)), with v the measured forward speed, v_ref the commanded
 one (cmd_vel, or the gait's predicted speed), d the hip's horizontal distance ahead of the
 stance ankle (from the stance leg's measured hip and knee, the pitch and the leg lengths) and b
-a smoothstep over the first ``PLACEMENT_FADE`` of the swing (a swing starts where the last one
+a smoothstep over the first ``placement_fade`` of the swing (a swing starts where the last one
 ended). The foot rule follows the moved thigh.
+
+**Lift-off blend** (``liftoff_blend`` = fraction λ of a swing, ``joint_states``, ``imu``). A
+new swing thigh starts where it is: at the swing's first tick the offset between its measured
+world angle and the map's is taken, and shifts the reference by that offset × (1 −
+smoothstep(ψ/(λπ))), gone by λ of the swing.
 
 An input older than ``feedback_timeout`` switches its terms off (the gate opens, the excess and
 the shifts fade to zero); a non-finite or out-of-range sample is refused and never used.
@@ -47,10 +52,6 @@ from cpg_gait.core.network import unit_factor
 TWO_PI = 2.0 * math.pi
 #: Time constant [s] of the gate's opening after a touchdown.
 HOLD_RELEASE = 0.03
-#: Fraction of a swing over which the placement term fades in.
-PLACEMENT_FADE = 0.5
-#: Earliest swing progress (fraction of π) at which a touchdown ends the swing.
-EARLIEST_TOUCHDOWN = 0.4
 #: Largest accepted magnitudes of the inputs (beyond: refused).
 LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
@@ -71,13 +72,16 @@ class FeedbackGains:
     gravity: float = 0.0            # k_g [1]
     placement_offset: float = 0.0   # c_d [rad/m]
     placement_speed: float = 0.0    # c_v [rad/(m/s)]
+    liftoff_blend: float = 0.0      # λ [1]
+    placement_fade: float = 0.5     # fraction of a swing over which placement fades in
+    earliest_touchdown: float = 0.4  # fraction of π of a swing before which no touchdown ends it
     timeout: float = 0.1            # [s]
 
     @property
     def active(self):
         """Return True when at least one term is on."""
         return any((self.entrainment, self.hold, self.gravity, self.placement_offset,
-                    self.placement_speed))
+                    self.placement_speed, self.liftoff_blend))
 
 
 def _finite(value, what, limit):
@@ -158,6 +162,7 @@ class SensoryFeedback:
         self.progress = 0.0
         self.measured = None     # φᵐ of the last update, or None
         self.excess = 0.0
+        self._latch = None       # the lift-off blend's offset [rad], None before it is taken
 
     # -- the map's legs ----------------------------------------------------------------------
 
@@ -217,7 +222,7 @@ class SensoryFeedback:
     def fresh(self, kind, t):
         """Return True when the last ``kind`` sample ('joints', 'imu', 'odom') is fresh at t."""
         sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom}[kind]
-        return sample is not None and -1e-9 <= t - sample[0] <= self.gains.timeout
+        return sample is not None and abs(t - sample[0]) <= self.gains.timeout
 
     def stale(self, t):
         """Return the inputs that an active term needs and that are missing or stale."""
@@ -233,22 +238,23 @@ class SensoryFeedback:
         """
         Take a touchdown of ``leg`` at hip phase ``phase``; return True when it ends a swing.
 
-        Only the swing leg's touchdown after ``EARLIEST_TOUCHDOWN`` of its swing counts (a
+        Only the swing leg's touchdown after ``earliest_touchdown`` of its swing counts (a
         scuff at lift-off does not); it swaps the roles and lets the gate open.
         """
         if leg != self.swing:
             return False
-        if swing_progress(phase, leg, self.lag) < EARLIEST_TOUCHDOWN * math.pi:
+        if swing_progress(phase, leg, self.lag) < self.gains.earliest_touchdown * math.pi:
             return False
         self.swing = OTHER[leg]
         self.held_since = None
+        self._latch = None
         return True
 
     def start(self, phase):
         """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
         self.swing = ('leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi
                       else 'leg_b')
-        self.gate, self.held_since = 1.0, None
+        self.gate, self.held_since, self._latch = 1.0, None, None
 
     # -- per tick ------------------------------------------------------------------------------
 
@@ -308,26 +314,38 @@ class SensoryFeedback:
         hip = sample[names[self._hips[stance][0]]][0]
         knee = sample[names[self._knees[stance]]][0]
         leg = self.robot.leg_model
-        return stance_offset(hip - self._imu[1], knee, leg.thigh, leg.shank)
+        return stance_offset(hip - self._imu[1], knee, leg.femur, leg.tibia)
 
-    def shifts(self, t, speed_reference):
+    def shifts(self, t, speed_reference, plain):
         """
-        Return (per-joint shifts [rad] before the foot rule, tilt [rad] of the hips after it).
+        Return (per-joint shifts [rad], tilt [rad], tilt rate [rad/s]) for the map.
 
-        ``speed_reference`` [m/s] is v_ref of the placement term (None: its speed part off).
+        ``speed_reference`` [m/s] is v_ref of the placement term (None: its speed part off);
+        ``plain`` the map's positions without feedback (the lift-off blend's reference).
+        The shifts act before the foot rule, the tilt on the hips after it.
         """
         g = self.gains
         shift = [0.0] * self.robot.size
-        tilt = 0.0
-        if g.gravity and self.fresh('imu', t):
-            tilt = g.gravity * self._imu[1]
-        if self.swing in self._hips and (g.placement_offset or g.placement_speed):
+        tilt = tilt_rate = 0.0
+        imu = self.fresh('imu', t)
+        if g.gravity and imu:
+            tilt, tilt_rate = g.gravity * self._imu[1], g.gravity * self._imu[2]
+        if self.swing not in self._hips:
+            return shift, tilt, tilt_rate
+        hip = self._hips[self.swing][0]
+        progress = max(self.progress, 0.0)
+        if g.placement_offset or g.placement_speed:
             move = 0.0
-            if g.placement_offset and self.fresh('joints', t) and self.fresh('imu', t):
+            if g.placement_offset and imu and self.fresh('joints', t):
                 d = self.stance_distance()
                 move += g.placement_offset * d if d is not None else 0.0
             if g.placement_speed and speed_reference is not None and self.fresh('odom', t):
                 move += g.placement_speed * (self._odom[1] - speed_reference)
-            fade = smoothstep(max(self.progress, 0.0) / (math.pi * PLACEMENT_FADE))
-            shift[self._hips[self.swing][0]] = fade * move
-        return shift, tilt
+            shift[hip] += smoothstep(progress / (math.pi * g.placement_fade)) * move
+        if g.liftoff_blend and imu and self.fresh('joints', t):
+            if self._latch is None:
+                measured = self._joints[1][self.robot.joint_names[hip]][0] - self._imu[1]
+                self._latch = measured - plain[hip]
+            shift[hip] += self._latch * (1.0 - smoothstep(progress
+                                                          / (math.pi * g.liftoff_blend)))
+        return shift, tilt, tilt_rate

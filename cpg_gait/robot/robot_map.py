@@ -239,7 +239,7 @@ class RobotMap:
         self._feet(position, velocity)
         return position, velocity
 
-    def map_lists(self, theta, dtheta, shift=None, tilt=0.0):
+    def map_lists(self, theta, dtheta, shift=None, tilt=0.0, tilt_rate=0.0):
         """
         Return (positions, velocities, saturated) as lists: :meth:`map_checked` without numpy.
 
@@ -249,9 +249,9 @@ class RobotMap:
 
         Sensory feedback (:mod:`cpg_gait.robot.feedback`) enters as ``shift``, per joint [rad]
         added to the linear joints before the limits and the foot rule (the feet follow it),
-        and ``tilt`` [rad] added to the thighs of the foot rules (the hips) after it: the map's
-        thigh angles are then from the vertical, the joints' from a torso pitched by ``tilt``.
-        Every position stays within its limits either way.
+        and ``tilt`` [rad] (its rate ``tilt_rate`` [rad/s]) added to the thighs of the foot
+        rules (the hips) after it: the map's thigh angles are then from the vertical, the
+        joints' from a torso pitched by ``tilt``. Every position stays within its limits.
         """
         position, velocity, saturated = [], [], []
         for k, (name, terms, offset, low, high, limit) in enumerate(self._rows):
@@ -279,13 +279,17 @@ class RobotMap:
                 v = limit if v > 0 else -limit
             position[j] = p
             velocity[j] = v
-        if tilt:
+        if tilt or tilt_rate:
             for j in self._thighs:
                 p, low, high = position[j] + tilt, self._lists[0][j], self._lists[1][j]
+                v, limit = velocity[j] + tilt_rate, self._lists[2][j]
                 if not low <= p <= high:
                     saturated.append(self.joint_names[j])
-                    p, velocity[j] = (low if not p >= low else high), 0.0
-                position[j] = p
+                    p, v = (low if not p >= low else high), 0.0
+                elif not -limit <= v <= limit:
+                    saturated.append(self.joint_names[j])
+                    v = limit if v > 0 else -limit
+                position[j], velocity[j] = p, v
         return position, velocity, tuple(saturated)
 
     def map_checked(self, theta, dtheta):

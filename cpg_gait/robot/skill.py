@@ -134,8 +134,11 @@ class GaitSkill:
         if self.feedback is None or not self.walking:
             return robot.map_lists(theta, dtheta)
         reference = self.speed_command if self.speed_command is not None else 0.0
-        shift, tilt = self.feedback.shifts(self.gen.t, reference)
-        return robot.map_lists(theta, dtheta, shift, tilt)
+        plain = robot.map_lists(theta, dtheta)
+        if not self.feedback.gains.active:
+            return plain
+        shift, tilt, tilt_rate = self.feedback.shifts(self.gen.t, reference, plain[0])
+        return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
 
     def output_in(self, unit):
         """Return (positions, velocities) to publish now, converted to ``unit``."""

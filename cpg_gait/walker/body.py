@@ -91,7 +91,8 @@ class ControllerConfig:
     stance_feedforward: add, on the hip and knee of loaded legs, the static torques that
         hold the body's weight at the ankle (shared by the feet's measured normal forces).
     torso_pitch: the pitch target [rad] (+ forward).
-    boom, balance: (kp, kd) of the boom's pitch servo and of the free-mode balance term.
+    boom, balance: (kp, kd) of the boom's pitch servo and of the free-mode torso term.
+    stance_ankle: free mode: the stance ankle's target [rad] (None: its reference).
     loaded_force: normal force [N] above which a foot becomes loaded.
     unloaded_force: normal force [N] below which a loaded foot is unloaded again...
     unload_time: ...after this long [s].
@@ -111,6 +112,7 @@ class ControllerConfig:
     unload_time: float
     scuff_force: float
     hung_height: float
+    stance_ankle: float = None
 
 
 #: Largest controller file read [bytes]; the package's is 3 kB.
@@ -124,7 +126,8 @@ MAX_TIME_S = 10.0
 MAX_HUNG_HEIGHT_M = 2.0
 MAX_TORSO_PITCH_DEG = 45.0
 CONTROLLER_KEYS = ('gains', 'bias_feedforward', 'stance_feedforward', 'torso_pitch_deg',
-                   'boom', 'balance', 'loaded_force_n', 'unloaded_force_n', 'unload_time_s',
+                   'boom', 'balance', 'stance_ankle_deg', 'loaded_force_n', 'unloaded_force_n',
+                   'unload_time_s',
                    'scuff_force_n', 'hung_height_m')
 
 
@@ -159,15 +162,22 @@ def _flag(data, key, path):
     return value
 
 
-def load_controller(path=None):
+#: The package's controller file of each mode: the free walker's gains are its own.
+CONTROLLER_FILES = {'hung': 'walker_controller.yaml', 'boom': 'walker_controller.yaml',
+                    'free': 'walker_controller_free.yaml'}
+
+
+def load_controller(path=None, mode='boom'):
     """
-    Read the controller file (the package's ``walker_controller.yaml`` when None).
+    Read the controller file (when None, the package's file for ``mode``).
 
     A bounded read of a regular file (a FIFO or ``/dev/zero`` is refused at once), YAML of a
     bounded size, and every value checked for its type and range: anything else raises
     ConfigError naming the file and the value.
     """
-    path = Path(path) if path is not None else config_dir() / 'walker_controller.yaml'
+    if path is None and mode not in CONTROLLER_FILES:
+        raise ConfigError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
+    path = Path(path) if path is not None else config_dir() / CONTROLLER_FILES[mode]
     text = read_bounded(path, MAX_CONTROLLER_BYTES, 'controller file')
     data = parse_yaml(text, 'controller file', path)
     where = shown(str(path), 300)
@@ -190,6 +200,9 @@ def load_controller(path=None):
                           f'{shown(sorted(map(str, extra)))} (expected {", ".join(JOINT_KINDS)})')
     pitch = _real(data.get('torso_pitch_deg', 0.0), f'{where}: torso_pitch_deg',
                   -MAX_TORSO_PITCH_DEG, MAX_TORSO_PITCH_DEG)
+    ankle = data.get('stance_ankle_deg')
+    if ankle is not None:
+        ankle = math.radians(_real(ankle, f'{where}: stance_ankle_deg', -45.0, 45.0))
     loaded = _positive(data, 'loaded_force_n', where)
     unloaded = _positive(data, 'unloaded_force_n', where)
     if not unloaded <= loaded:
@@ -206,7 +219,8 @@ def load_controller(path=None):
         unloaded_force=unloaded,
         unload_time=_positive(data, 'unload_time_s', where, MAX_TIME_S),
         scuff_force=_positive(data, 'scuff_force_n', where),
-        hung_height=_positive(data, 'hung_height_m', where, MAX_HUNG_HEIGHT_M))
+        hung_height=_positive(data, 'hung_height_m', where, MAX_HUNG_HEIGHT_M),
+        stance_ankle=ankle)
 
 
 class WalkerSim:
@@ -263,6 +277,7 @@ class WalkerSim:
         self._ankle_range = [(float(robot.lower[j]), float(robot.upper[j]))
                              for j in self._ankle_index]
         self._hips = {side: names.index(f'{side}_hip') for side in ('right', 'left')}
+        self._ankle_of = {side: names.index(f'{side}_ankle') for side in ('right', 'left')}
         self._side_joints = {
             side: _index([j for j, n in enumerate(names) if n.split('_', 1)[0] == side])
             for side in ('right', 'left')}
@@ -375,7 +390,7 @@ class WalkerSim:
         mj = self._mj
         mj.mj_resetData(self.model, self.data)
         self.data.qpos[self._qadr] = positions
-        pitch = self.controller.torso_pitch if self.mode != 'hung' else 0.0
+        pitch = self.controller.torso_pitch if self.mode == 'boom' else 0.0
         self.data.qpos[self._root['rooty'][0]] = pitch
         mj.mj_forward(self.model, self.data)
         if self.mode == 'hung':
@@ -391,9 +406,14 @@ class WalkerSim:
     # -- control ---------------------------------------------------------------------------
 
     def command_for(self, positions):
-        """Return the map's positions with the ankles corrected for the torso pitch target."""
+        """
+        Return the map's positions with the ankles corrected for the torso pitch target.
+
+        On the boom only: hung there is no pitch, and free the references come with the
+        thighs to gravity already (:mod:`cpg_gait.robot.feedback`, the gravity term).
+        """
         out = list(positions)  # element by element: numpy scalars cost more at two ankles
-        if self.mode != 'hung':
+        if self.mode == 'boom':
             pitch = self.controller.torso_pitch
             for j, (low, high) in zip(self._ankle_index, self._ankle_range):
                 out[j] = min(max(out[j] + pitch, low), high)
@@ -427,16 +447,37 @@ class WalkerSim:
         if self.controller.stance_feedforward and not hung and any(loaded.values()):
             tau += self.stance_torques()
         if self.mode == 'free':
-            _, _, pitch, _, _, rate = self.torso()
-            kp, kd = self.controller.balance
-            stance = max(self.forces, key=self.forces.get)
-            if self._loaded[stance]:
-                # the hip's reaction on the torso pitches it forward: push the other way
-                tau[self._hips[stance]] -= kp * (pitch - self.controller.torso_pitch) + kd * rate
+            self._stance_torques(tau)
         self.last_saturated = np.abs(tau) >= self.torque_limit
         # np.clip's own overhead is most of a step's controller at six joints
         self.last_torque = np.minimum(np.maximum(tau, self._torque_floor), self.torque_limit)
         return self.last_torque
+
+    def _stance_torques(self, tau):
+        """
+        Free mode: the stance leg's hip holds the torso, its ankle pushes (the client's own).
+
+        As a robot's low-level controller would, from its own contact sensing: the loaded leg
+        with the larger normal force is the stance leg. Its hip's torque is the torso's PD
+        less the swing hip's (clipped) torque, whose reaction the torso takes as well
+        (SIMBICON's τ_stance = τ_torso − τ_swing); with ``stance_ankle``, its ankle is held at
+        that angle instead of its reference.
+        """
+        stance = max(self.forces, key=self.forces.get)
+        if not self._loaded[stance]:
+            return
+        _, _, pitch, _, _, rate = self.torso()
+        kp, kd = self.controller.balance
+        swing = 'left' if stance == 'right' else 'right'
+        limit = self.torque_limit[self._hips[swing]]
+        tau_swing = min(max(tau[self._hips[swing]], -limit), limit)
+        tau[self._hips[stance]] = (kp * (self.controller.torso_pitch - pitch) - kd * rate
+                                   - tau_swing)
+        if self.controller.stance_ankle is not None:
+            j = self._ankle_of[stance]
+            kp_a, kd_a = self.kp[j], self.kd[j]
+            q, v = self.data.qpos[self._qadr[j]], self.data.qvel[self._vadr[j]]
+            tau[j] = kp_a * (self.controller.stance_ankle - q) - kd_a * v
 
     def stance_torques(self):
         """
@@ -594,16 +635,21 @@ def _body_points(sim):
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
-             record=True, start_speed=0.0, start_gait=None):
+             record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
+             start_phase=0.0):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
+
+    The references come from a :class:`~cpg_gait.robot.skill.GaitSkill`, as the node's do:
+    with ``feedback``, the body's joints, pitch and speed go into it every step through the
+    same :class:`~cpg_gait.robot.feedback.SensoryFeedback` the node feeds from its topics.
 
     Parameters
     ----------
     network : Network
         The network (degrees or radians), e.g. the walking preset.
     robot : RobotMap
-        The robot map ``walker``.
+        The robot map of the walker.
     controller : ControllerConfig
         The joint controller's gains and targets.
     mode : str
@@ -618,7 +664,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         (start [s], force [N] forward on the torso, duration [s]) triples.
     phase_reset_gain : float
         Touchdown phase resetting (0: off): a loaded edge of leg B moves the phase toward 0,
-        of leg A toward π, each plus the robot map's ``touchdown_lag``.
+        of leg A toward π, each plus the robot map's ``touchdown_lag``, spread over half a
+        hip cycle.
     max_phase_step : float
         Largest phase shift per touchdown [rad].
     record : bool
@@ -628,18 +675,20 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     start_gait : tuple or None
         (ω [rad/s], A_h [deg]) to start with, ramped to ``omega``, ``hip_amplitude_deg``
         over the second and third cycles of the start gait (None: start at the gait).
+    feedback : FeedbackGains or None
+        The sensory feedback's gains (None: none, open loop).
+    speed : float or None
+        A commanded speed [m/s] through the skill's speed policy (as ``cmd_vel``): it sets ω
+        and A_h (ramped from ``omega``, ``hip_amplitude_deg``) and the placement's v_ref.
+    start_phase : float
+        Hip phase [rad] of the start on the limit cycle.
 
     """
-    to_unit = unit_factor('deg', network.unit)
-    gen, ramp_at = _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait)
-    reset = None
-    if phase_reset_gain > 0.0:
-        from cpg_gait.core.phase_reset import PhaseReset
-        reset = PhaseReset(phase_reset_gain, max_phase_step,
-                           touchdown_lag=robot.touchdown_lag)
+    skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
+                                  start_phase, phase_reset_gain, max_phase_step, feedback, speed)
+    gen, fb = skill.gen, skill.feedback
     sim = WalkerSim(robot, controller, mode)
-    to_rad, n = unit_factor(network.unit, 'rad'), len(network.names)
-    q_ref, dq_ref = _references(gen, n, to_rad, robot)
+    q_ref, dq_ref = _references(skill, robot)
     q_cmd = sim.command_for(q_ref)
     ddq_ref = np.zeros_like(dq_ref)
     sim.reset(q_cmd)
@@ -650,27 +699,32 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     steps = int(round(duration / TIMESTEP))
     metrics = _WalkMetrics(len(robot.joint_names), clearance_from=0.5 * duration)
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
-    every = int(round(RECORD_INTERVAL / TIMESTEP))
-    rec = {k: [] for k in ('t', 'torso', 'points', 'q_ref', 'q', 'phase', 'loaded')}
+    recorder = _Recorder(record)
     fell, fall_time = False, None
     half_x, half_step = None, steps // 2
     wall = time.perf_counter()
     pushes = [(float(a), float(f), float(d)) for a, f, d in pushes]
-    settled_feet = math.pi / omega  # phase resetting waits for the body to settle on its feet
+    settled_feet = 0.0 if fb is not None else math.pi / omega  # the body settles first
+    names = list(robot.joint_names)
     for k in range(1, steps + 1):
         t = k * TIMESTEP
         if pushes:
             sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
         sim.step(q_cmd, dq_ref, ddq_ref)
-        gen.advance_to(t)
+        if fb is not None:
+            _sense(fb, sim, names, t)
+        skill.advance_to(t)
         if ramp_at is not None and t >= ramp_at:
-            gen.set_target(omega=omega, hip_amplitude=hip_amplitude_deg * to_unit)
+            gen.set_target(omega=omega, hip_amplitude=hip_amplitude_deg
+                           * unit_factor('deg', network.unit))
             ramp_at = None
-        if reset is not None:
-            for leg in ('leg_a', 'leg_b'):
-                reset.contact(gen, leg, sim.loaded(leg), t, act=t >= settled_feet)
+        for leg in ('leg_a', 'leg_b'):
+            if t >= settled_feet:
+                skill.contact(leg, sim.loaded(leg), t)
+            else:
+                skill.phase_reset.edge(leg, sim.loaded(leg))
         dq_last = dq_ref
-        q_ref, dq_ref = _references(gen, n, to_rad, robot)
+        q_ref, dq_ref = _references(skill, robot)
         ddq_ref = (dq_ref - dq_last) / TIMESTEP
         q_cmd = sim.command_for(q_ref)
         x, z, pitch = sim.pose()
@@ -680,11 +734,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
             half_x = x
         if t >= settle:
             metrics.add(sim, gen.phase, q_cmd, controller.scuff_force)
-        if record and k % every == 0:
-            for key, value in (('t', t), ('torso', (x, z, pitch)), ('points', _body_points(sim)),
-                               ('q_ref', q_cmd), ('q', sim.positions), ('phase', gen.phase),
-                               ('loaded', (sim.loaded('leg_b'), sim.loaded('leg_a')))):
-                rec[key].append(value)
+        recorder.add(k, t, sim, (x, z, pitch), q_cmd, gen.phase)
     wall = time.perf_counter() - wall
     x_end = sim.pose()[0]
     half_time = duration - half_step * TIMESTEP
@@ -693,25 +743,75 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         fall_time_s=None if fall_time is None else round(float(fall_time), 3),
         distance_m=float(x_end - x0),
         speed_mps=float((x_end - half_x) / half_time) if half_time > 0 else 0.0,
-        predicted_speed_mps=float(predicted_speed(network, robot, omega, hip_amplitude_deg)),
+        predicted_speed_mps=float(predicted_speed(network, robot, gen.target.omega,
+                                                  gen.target.hip_amplitude
+                                                  * unit_factor(network.unit, 'deg'))),
         **metrics.figures(robot.joint_names),
         real_time_factor=float(duration / wall),
-        record={k: np.array(v) for k, v in rec.items()} if record else None,
-        phase_resets=0 if reset is None else reset.used)
+        record=recorder.arrays(),
+        phase_resets=skill.phase_reset.used)
 
 
-def _references(gen, n, to_rad, robot):
+class _Recorder:
+    """Samples every RECORD_INTERVAL of a walk, for the plot and the tracking figures."""
+
+    KEYS = ('t', 'torso', 'points', 'q_ref', 'q', 'phase', 'loaded')
+
+    def __init__(self, on):
+        self.on = on
+        self.every = int(round(RECORD_INTERVAL / TIMESTEP))
+        self.rec = {k: [] for k in self.KEYS}
+
+    def add(self, k, t, sim, torso, q_cmd, phase):
+        if not self.on or k % self.every:
+            return
+        for key, value in zip(self.KEYS, (t, torso, _body_points(sim), q_cmd, sim.positions,
+                                          phase, (sim.loaded('leg_b'), sim.loaded('leg_a')))):
+            self.rec[key].append(value)
+
+    def arrays(self):
+        return {k: np.array(v) for k, v in self.rec.items()} if self.on else None
+
+
+def _sense(feedback, sim, names, t):
+    """Feed the body's joints, torso pitch and forward speed to the feedback (as the node's)."""
+    _, _, pitch, vx, _, rate = sim.torso()
+    feedback.joints(t, names, sim.positions.tolist(), sim.velocities.tolist())
+    feedback.imu(t, pitch, rate)
+    feedback.odom(t, vx)
+
+
+def _references(skill, robot):
     """
-    Return the robot map's positions (a list) and velocities (an array) for ``gen``'s state.
+    Return the robot map's positions (a list) and velocities (an array) of the skill's output.
 
-    ``n`` is the number of oscillators, ``to_rad`` the factor from the network's unit to
-    radians. Through the map's list path: at six joints numpy's per-call overhead costs
-    more than the arithmetic.
+    Through the map's list path: at six joints numpy's per-call overhead costs more than the
+    arithmetic.
     """
-    y = gen.y
-    position, velocity, _ = robot.map_lists([v * to_rad for v in y[:n]],
-                                            [v * to_rad for v in y[n:]])
+    theta, dtheta = skill.output_in('rad')
+    position, velocity, _ = skill.joint_references(robot, theta, dtheta)
     return position, np.array(velocity)
+
+
+def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_phase,
+                 phase_reset_gain, max_phase_step, feedback, speed):
+    """Return the walk's GaitSkill and when to ramp it to the gait (None: no ramp)."""
+    from cpg_gait.core.phase_reset import PhaseReset
+    from cpg_gait.robot.feedback import SensoryFeedback
+    from cpg_gait.robot.skill import GaitSkill
+    from cpg_gait.robot.speed import SpeedPolicy
+    to_unit = unit_factor('deg', network.unit)
+    gen, ramp_at = _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait)
+    if start_phase:
+        gen.reset('limit-cycle', phase=float(start_phase))
+    fb = SensoryFeedback(robot, feedback) if feedback is not None and feedback.active else None
+    skill = GaitSkill(gen, phase_reset=PhaseReset(phase_reset_gain, max_phase_step,
+                                                  touchdown_lag=robot.touchdown_lag),
+                      feedback=fb, speed_policy=SpeedPolicy(model=robot.leg_model),
+                      gait_check=robot.check_gait)
+    if speed is not None:
+        skill.command_speed(float(speed))
+    return skill, ramp_at
 
 
 def _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait):
