@@ -15,6 +15,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/robots', glob('config/robots/*.yaml')),
+        ('share/' + package_name + '/config/controllers', glob('config/controllers/*.yaml')),
+        ('share/' + package_name + '/config/urdf', glob('config/urdf/*.urdf')),
     ],
     # Only the PyPI-installable dependencies: the ROS ones (rclpy, messages,
     # ament_index_python) come from the system ROS or from requirements-ros.txt.

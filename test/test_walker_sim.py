@@ -87,6 +87,26 @@ def test_walker_sim_stands_on_the_commands_and_reports_over_dds(ros, launch_node
     node.check_clean_exit(node.stop())
 
 
+def test_walker_sim_latches_the_urdf_on_robot_description(ros, launch_node):
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+    from test_urdf import SHIPPED
+    node = launch_node(executable=WALKER_SIM, label='walker_sim')
+    from rosgraph_msgs.msg import Clock
+    clock = ros.recorder('/clock', Clock)
+    clock.wait_for(1)  # the node is up and has published its description already
+    received = []
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    # a late subscriber (as robot_state_publisher started after it) still gets it
+    sub = ros.node.create_subscription(String, 'robot_description', received.append, latched)
+    try:
+        wait_until(lambda: received, TIMEOUT, 'the latched robot_description')
+    finally:
+        ros.node.destroy_subscription(sub)
+    assert received[0].data == SHIPPED.read_text()
+    node.check_clean_exit(node.stop())
+
+
 def test_walker_sim_refuses_bad_commands_and_a_bad_mode(ros, launch_node):
     node = launch_node('--ros-args', '-p', 'mode:=flying', executable=WALKER_SIM,
                        label='walker_sim_bad')

@@ -25,6 +25,9 @@
 # within 0.01 rad from step to step). Expecting them at 0 and pi instead made every touchdown
 # pull the phase back by the full 0.1 rad a touchdown.
 description: dm_control suite walker (planar biped), level feet
+# The URDF generated from the same MJCF (cpg_sim urdf): walker_sim publishes it on
+# robot_description, robot_state_publisher and RViz/Foxglove draw it.
+urdf: ../urdf/walker.urdf
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
 touchdown_lag: 19.0       # deg of hip phase (0.33 rad)
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)

@@ -1,9 +1,10 @@
 """
-The ``cpg_sim`` sub-commands of the physical client: ``walk`` and ``walk-preset``.
+The ``cpg_sim`` sub-commands of the physical client: ``walk``, ``walk-preset`` and ``urdf``.
 
 ``walk`` runs the CPG, the robot map ``walker`` and dm_control's walker in MuJoCo together
 (:func:`cpg_gait.walker.body.run_walk`); ``walk-preset`` reruns the search of the walking preset
-(:mod:`cpg_gait.walker.walk_preset`). Both need the walker extra (``pip install .[walker]``).
+(:mod:`cpg_gait.walker.walk_preset`); ``urdf`` writes the walker's URDF from the MJCF
+(:mod:`cpg_gait.walker.urdf`). All need the walker extra (``pip install .[walker]``).
 """
 
 import json
@@ -48,6 +49,10 @@ def add_parsers(sub):
                         help='forward bias of the thigh pair [deg] (default: robot map lean - '
                              'controller torso pitch)')
     preset.set_defaults(run=_walk_preset)
+    urdf = sub.add_parser('urdf', help="write the walker's URDF, generated from the MJCF")
+    urdf.add_argument('--output', default=None,
+                      help='URDF file to write (default: the shipped config/urdf/walker.urdf)')
+    urdf.set_defaults(run=_urdf)
 
 
 def parse_push(text):
@@ -114,4 +119,14 @@ def _walk_preset(args):
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
     print(f'wrote {args.output}')
+    return 0
+
+
+def _urdf(args):
+    from cpg_gait.walker.urdf import write_urdf
+    try:
+        path = write_urdf(args.output)
+    except OSError as err:
+        raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
+    print(f'wrote {path}')
     return 0

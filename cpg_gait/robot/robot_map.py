@@ -16,6 +16,7 @@ API (what the node and the simulation clients use)::
     robot.lower, robot.upper, robot.velocity_limit     # arrays [rad], [rad/s], map order
     robot.leg_model                                # kinematics.LegModel (thigh, shank, foot)
     robot.touchdown_lag                            # rad: its feet land this late (phase reset)
+    robot.urdf                                     # Path of its URDF, or None
     robot.first_violation(theta_cycle, dtheta_cycle)   # None or a LimitViolation
     robot.check_gait(generator, omega, hip_amplitude)  # raises LimitError naming the joint
 
@@ -47,6 +48,7 @@ The file (see ``config/robots/walker.yaml``)::
     unit: deg                 # unit of offsets, angles, limits; velocity limits in unit/s
     leg: {thigh: 0.45, shank: 0.50, foot: 0.21}   # metres, for the step length
     touchdown_lag: 19.0       # optional (default 0): hip phase from double support to touchdown
+    urdf: ../urdf/walker.urdf # optional: the robot's URDF, relative to this file's directory
     joints:
       - {name: right_hip, oscillators: {theta9: 0.5}, offset: 10.0,
          limits: [-20.0, 100.0], velocity_limit: 573.0}
@@ -161,11 +163,14 @@ class RobotMap:
     touchdown_lag : float
         Hip phase [rad] by which this robot's feet land after the network's double support
         (leg B's at 0, leg A's at π): where phase resetting expects its touchdowns.
+    urdf : pathlib.Path or None
+        The robot's URDF (what ``walker_sim`` publishes on ``robot_description``), if the map
+        names one.
 
     """
 
     def __init__(self, name, oscillators, joint_names, kind, coefficients, offset, lower,
-                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0):
+                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0, urdf=None):
         self.name = name
         self.oscillators = tuple(oscillators)
         self.joint_names = tuple(joint_names)
@@ -177,6 +182,7 @@ class RobotMap:
         self.velocity_limit = np.array(velocity_limit, float)
         self.leg_model = leg_model
         self.touchdown_lag = float(touchdown_lag)
+        self.urdf = None if urdf is None else Path(urdf)
         # foot joints: index, thigh index, knee index, angle [rad], (s_t, s_k, s_a)
         self._foot = np.array([f[0] for f in foot], int)
         self._foot_thigh = np.array([f[1] for f in foot], int)
@@ -358,19 +364,25 @@ def _pair(value, what):
     return low, high
 
 
-def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
+def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>', base=None):
     """
     Build a :class:`RobotMap` from the parsed YAML mapping (see the module docstring).
 
     ``oscillators`` are the network's oscillator names in its order; a joint naming any other
-    oscillator is refused. Raises ConfigError naming the bad value.
+    oscillator is refused. A relative ``urdf`` is taken relative to ``base`` (the map file's
+    directory; default the working directory). Raises ConfigError naming the bad value.
     """
     if not isinstance(data, dict):
         raise ConfigError('a robot map must be a mapping')
-    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag'}
+    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag', 'urdf'}
     if unknown:
         raise ConfigError(f'unknown key(s) {sorted(map(str, unknown))} (expected unit, leg, '
-                          'joints, description, touchdown_lag)')
+                          'joints, description, touchdown_lag, urdf)')
+    urdf = data.get('urdf')
+    if urdf is not None:
+        if not isinstance(urdf, str) or not urdf.strip():
+            raise ConfigError(f'urdf must be a file path, got {urdf!r}')
+        urdf = Path(base or '.') / urdf
     if 'unit' not in data:
         raise ConfigError("a robot map needs 'unit' (deg or rad) for its angles")
     factor = unit_factor(str(data['unit']), 'rad')
@@ -400,7 +412,7 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>'):
         upper.append(high * factor)
         velocity_limit.append(vmax * factor)
     return RobotMap(name, oscillators, names, kind, coefficients, offset, lower, upper,
-                    velocity_limit, foot, leg_model, lag)
+                    velocity_limit, foot, leg_model, lag, urdf)
 
 
 def _leg_model(leg):
@@ -560,6 +572,6 @@ def load_robot_map(name_or_path, oscillators=OSCILLATORS):
         raise ConfigError(f'robot map {str(path)!r} is not valid YAML{at}: {reason}') \
             from None
     try:
-        return robot_map_from_dict(data, tuple(oscillators), name=str(path))
+        return robot_map_from_dict(data, tuple(oscillators), name=str(path), base=path.parent)
     except ConfigError as err:
         raise ConfigError(f'robot map {str(path)!r}: {err}') from None

@@ -12,7 +12,12 @@ and publishes
   torques (effort), map order;
 * ``touchdown/leg_a``, ``touchdown/leg_b`` (``std_msgs/Bool``): true while the leg is loaded
   (leg B is the right leg), published on every change and with the states;
-* ``odom`` (``nav_msgs/Odometry``): the torso in the plane (x forward, z up, pitch about y).
+* ``odom`` (``nav_msgs/Odometry``): the torso in the plane (x forward, z up, pitch about y);
+* ``robot_description`` (``std_msgs/String``, transient local, once at start): the URDF the
+  robot map names (``config/urdf/walker.urdf``, generated from the same MJCF by
+  ``cpg_sim urdf``), as ``robot_state_publisher`` takes it;
+* ``/tf`` (``tf2_msgs/TFMessage``): the torso in ``odom``, with the states, when tf2_msgs is
+  installed (a full ROS install; the PyPI wheels here have none).
 
 Before the first command the body waits in the air and time runs; the first command puts it
 at that pose in its mode's start (on the ground for ``boom`` and ``free``). Parameters
@@ -40,10 +45,17 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
+from std_msgs.msg import String
+try:  # a full ROS install has it; the PyPI wheels do not
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+except ImportError:  # pragma: no cover - depends on the installation
+    TFMessage = None
 
 NODE_NAME = 'walker_sim'
 MAX_STEPS_PER_TICK = 100  # a stalled process skips simulated time rather than spiral
@@ -97,6 +109,19 @@ class WalkerSimNode(Node):
         self._touch_pub = {leg: self.create_publisher(Bool, f'touchdown/{leg}', 10)
                            for leg in self._loaded}
         self.create_subscription(JointState, 'joint_commands', self._on_command, 10)
+        self._tf_pub = (self.create_publisher(TFMessage, '/tf', 100)
+                        if TFMessage is not None else None)
+        self._description_pub = None
+        if self.robot.urdf is not None:
+            try:
+                description = self.robot.urdf.read_text()
+            except OSError as err:
+                raise StartupError(f'cannot read the URDF {str(self.robot.urdf)!r} of the '
+                                   f'robot map: {err.strerror}') from None
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self._description_pub = self.create_publisher(String, 'robot_description',
+                                                          latched)
+            self._description_pub.publish(String(data=description))
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._start = None
         self._timer = None
@@ -181,6 +206,14 @@ class WalkerSimNode(Node):
         odom.twist.twist.linear.z = vz
         odom.twist.twist.angular.y = rate
         self._odom_pub.publish(odom)
+        if self._tf_pub is not None:
+            tf = TransformStamped()
+            tf.header = odom.header
+            tf.child_frame_id = odom.child_frame_id
+            tf.transform.translation.x = x
+            tf.transform.translation.z = z
+            tf.transform.rotation = odom.pose.pose.orientation
+            self._tf_pub.publish(TFMessage(transforms=[tf]))
         self._publish_touchdowns(True)
 
 
