@@ -34,7 +34,7 @@ $(VENV_PY):
 $(STAMP): Makefile $(REQUIREMENTS) setup.py setup.cfg package.xml $(wildcard cpg_gait/__init__.py cpg_gait/*/__init__.py) \
 		| $(VENV_PY)
 	$(VENV_PY) -m pip install $(addprefix -r ,$(REQUIREMENTS))
-	$(VENV_PY) -m pip install -e '.[walker]'
+	$(VENV_PY) -m pip install -e '.[walker,bag]'
 	@# An editable install skips data_files: lay out the ament index entry and the share
 	@# directory by hand, as colcon --symlink-install would, so that
 	@# get_package_share_directory('cpg_gait') works with AMENT_PREFIX_PATH=$(VENV).
@@ -42,6 +42,7 @@ $(STAMP): Makefile $(REQUIREMENTS) setup.py setup.cfg package.xml $(wildcard cpg
 	touch $(VENV)/share/ament_index/resource_index/packages/cpg_gait
 	ln -sfn $(CURDIR)/package.xml $(VENV)/share/cpg_gait/package.xml
 	ln -sfn $(CURDIR)/config $(VENV)/share/cpg_gait/config
+	ln -sfn $(CURDIR)/launch $(VENV)/share/cpg_gait/launch
 	touch $@
 
 run: export AMENT_PREFIX_PATH := $(VENV_PREFIX_PATH)

@@ -17,6 +17,8 @@ setup(
         ('share/' + package_name + '/config/robots', glob('config/robots/*.yaml')),
         ('share/' + package_name + '/config/controllers', glob('config/controllers/*.yaml')),
         ('share/' + package_name + '/config/urdf', glob('config/urdf/*.urdf')),
+        ('share/' + package_name + '/config', glob('config/*.rviz')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     # Only the PyPI-installable dependencies: the ROS ones (rclpy, messages,
     # ament_index_python) come from the system ROS or from requirements-ros.txt.
@@ -41,12 +43,15 @@ setup(
         'test': ['pytest', 'hypothesis'],
         # The physical client (cpg_sim walk, walker_sim): never imported by cpg_node.
         'walker': ['mujoco', 'dm-control'],
+        # rosbag2 (MCAP) recordings of cpg_sim simulate/walk --bag: pure Python, no rclpy.
+        'bag': ['rosbags'],
     },
     entry_points={
         'console_scripts': [
             'cpg_node = cpg_gait.ros.node:main',
             'cpg_sim = cpg_gait.cli.cpg_sim:main',
             'walker_sim = cpg_gait.ros.walker_sim:main',
+            'cpg_demo = cpg_gait.ros.demo:main',
         ],
     },
 )

@@ -12,7 +12,7 @@ pytestmark = pytest.mark.colcon
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = 'cpg_gait'
-EXECUTABLES = ('cpg_node', 'cpg_sim')
+EXECUTABLES = ('cpg_node', 'cpg_sim', 'walker_sim', 'cpg_demo')
 
 # Top-level entries of the source tree colcon must not see (the venv, earlier builds).
 TOP_LEVEL_IGNORE = {'.venv', 'build', 'install', 'log', '.git', '.pytest_cache',
@@ -95,6 +95,19 @@ def test_share_files_installed(workspace):
     robots = sorted((prefix / 'share' / PACKAGE / 'config' / 'robots').glob('*.yaml'))
     expected = sorted(p.name for p in (PACKAGE_ROOT / 'config' / 'robots').glob('*.yaml'))
     assert expected and [p.name for p in robots] == expected
+
+
+def test_launch_files_urdf_rviz_and_controllers_installed(workspace):
+    share = workspace['install'] / PACKAGE / 'share' / PACKAGE
+    for pattern in ('launch/*.launch.py', 'config/urdf/*.urdf', 'config/*.rviz',
+                    'config/controllers/*.yaml'):
+        installed = sorted(p.name for p in share.glob(pattern))
+        expected = sorted(p.name for p in PACKAGE_ROOT.glob(pattern))
+        assert expected and installed == expected, (pattern, installed)
+    for name in ('cpg_node.launch.py', 'walker_demo.launch.py'):
+        # what `ros2 launch cpg_gait <name>` opens: the same file
+        installed = share / 'launch' / name
+        assert installed.read_text() == (PACKAGE_ROOT / 'launch' / name).read_text()
 
 
 def test_cpg_sim_help_with_setup_sh(workspace):
