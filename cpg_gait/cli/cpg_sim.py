@@ -1,8 +1,9 @@
 """
 ``cpg_sim``: the offline simulator of the pattern generator.
 
-Sub-commands: ``simulate`` (a run to CSV, optionally a plot), ``step-length`` (Table 3
-kinematics) and ``figures`` (the paper's Figs 10-16 and a perturbation-recovery figure).
+Sub-commands: ``simulate`` (a run to CSV and/or a rosbag2 bag, optionally a plot),
+``step-length`` (Table 3 kinematics) and ``figures`` (the paper's Figs 10-16 and a
+perturbation-recovery figure).
 Wrong input exits with status 2 and one line naming the bad value.
 """
 
@@ -122,7 +123,9 @@ def _build_parser():
     run.add_argument('--max-phase-reset', default='1',
                      help='largest phase shift of one touchdown [rad]')
     run.add_argument('--config', default=None, help='network YAML (default: hip_knee.yaml)')
-    run.add_argument('--csv', required=True, help='output CSV (rad, rad/s)')
+    run.add_argument('--csv', default=None, help='output CSV (rad, rad/s)')
+    run.add_argument('--bag', default=None,
+                     help='output rosbag2 directory (MCAP): /joint_references, /gait_phase')
     run.add_argument('--plot', default=None, help='also write a PNG plot of the angles')
     steps = sub.add_parser('step-length', help='step length at double support (Table 3)')
     steps.add_argument('--hip-amplitude-deg', nargs='+', required=True)
@@ -142,6 +145,8 @@ def _build_parser():
 
 
 def _simulate(args):
+    if not (args.csv or args.bag):
+        raise UsageError('simulate needs --csv FILE, --bag DIR or both')
     network = load_network(args.config)
     if args.coupling_scale is not None:
         network = network.with_coupling_scale(_number(args.coupling_scale, 'coupling scale', 0))
@@ -176,19 +181,24 @@ def _simulate(args):
             except ConfigError as err:
                 raise SpeedRefused(f'speed {action.speed:g} m/s: {err}') from None
     traj = simulate(skill, duration, sample=sample, events=events).in_unit('rad')
-    header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
-    data = np.column_stack([traj.t, traj.theta, traj.dtheta])
-    try:
-        np.savetxt(args.csv, data, delimiter=',', header=header, comments='', fmt='%.9g')
-    except OSError as err:
-        raise UsageError(f'cannot write --csv {args.csv!r}: {err.strerror}') from None
+    if args.csv:
+        header = ','.join(['t'] + list(traj.names) + ['d' + name for name in traj.names])
+        data = np.column_stack([traj.t, traj.theta, traj.dtheta])
+        try:
+            np.savetxt(args.csv, data, delimiter=',', header=header, comments='', fmt='%.9g')
+        except OSError as err:
+            raise UsageError(f'cannot write --csv {args.csv!r}: {err.strerror}') from None
+    if args.bag:
+        from cpg_gait.cli.bags import write_simulation_bag
+        write_simulation_bag(args.bag, traj)
     if args.plot:
         from cpg_gait.cli.figures import plot_trajectory
         try:
             plot_trajectory(traj, args.plot)
         except OSError as err:
             raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
-    print(f'wrote {len(traj.t)} samples of {duration:g} s to {args.csv}')
+    outputs = ' and '.join(p for p in (args.csv, args.bag) if p)
+    print(f'wrote {len(traj.t)} samples of {duration:g} s to {outputs}')
     return 0
 
 

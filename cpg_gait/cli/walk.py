@@ -37,6 +37,9 @@ def add_parsers(sub):
                       help='touchdown phase resetting gain in [0, 1] (0: off)')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
+    walk.add_argument('--bag', default=None,
+                      help='write a rosbag2 directory (MCAP): /joint_states, /joint_commands, '
+                      '/odom, /tf, /robot_description, /clock')
     walk.set_defaults(run=_walk)
     preset = sub.add_parser('walk-preset', help='search the walking preset, write its YAML')
     preset.add_argument('--output', default=str(config_dir() / DEFAULT_NETWORK))
@@ -79,8 +82,17 @@ def _walk(args):
     network = load_network(args.network or config_dir() / DEFAULT_NETWORK)
     robot = load_robot_map('walker')
     controller = load_controller(args.controller)
-    result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
-                      pushes, gain, record=args.plot is not None)
+    recorder = None
+    if args.bag:
+        from cpg_gait.cli.bags import WalkBag
+        recorder = WalkBag(args.bag, robot.joint_names,
+                           robot.urdf.read_text() if robot.urdf is not None else None)
+    try:
+        result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
+                          pushes, gain, record=args.plot is not None, observer=recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
     summary = result.summary()
     if args.json:
         try:

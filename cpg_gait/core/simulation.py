@@ -19,7 +19,9 @@ class Trajectory:
     Sampled states of a run, in the generator's unit.
 
     ``t`` has shape (samples,), ``theta`` and ``dtheta`` (samples, n); ``names`` are the
-    oscillators' names and ``unit`` the angle unit ('deg' or 'rad').
+    oscillators' names and ``unit`` the angle unit ('deg' or 'rad'). ``phase`` (samples,) is
+    the gait phase φ9 ∈ [0, 2π) [rad] at each sample (what ``cpg_node`` sends on
+    ``gait_phase``), or None.
     """
 
     t: np.ndarray
@@ -27,12 +29,14 @@ class Trajectory:
     dtheta: np.ndarray
     names: tuple
     unit: str
+    phase: np.ndarray = None
 
     def in_unit(self, unit):
         """Return the same trajectory with angles converted to ``unit``."""
         from cpg_gait.core.network import unit_factor
         factor = unit_factor(self.unit, unit)
-        return Trajectory(self.t, self.theta * factor, self.dtheta * factor, self.names, unit)
+        return Trajectory(self.t, self.theta * factor, self.dtheta * factor, self.names, unit,
+                          self.phase)
 
 
 def perturbation(index, delta_theta, delta_theta_dot, unit='rad'):
@@ -58,7 +62,7 @@ def simulate(gen, duration, sample=0.01, events=()):
 
     Samples are taken every ``sample`` seconds, from the start time inclusive; each event
     (time, action) is applied when the run reaches its time (relative to the start).
-    Returns a :class:`Trajectory`.
+    Returns a :class:`Trajectory` (with the phase at each sample).
     """
     t0 = gen.t
     count = int(math.floor(duration / sample + 1e-9)) + 1
@@ -67,6 +71,7 @@ def simulate(gen, duration, sample=0.01, events=()):
     k = 0
     n = gen.network.size
     out = np.empty((count, 2 * n))
+    phase = np.empty(count)
     advance = gen.advance_to
     for i, t in enumerate(times.tolist()):
         while k < len(pending) and t0 + pending[k][0] <= t:
@@ -75,4 +80,5 @@ def simulate(gen, duration, sample=0.01, events=()):
             k += 1
         advance(t)
         out[i] = gen.y
-    return Trajectory(times - t0, out[:, :n], out[:, n:], gen.network.names, gen.unit)
+        phase[i] = gen.phase
+    return Trajectory(times - t0, out[:, :n], out[:, n:], gen.network.names, gen.unit, phase)

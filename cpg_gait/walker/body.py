@@ -536,7 +536,7 @@ def _body_points(sim):
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
-             record=True, start_speed=0.0, start_gait=None):
+             record=True, start_speed=0.0, start_gait=None, observer=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -570,6 +570,11 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     start_gait : tuple or None
         (ω [rad/s], A_h [deg]) to start with, ramped to ``omega``, ``hip_amplitude_deg``
         over the second and third cycles of the start gait (None: start at the gait).
+    observer : callable or None
+        Called as ``observer(k, t, sim, q_ref, dq_ref)`` at the start (k = 0, t = 0) and after
+        every step k (t = k ms): the body after the step and the robot map's commands for
+        the next one (what ``cpg_node`` would publish on ``joint_commands`` at t). E.g. a
+        bag recorder (``cpg_sim walk --bag``).
 
     """
     to_unit = unit_factor('deg', network.unit)
@@ -589,6 +594,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         sim.data.qvel[sim._root['rootx'][1]] = float(start_speed)
     standing = sim.standing_height()
     x0 = sim.pose()[0]
+    if observer is not None:
+        observer(0, 0.0, sim, q_ref, dq_ref)
     steps = int(round(duration / TIMESTEP))
     metrics = _WalkMetrics(len(robot.joint_names), clearance_from=0.5 * duration)
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
@@ -615,6 +622,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         q_ref, dq_ref = _references(gen, n, to_rad, robot)
         ddq_ref = (dq_ref - dq_last) / TIMESTEP
         q_cmd = sim.command_for(q_ref)
+        if observer is not None:
+            observer(k, t, sim, q_ref, dq_ref)
         x, z, pitch = sim.pose()
         if not fell and mode != 'hung' and (z < 0.5 * standing or abs(pitch) > FALL_PITCH):
             fell, fall_time = True, t
