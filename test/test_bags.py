@@ -12,6 +12,7 @@ from pathlib import Path
 from cpg_gait.cli.cpg_sim import main
 import numpy as np
 import pytest
+from test_urdf import Urdf
 import yaml
 
 rosbag2 = pytest.importorskip('rosbags.rosbag2')
@@ -36,6 +37,18 @@ def read(path):
             messages[connection.topic].append(
                 (timestamp, store.deserialize_cdr(raw, connection.msgtype)))
     return messages, connections
+
+
+def matrix(transform):
+    """Return the 4x4 matrix of a geometry_msgs/Transform."""
+    q = transform.rotation
+    w, x, y, z = q.w, q.x, q.y, q.z
+    out = np.eye(4)
+    out[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                   [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                   [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+    out[:3, 3] = [transform.translation.x, transform.translation.y, transform.translation.z]
+    return out
 
 
 def stamp_ns(msg):
@@ -140,13 +153,25 @@ def test_walk_bag_holds_the_json_run(tmp_path):
     speed = (x[-1] - x[half]) / (t[-1] - t[half])
     assert speed == pytest.approx(summary['speed_mps'], rel=1e-9)
     assert summary['distance_m'] > 0.3  # it walked
-    # /tf: the torso in odom, the odometry's pose
-    for (_, frame), (_, o) in zip(tf, odom):
-        (transform,) = frame.transforms
-        assert (transform.header.frame_id, transform.child_frame_id) == ('odom', 'torso')
-        assert transform.transform.translation.x == o.pose.pose.position.x
-        assert transform.transform.translation.z == o.pose.pose.position.z
-        assert transform.transform.rotation.y == o.pose.pose.orientation.y
+    # /tf: the torso in odom (the odometry's pose), then the legs as robot_state_publisher
+    # would send them: the URDF's kinematics at the measured joint angles
+    urdf = Urdf(URDF.read_text())
+    worst = 0.0
+    for (_, frame), (_, o), (_, state) in zip(tf, odom, states):
+        torso, *legs = frame.transforms
+        assert (torso.header.frame_id, torso.child_frame_id) == ('odom', 'torso')
+        assert torso.transform.translation.x == o.pose.pose.position.x
+        assert torso.transform.translation.z == o.pose.pose.position.z
+        assert torso.transform.rotation.y == o.pose.pose.orientation.y
+        world = {'odom': np.eye(4)}
+        for transform in frame.transforms:
+            world[transform.child_frame_id] = world[transform.header.frame_id] @ matrix(
+                transform.transform)
+        assert sorted(world) == sorted(['odom'] + list(urdf.links))
+        expected = urdf.link_poses(world['torso'], dict(zip(state.name, state.position)))
+        for link, pose in expected.items():
+            worst = max(worst, float(np.abs(world[link] - pose).max()))
+    assert worst < 1e-6, worst
     # joints: the robot map's names; measured states follow the commands within a few deg
     from cpg_gait.robot.robot_map import load_robot_map
     robot = load_robot_map('walker')

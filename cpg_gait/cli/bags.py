@@ -9,8 +9,11 @@ them and Foxglove shows what RViz would:
   (``std_msgs/Float64``, rad), one of each per CSV row;
 * walk: ``/joint_states`` (measured, with the applied torques as effort) and
   ``/joint_commands`` (the robot map's references) as ``walker_sim`` and ``cpg_node`` send
-  them, ``/odom`` and ``/tf`` (the torso in ``odom``) every ``STATE_INTERVAL`` of simulated
-  time, ``/clock`` every step (1 ms), and the URDF once on ``/robot_description`` (latched).
+  them, ``/odom`` and ``/tf`` every ``STATE_INTERVAL`` of simulated time, ``/clock`` every
+  step (1 ms), and the URDF once on ``/robot_description`` (latched). ``/tf`` holds the
+  torso in ``odom`` (what ``walker_sim`` sends) and the six joint transforms of the URDF
+  (what ``robot_state_publisher`` would make of ``joint_states``), so that a viewer draws
+  the whole body from the bag alone.
 
 Stamps are the simulation's time from 0.
 """
@@ -18,6 +21,7 @@ Stamps are the simulation's time from 0.
 from cpg_gait.cli.arguments import UsageError
 from cpg_gait.robot.bag import BagError, BagWriter
 from cpg_gait.robot.inputs import PARAMETERS
+from cpg_gait.walker.urdf import LinkTransforms
 
 #: Simulated time [s] between joint_states, joint_commands, odom and tf: walker_sim's default
 #: state_rate (200 Hz).
@@ -65,6 +69,7 @@ class WalkBag:
         self.bag = bag = _open(path)
         self.names = list(names)
         self._every = max(1, int(round(STATE_INTERVAL / 1e-3)))
+        self._links = None
         for topic, msgtype in (('/clock', 'rosgraph_msgs/msg/Clock'),
                                ('/joint_states', 'sensor_msgs/msg/JointState'),
                                ('/joint_commands', 'sensor_msgs/msg/JointState'),
@@ -86,7 +91,11 @@ class WalkBag:
         bag.write('/joint_commands', t, bag.joint_state(t, self.names, q_ref, dq_ref))
         x, z, pitch, vx, vz, rate = sim.torso()
         bag.write('/odom', t, bag.odometry(t, x, z, pitch, vx, vz, rate))
-        bag.write('/tf', t, bag.planar_tf(t, x, z, pitch))
+        transforms = [bag.planar_transform(t, x, z, pitch)]
+        if self._links is None:
+            self._links = LinkTransforms(sim.model)
+        transforms += [bag.transform(t, *link) for link in self._links(sim.data.qpos)]
+        bag.write('/tf', t, bag.tf_message(transforms))
 
     def close(self):
         """Finish the bag."""

@@ -168,15 +168,25 @@ class BagWriter:
         return self.msg('nav_msgs/msg/Odometry', header=self.header(t, frame),
                         child_frame_id=child, pose=pose, twist=twist)
 
-    def planar_tf(self, t, x, z, pitch, frame='odom', child='torso'):
-        """Return a ``tf2_msgs/msg/TFMessage`` with the one transform ``frame`` -> ``child``."""
-        point, quaternion = self._planar_pose(x, z, pitch)
-        translation = self.msg('geometry_msgs/msg/Vector3', x=point.x, y=0.0, z=point.z)
-        transform = self.msg('geometry_msgs/msg/TransformStamped', header=self.header(t, frame),
-                             child_frame_id=child, transform=self.msg(
-                                 'geometry_msgs/msg/Transform', translation=translation,
-                                 rotation=quaternion))
-        return self.msg('tf2_msgs/msg/TFMessage', transforms=[transform])
+    def transform(self, t, frame, child, translation, quaternion):
+        """Return a ``geometry_msgs/msg/TransformStamped`` (quaternion as w, x, y, z)."""
+        w, x, y, z = (float(v) for v in quaternion)
+        return self.msg(
+            'geometry_msgs/msg/TransformStamped', header=self.header(t, frame),
+            child_frame_id=child, transform=self.msg(
+                'geometry_msgs/msg/Transform',
+                translation=self.msg('geometry_msgs/msg/Vector3',
+                                     **dict(zip('xyz', map(float, translation)))),
+                rotation=self.msg('geometry_msgs/msg/Quaternion', x=x, y=y, z=z, w=w)))
+
+    def planar_transform(self, t, x, z, pitch, frame='odom', child='torso'):
+        """Return the transform of a body in the x-z plane, pitching about y."""
+        return self.transform(t, frame, child, (x, 0.0, z),
+                              (math.cos(0.5 * pitch), 0.0, math.sin(0.5 * pitch), 0.0))
+
+    def tf_message(self, transforms):
+        """Return a ``tf2_msgs/msg/TFMessage`` of TransformStamped messages."""
+        return self.msg('tf2_msgs/msg/TFMessage', transforms=list(transforms))
 
 
 def read_bag(path):

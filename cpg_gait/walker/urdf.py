@@ -202,6 +202,53 @@ def _descends(model, b, root):
     return True
 
 
+class LinkTransforms:
+    """
+    The URDF's joint transforms at a state of the model, as robot_state_publisher sends them.
+
+    ``LinkTransforms(model)(qpos)`` returns a list of (parent link, child link, translation
+    (3,), quaternion (w, x, y, z)): each child's link frame in its parent's, from the joint
+    origins of :func:`walker_urdf` and the joint angles in ``qpos`` (not from MuJoCo's
+    ``xpos``, which after ``mj_step`` is the pose at the step's start).
+    """
+
+    def __init__(self, model):
+        root = model.body(ROOT_BODY).id
+        self._joints = []
+        for b in range(model.nbody):
+            if b == root or not _descends(model, b, root):
+                continue
+            j = int(model.body_jntadr[b])
+            parent = int(model.body_parentid[b])
+            rotation = quat_to_matrix(model.body_quat[b])
+            offset = model.jnt_pos[int(model.body_jntadr[parent])] if parent != root \
+                else np.zeros(3)
+            xyz = model.body_pos[b] + rotation @ model.jnt_pos[j] - offset
+            axis = model.jnt_axis[j] / np.linalg.norm(model.jnt_axis[j])
+            self._joints.append((model.body(parent).name, model.body(b).name,
+                                 int(model.jnt_qposadr[j]), xyz.copy(),
+                                 np.asarray(model.body_quat[b], float) /
+                                 np.linalg.norm(model.body_quat[b]), axis))
+
+    def __call__(self, qpos):
+        """Return the transforms at the joint positions ``qpos`` (MuJoCo's vector)."""
+        out = []
+        for parent, child, address, xyz, origin, axis in self._joints:
+            half = 0.5 * float(qpos[address])
+            turn = np.concatenate(([math.cos(half)], math.sin(half) * axis))
+            out.append((parent, child, xyz, _quat_product(origin, turn)))
+        return out
+
+
+def _quat_product(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                     w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
 def write_urdf(path=None):
     """Write the walker's URDF to ``path`` (default: the shipped file); return the path."""
     path = Path(path) if path is not None else default_path()
