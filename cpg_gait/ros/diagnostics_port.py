@@ -29,6 +29,15 @@ class DiagnosticsPort(Port):
                                                 QUEUE_DEPTH)
         self._timer = node.create_timer(DIAGNOSTICS_PERIOD, self._publish)
 
+    def pause(self):
+        """Stop publishing (a managed node while inactive)."""
+        self._timer.cancel()
+
+    def resume(self):
+        """Publish again, the achieved rate measured afresh."""
+        self._last = None
+        self._timer.reset()
+
     @locked
     def _publish(self):
         """Publish one DiagnosticStatus on /diagnostics: OK, WARN or ERROR, and the values."""

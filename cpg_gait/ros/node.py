@@ -24,7 +24,8 @@ Units (REP 103): parameters and messages are in rad, rad/s, Hz and s. The networ
 integrated in its own unit (degrees for the paper's preset, see ``config/hip_knee.yaml``)
 and converted only here, at the boundary.
 
-Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args ...]``.
+Run it with ``ros2 run cpg_gait cpg_node [--executor single|events] [--ros-args ...]``;
+``--lifecycle`` runs it as a managed node (:mod:`cpg_gait.ros.lifecycle`).
 """
 
 import argparse
@@ -62,6 +63,7 @@ import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
@@ -114,6 +116,10 @@ class CpgNode(Node):
     # -- construction ----------------------------------------------------------------------
 
     def _setup(self):
+        self._configure(self._declare())
+
+    def _declare(self):
+        """Make the node's bookkeeping and its parameters; return their start-up values."""
         self._gen = None
         self._robot = None
         self._leg_model = DEFAULT_MODEL
@@ -136,7 +142,16 @@ class CpgNode(Node):
         self._single_instance = SingleInstance(self)
         # Before the declarations (its callbacks check start-up values as later changes).
         self._parameter_port = ParameterPort(self)
-        value = self._parameter_port.declare()
+        self.ports = [self._single_instance, self._parameter_port]
+        return self._parameter_port.declare()
+
+    def _configure(self, value):
+        """
+        Load the network and the robot map, check the gait, make the publisher and the ports.
+
+        From the parameter ``value``s; raises :class:`StartupError` naming a refusal.
+        Publishes nothing: :meth:`start` starts the ticking.
+        """
         self._setup_generator(value)
         self._to_rad = unit_factor(self._network.unit, 'rad')
         self._joint_names = list(value['joint_names'])
@@ -286,7 +301,8 @@ class CpgNode(Node):
             self._rate = changed['publish_rate']
             self._gen.max_gap = _max_gap(self._rate)
             # the next tick is one new period after the last one: at once if that has passed
-            self._ticker.set_rate(self._rate)
+            if self._ticker is not None:  # none while a managed node is inactive
+                self._ticker.set_rate(self._rate)
             self._info('publish_rate', f'publish_rate {self._rate:g} Hz')
         if 'joint_names' in changed:
             self._joint_names = list(changed['joint_names'])
@@ -360,6 +376,9 @@ def _parse_options(argv):
     parser.add_argument('--executor', choices=EXECUTORS, default='single',
                         help="'single' (SingleThreadedExecutor, default) or 'events' "
                         '(rclpy.experimental.EventsExecutor)')
+    parser.add_argument('--lifecycle', action='store_true',
+                        help='a managed (lifecycle) node: starts unconfigured, configure, '
+                        'activate, deactivate, cleanup, shutdown over ~/change_state')
     return parser.parse_args(remove_ros_args(argv)[1:])
 
 
@@ -420,12 +439,7 @@ def main(args=None):
         _Stop.starting = not _Stop.received
         try:
             if not _Stop.received:
-                if options.executor == 'events':
-                    from rclpy.experimental import EventsExecutor
-                    executor = EventsExecutor()
-                else:
-                    executor = SingleThreadedExecutor()
-                node = CpgNode()
+                executor, node = _make(options)
                 executor.add_node(node)
                 node.start()
         finally:
@@ -451,9 +465,23 @@ def main(args=None):
             raise
     finally:
         if node is not None:
+            getattr(node, 'stop', lambda: None)()  # a managed node's waits end
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def _make(options):
+    """Return (executor, node) for the command-line ``options``."""
+    if options.lifecycle:
+        from cpg_gait.ros.lifecycle import CpgLifecycleNode
+        # two threads: /clock and the node's callbacks are served while a transition waits
+        # (deactivate, for the stand); the lifecycle services have a group of their own
+        return MultiThreadedExecutor(num_threads=2), CpgLifecycleNode()
+    if options.executor == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(), CpgNode()
+    return SingleThreadedExecutor(), CpgNode()
 
 
 if __name__ == '__main__':

@@ -1,0 +1,229 @@
+"""
+``cpg_node --lifecycle`` over real DDS, driven through lifecycle_msgs as a manager would.
+
+The node starts unconfigured and silent; configure loads the network and the robot map and
+checks the gait (a refusal fails the transition and says why in the log); activate publishes;
+deactivate stands smoothly and then stops; cleanup and shutdown; SIGINT exits 0 in any state.
+"""
+
+import math
+import signal
+import time
+
+from conftest import TIMEOUT, wait_until
+from cpg_gait.core.network import load_network, unit_factor
+from cpg_gait.robot.posture import stand_posture
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+#: How long [s] a node that should be silent is watched for a message (an observation
+#: window, not a bound on anything the node does).
+SILENCE_S = 0.5
+
+
+class Manager:
+    """A lifecycle manager of one node: get_state and change_state over DDS."""
+
+    def __init__(self, ros, node='/cpg_node'):
+        from lifecycle_msgs.srv import ChangeState, GetState
+        self.ros = ros
+        self._get = ros.node.create_client(GetState, f'{node}/get_state')
+        self._change = ros.node.create_client(ChangeState, f'{node}/change_state')
+        for client in (self._get, self._change):
+            assert client.wait_for_service(timeout_sec=2 * TIMEOUT), client.srv_name
+
+    def state(self):
+        """Return the node's state label (unconfigured, inactive, active, finalized)."""
+        from lifecycle_msgs.srv import GetState
+        return self.ros.result(self._get.call_async(GetState.Request())).current_state.label
+
+    def change(self, label, timeout=2 * TIMEOUT):
+        """Request the transition ``label`` (configure, activate, ...); return its success."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+        request = ChangeState.Request(transition=Transition(label=label))
+        return self.ros.result(self._change.call_async(request), timeout,
+                               f'the {label} transition').success
+
+    def close(self):
+        """Destroy the clients."""
+        self.ros.node.destroy_client(self._get)
+        self.ros.node.destroy_client(self._change)
+
+
+def publishers(ros, topic):
+    return ros.node.count_publishers(topic)
+
+
+def silent(recorder):
+    """Return True if ``recorder`` receives nothing in the next SILENCE_S seconds."""
+    before = recorder.count()
+    time.sleep(SILENCE_S)
+    return recorder.count() == before
+
+
+def standing_posture_rad():
+    network = load_network(None)
+    return np.asarray(stand_posture(network), float) * unit_factor(network.unit, 'rad')
+
+
+@pytest.fixture
+def manager(ros):
+    managers = []
+
+    def make(node='/cpg_node'):
+        managers.append(Manager(ros, node))
+        return managers[-1]
+    yield make
+    for m in managers:
+        m.close()
+
+
+def test_lifecycle_from_unconfigured_to_finalized(ros, launch_node, manager):
+    from std_msgs.msg import Float64
+    refs = ros.recorder('/joint_references')
+    phase = ros.recorder('/gait_phase', Float64)
+    node = launch_node('--lifecycle', '--ros-args', '-p', 'publish_rate:=100.0',
+                       label='cpg_node_lifecycle')
+    m = manager()
+    assert m.state() == 'unconfigured'
+    # unconfigured: no output topic in the graph, nothing received
+    assert publishers(ros, '/joint_references') == 0
+    assert silent(refs) and refs.count() == 0
+    assert m.change('configure')
+    assert m.state() == 'inactive'
+    wait_until(lambda: publishers(ros, '/joint_references') == 1, TIMEOUT,
+               'the joint_references publisher of the configured node')
+    assert silent(refs) and refs.count() == 0  # inactive: configured, silent
+    activated = time.monotonic()
+    assert m.change('activate')
+    assert m.state() == 'active'
+    refs.wait_for(20)
+    phase.wait_for(20)
+    assert all(t >= activated for t, _ in refs.items())
+    # deactivate: the transition ends standing, velocities at rest, then nothing more
+    assert m.change('deactivate')
+    assert m.state() == 'inactive'
+    done = refs.count()
+    assert silent(refs), 'still publishing after deactivate'
+    msgs = refs.messages()[:done]
+    last = msgs[-1]
+    np.testing.assert_allclose(last.position, standing_posture_rad(), atol=1e-3)
+    assert max(abs(v) for v in last.velocity) < 1e-2
+    # smooth: no jump between consecutive references on the way down
+    steps = np.abs(np.diff([m_.position for m_ in msgs], axis=0)).max()
+    assert steps < math.radians(3.0), math.degrees(steps)
+    assert 'standing' in node.output
+    # activate again: it walks again, from the standing posture
+    assert m.change('activate')
+    wait_until(lambda: refs.count() > done + 20, TIMEOUT, 'references after re-activation')
+    again = refs.messages()[done]
+    np.testing.assert_allclose(again.position, last.position, atol=math.radians(3.0))
+    assert m.change('deactivate')
+    assert m.change('cleanup')
+    assert m.state() == 'unconfigured'
+    wait_until(lambda: publishers(ros, '/joint_references') == 0, TIMEOUT,
+               'the output topic to leave the graph after cleanup')
+    # configure again after cleanup, then shut down from inactive
+    assert m.change('configure')
+    assert m.state() == 'inactive'
+    assert m.change('shutdown')
+    assert m.state() == 'finalized'
+    node.check_clean_exit(node.stop(signal.SIGINT))
+
+
+def test_configure_refuses_a_gait_the_robot_map_refuses_then_takes_a_good_one(
+        ros, launch_node, manager):
+    refs = ros.recorder('/joint_commands')
+    # 69 deg of hip amplitude: the walker's rear hip would pass its -20 deg limit
+    node = launch_node('--lifecycle', '--ros-args', '-p', 'robot_file:=walker',
+                       '-p', 'hip_amplitude:=1.2', label='cpg_node_lifecycle_refused')
+    m = manager()
+    assert m.state() == 'unconfigured'
+    assert not m.change('configure')
+    assert m.state() == 'unconfigured'
+    wait_until(lambda: 'refuses' in node.output, TIMEOUT, 'the reason in the log')
+    assert 'right_hip' in node.output or 'left_hip' in node.output, node.output
+    assert publishers(ros, '/joint_commands') == 0
+    # unconfigured, the parameter takes a new value; the next configure loads it
+    client = ros.parameter_client('cpg_node')
+    (result,) = ros.set_parameters(client, {'hip_amplitude': 0.6981})
+    assert result.successful, result.reason
+    assert m.change('configure')
+    assert m.change('activate')
+    msg = refs.wait_for(5)[1]
+    assert list(msg.name)[0] == 'right_hip'
+    node.check_clean_exit(node.stop(signal.SIGINT))
+
+
+@pytest.mark.parametrize('steps', [(), ('configure',), ('configure', 'activate'),
+                                   ('configure', 'activate', 'deactivate', 'cleanup'),
+                                   ('shutdown',)],
+                         ids=['unconfigured', 'inactive', 'active', 'cleaned_up',
+                              'finalized'])
+def test_sigint_exits_0_in_any_state(ros, launch_node, manager, steps):
+    node = launch_node('--lifecycle', label='cpg_node_lifecycle_sigint')
+    m = manager()
+    for label in steps:
+        assert m.change(label), label
+    if 'activate' in steps and 'deactivate' not in steps:
+        ros.recorder('/joint_references').wait_for(5)
+    node.check_clean_exit(node.stop(signal.SIGINT))
+
+
+def test_deactivate_stands_on_the_simulated_clock(ros, launch_node, manager):
+    # With use_sim_time the stand's blend runs on /clock, which the node must go on
+    # receiving while the deactivate transition waits for the stand.
+    import threading
+    from rclpy.time import Time
+    from rosgraph_msgs.msg import Clock
+    refs = ros.recorder('/joint_references')
+    node = launch_node('--lifecycle', '--ros-args', '-p', 'use_sim_time:=true',
+                       label='cpg_node_lifecycle_sim')
+    m = manager()
+    clock = ros.publisher('/clock', Clock)
+    stop = threading.Event()
+
+    def run_clock():
+        ns = 0
+        while not stop.wait(0.001):
+            ns += 1_000_000
+            clock.publish(Clock(clock=Time(nanoseconds=ns).to_msg()))
+    thread = threading.Thread(target=run_clock, daemon=True)
+    thread.start()
+    try:
+        assert m.change('configure')
+        assert m.change('activate')
+        first = refs.wait_for(50)[1]
+        assert m.change('deactivate', timeout=6 * TIMEOUT)
+        assert m.state() == 'inactive'
+        done = refs.count()
+        last = refs.messages()[done - 1]
+        # the stand took simulated time: the blend's 3.5 rad of hip phase at omega 1 rad/s
+        took = (last.header.stamp.sec + 1e-9 * last.header.stamp.nanosec) - \
+            (first.header.stamp.sec + 1e-9 * first.header.stamp.nanosec)
+        assert took > 3.0, took
+        np.testing.assert_allclose(last.position, standing_posture_rad(), atol=1e-3)
+        assert silent(refs)
+    finally:
+        stop.set()
+        thread.join(5.0)
+        ros.node.destroy_publisher(clock)
+    node.check_clean_exit(node.stop(signal.SIGINT))
+
+
+def test_sigint_exits_0_while_deactivate_waits_for_the_stand(ros, launch_node, manager):
+    # on a simulated clock that never comes the stand cannot end: the transition waits
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    node = launch_node('--lifecycle', '--ros-args', '-p', 'use_sim_time:=true',
+                       label='cpg_node_lifecycle_waiting')
+    m = manager()
+    assert m.change('configure')
+    assert m.change('activate')
+    pending = m._change.call_async(ChangeState.Request(transition=Transition(label='deactivate')))
+    wait_until(lambda: 'deactivating' in node.output, TIMEOUT, 'the deactivation to begin')
+    assert not pending.done()
+    node.check_clean_exit(node.stop(signal.SIGINT))
