@@ -19,6 +19,15 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <!-- cpg_node --lifecycle (rclpy.lifecycle) -->
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <!-- walker_sim sends odom -> torso on /tf where tf2_msgs is installed -->
+  <exec_depend>tf2_msgs</exec_depend>
+  <!-- launch/*.launch.py; walker_demo.launch.py also starts robot_state_publisher (and
+       rviz2 with rviz:=true, not a dependency: a headless machine runs without it) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
