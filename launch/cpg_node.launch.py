@@ -18,6 +18,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 
 def generate_launch_description():
@@ -38,7 +39,9 @@ def generate_launch_description():
             name='cpg_node',
             namespace=LaunchConfiguration('namespace'),
             output='screen',
+            # a string even when empty or numeric-looking (robot_file:=2 is the map '2')
             parameters=[LaunchConfiguration('params_file'),
-                        {'robot_file': LaunchConfiguration('robot_file')}],
+                        {'robot_file': ParameterValue(LaunchConfiguration('robot_file'),
+                                                      value_type=str)}],
         ),
     ])
