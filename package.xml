@@ -19,7 +19,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <!-- cpg_node --lifecycle (rclpy.lifecycle) -->
+  <!-- the managed node (rclpy.lifecycle) -->
   <exec_depend>lifecycle_msgs</exec_depend>
   <!-- walker_sim sends odom -> torso on /tf where tf2_msgs is installed -->
   <exec_depend>tf2_msgs</exec_depend>
