@@ -119,10 +119,13 @@ def test_walker_sim_refuses_bad_commands_and_a_bad_mode(ros, launch_node):
     wrong = list(names)[::-1]
     nan = np.array(q)
     nan[0] = math.nan
-    for _ in range(20):
+
+    def refused():  # until the node has both matched the publisher and refused
         pub.publish(command_msg(wrong, q))
         pub.publish(command_msg(names, nan))
-    wait_until(lambda: 'refused' in node.output, TIMEOUT, 'a refusal in the log')
+        return 'refused' in node.output
+    # (a subscriber matched at once may be the previous test's walker_sim, just gone)
+    wait_until(refused, TIMEOUT, 'a refusal in the log', poll=0.01)
     assert states.count() == 0  # no valid command: the walker never started
     node.check_clean_exit(node.stop())
 
