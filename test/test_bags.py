@@ -29,6 +29,10 @@ def read(path):
     info = metadata['rosbag2_bagfile_information']
     assert info['storage_identifier'] == 'mcap' and info['version'] == 9
     assert [Path(p).suffix for p in info['relative_file_paths']] == ['.mcap']
+    # what Foxglove and rosbag2's MCAP plugin read: the ros2 profile, ros2msg schemas, CDR
+    raw = (Path(path) / info['relative_file_paths'][0]).read_bytes()
+    assert raw.startswith(b'\x89MCAP0\r\n\x01') and raw[17:25] == b'\x04\x00\x00\x00ros2'
+    assert b'\x07\x00\x00\x00ros2msg' in raw and b'\x03\x00\x00\x00cdr' in raw
     with rosbag2.Reader(path) as reader:
         for connection in reader.connections:
             connections[connection.topic] = connection
