@@ -1,9 +1,10 @@
 """
-The ``cpg_sim`` sub-commands of the physical client: ``walk`` and ``walk-preset``.
+The ``cpg_sim`` sub-commands of the physical client: ``walk``, ``walk-preset`` and ``urdf``.
 
 ``walk`` runs the CPG, the robot map ``walker`` and dm_control's walker in MuJoCo together
 (:func:`cpg_gait.walker.body.run_walk`); ``walk-preset`` reruns the search of the walking preset
-(:mod:`cpg_gait.walker.walk_preset`). Both need the walker extra (``pip install .[walker]``).
+(:mod:`cpg_gait.walker.walk_preset`); ``urdf`` writes the walker's URDF from the MJCF
+(:mod:`cpg_gait.walker.urdf`). All need the walker extra (``pip install .[walker]``).
 """
 
 import json
@@ -39,6 +40,9 @@ def add_parsers(sub):
     walk.add_argument('--plot-window', default=None, metavar='A:B',
                       help='seconds A to B of the run in the plot (default: the whole run if '
                            'under 20 s, else the last 4 s and every push)')
+    walk.add_argument('--bag', default=None,
+                      help='write a rosbag2 directory (MCAP): /joint_states, /joint_commands, '
+                      '/odom, /tf, /robot_description, /clock')
     walk.set_defaults(run=_walk)
     preset = sub.add_parser('walk-preset', help='search the walking preset, write its YAML')
     preset.add_argument('--output', default=str(config_dir() / DEFAULT_NETWORK))
@@ -51,6 +55,10 @@ def add_parsers(sub):
                         help='forward bias of the thigh pair [deg] (default: robot map lean - '
                              'controller torso pitch)')
     preset.set_defaults(run=_walk_preset)
+    urdf = sub.add_parser('urdf', help="write the walker's URDF, generated from the MJCF")
+    urdf.add_argument('--output', default=None,
+                      help='URDF file to write (default: the shipped config/urdf/walker.urdf)')
+    urdf.set_defaults(run=_urdf)
 
 
 def parse_push(text):
@@ -90,8 +98,17 @@ def _walk(args):
     network = load_network(args.network or config_dir() / DEFAULT_NETWORK)
     robot = load_robot_map('walker')
     controller = load_controller(args.controller)
-    result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
-                      pushes, gain, record=args.plot is not None)
+    recorder = None
+    if args.bag:
+        from cpg_gait.cli.bags import WalkBag
+        recorder = WalkBag(args.bag, robot.joint_names,
+                           robot.urdf.read_text() if robot.urdf is not None else None)
+    try:
+        result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
+                          pushes, gain, record=args.plot is not None, observer=recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
     summary = result.summary()
     if args.json:
         try:
@@ -131,4 +148,14 @@ def _walk_preset(args):
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
     print(f'wrote {args.output}')
+    return 0
+
+
+def _urdf(args):
+    from cpg_gait.walker.urdf import write_urdf
+    try:
+        path = write_urdf(args.output)
+    except OSError as err:
+        raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
+    print(f'wrote {path}')
     return 0

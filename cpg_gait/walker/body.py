@@ -636,7 +636,7 @@ def _body_points(sim):
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
-             start_phase=0.0):
+             start_phase=0.0, observer=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -682,6 +682,11 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         and A_h (ramped from ``omega``, ``hip_amplitude_deg``) and the placement's v_ref.
     start_phase : float
         Hip phase [rad] of the start on the limit cycle.
+    observer : callable or None
+        Called as ``observer(k, t, sim, q_ref, dq_ref)`` at the start (k = 0, t = 0) and after
+        every step k (t = k ms): the body after the step and the robot map's commands for
+        the next one (what ``cpg_node`` would publish on ``joint_commands`` at t). E.g. a
+        bag recorder (``cpg_sim walk --bag``).
 
     """
     skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
@@ -696,6 +701,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         sim.data.qvel[sim._root['rootx'][1]] = float(start_speed)
     standing = sim.standing_height()
     x0 = sim.pose()[0]
+    if observer is not None:
+        observer(0, 0.0, sim, q_ref, dq_ref)
     steps = int(round(duration / TIMESTEP))
     metrics = _WalkMetrics(len(robot.joint_names), clearance_from=0.5 * duration)
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
@@ -727,6 +734,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         q_ref, dq_ref = _references(skill, robot)
         ddq_ref = (dq_ref - dq_last) / TIMESTEP
         q_cmd = sim.command_for(q_ref)
+        if observer is not None:
+            observer(k, t, sim, q_ref, dq_ref)
         x, z, pitch = sim.pose()
         if not fell and mode != 'hung' and (z < 0.5 * standing or abs(pitch) > FALL_PITCH):
             fell, fall_time = True, t

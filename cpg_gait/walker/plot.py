@@ -76,32 +76,9 @@ def plot_walk(result, robot, path, title='', poses=14, window=None, pushes=()):
     for col, (a, b) in enumerate(spans):
         shown = (t >= a) & (t <= b)
         idx = np.flatnonzero(shown)
-        ax_pose = axes[0, col]
-        count = max(3, int(round(poses * (b - a) / total)))
-        for k in idx[np.linspace(0, len(idx) - 1, count).astype(int)]:
-            p = points[k]
-            ax_pose.plot(p[:2, 0], p[:2, 1], color='k', lw=3, alpha=0.7)
-            for start, side in ((2, 'right'), (6, 'left')):
-                leg = np.vstack([p[1], p[start:start + 2], p[start + 2:start + 4]])
-                ax_pose.plot(leg[:, 0], leg[:, 1], color=LEG_COLOURS[side], lw=1.5, alpha=0.8)
-            ax_pose.plot(p[0, 0], p[0, 1], 'o', color=plt.cm.viridis(norm(t[k])), ms=5)
-        ax_pose.axhline(0.0, color='0.4', lw=1)
-        ax_pose.set_aspect('equal', adjustable='datalim')
-        ax_pose.set_title(f'{a:.1f} … {b:.1f} s', fontsize=10)
-        ax_pose.set_xlabel('x [m]')
-        for row, joint in enumerate(('hip', 'knee', 'ankle'), start=1):
-            ax = axes[row, col]
-            rms = []
-            for side, colour in LEG_COLOURS.items():
-                j = names.index(f'{side}_{joint}')
-                ax.plot(t[shown], q_ref[shown, j], '--', color=colour, lw=1)
-                ax.plot(t[shown], q[shown, j], '-', color=colour, lw=1.4)
-                rms.append(f'{side} {result.tracking_rms_deg[names[j]]:.1f}°')
-            ax.grid(True, alpha=0.3)
-            if col == 0:
-                ax.set_ylabel(f'{joint} [deg]')
-                ax.set_title(f'{joint}: tracking RMS {", ".join(rms)} (whole run)',
-                             fontsize=9, loc='left')
+        _poses(axes[0, col], plt, points, t, idx, max(3, int(round(poses * (b - a) / total))),
+               norm, (a, b))
+        _joints(axes[:, col], col == 0, names, t, shown, (q_ref, q), result)
         ax_load = axes[-1, col]
         for level, (k, side) in enumerate(((0, 'right'), (1, 'left'))):  # k: leg_b, leg_a
             ax_load.fill_between(t[shown], level + 0.1, level + 0.9, where=loaded[shown, k],
@@ -136,3 +113,36 @@ def plot_walk(result, robot, path, title='', poses=14, window=None, pushes=()):
     finally:
         plt.close(fig)
     return {'spans': spans, 'legend_outside': outside}
+
+
+def _poses(ax_pose, plt, points, t, idx, count, norm, span):
+    """Draw ``count`` stick figures of the samples ``idx``, the torso's top coloured by time."""
+    for k in idx[np.linspace(0, len(idx) - 1, count).astype(int)]:
+        p = points[k]
+        ax_pose.plot(p[:2, 0], p[:2, 1], color='k', lw=3, alpha=0.7)
+        for start, side in ((2, 'right'), (6, 'left')):
+            leg = np.vstack([p[1], p[start:start + 2], p[start + 2:start + 4]])
+            ax_pose.plot(leg[:, 0], leg[:, 1], color=LEG_COLOURS[side], lw=1.5, alpha=0.8)
+        ax_pose.plot(p[0, 0], p[0, 1], 'o', color=plt.cm.viridis(norm(t[k])), ms=5)
+    ax_pose.axhline(0.0, color='0.4', lw=1)
+    ax_pose.set_aspect('equal', adjustable='datalim')
+    ax_pose.set_title(f'{span[0]:.1f} … {span[1]:.1f} s', fontsize=10)
+    ax_pose.set_xlabel('x [m]')
+
+
+def _joints(column, first, names, t, shown, traces, result):
+    """Draw hip, knee and ankle of both legs (reference dashed, measured solid) in a column."""
+    q_ref, q = traces
+    for row, joint in enumerate(('hip', 'knee', 'ankle'), start=1):
+        ax = column[row]
+        rms = []
+        for side, colour in LEG_COLOURS.items():
+            j = names.index(f'{side}_{joint}')
+            ax.plot(t[shown], q_ref[shown, j], '--', color=colour, lw=1)
+            ax.plot(t[shown], q[shown, j], '-', color=colour, lw=1.4)
+            rms.append(f'{side} {result.tracking_rms_deg[names[j]]:.1f}°')
+        ax.grid(True, alpha=0.3)
+        if first:
+            ax.set_ylabel(f'{joint} [deg]')
+            ax.set_title(f'{joint}: tracking RMS {", ".join(rms)} (whole run)',
+                         fontsize=9, loc='left')
