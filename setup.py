@@ -45,6 +45,8 @@ setup(
         'walker': ['mujoco', 'dm-control'],
         # rosbag2 (MCAP) recordings of cpg_sim simulate/walk --bag: pure Python, no rclpy.
         'bag': ['rosbags'],
+        # cpg_sim tune: the search of the free walker's settings.
+        'tune': ['optuna'],
     },
     entry_points={
         'console_scripts': [

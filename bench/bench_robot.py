@@ -2,7 +2,7 @@
 CPU cost of the robot outputs of ``cpg_node`` at 1 kHz against the node without them.
 
 Three configurations of ``cpg_node`` at ``publish_rate`` 1000 Hz, each executor: ``plain``
-(``joint_references`` only), ``commands`` (``robot_file:=walker``: ``joint_commands`` too)
+(``joint_references`` only), ``commands`` (``robot_file:=walker_boom``: ``joint_commands`` too)
 and ``robot`` (all outputs: also ``forward_commands_topic`` and ``trajectory_topic`` with
 10-point, 0.1 s look-aheads at 50 Hz); the target is on ``robot`` against ``plain``.
 Each run has ``subscriber.py`` on ``joint_references`` (rate, intervals, and the node's CPU:
@@ -38,8 +38,8 @@ RATE = 1000.0
 TARGET_CPU_RATIO = 1.3
 CONFIGS = {
     'plain': [],
-    'commands': ['-p', 'robot_file:=walker'],  # joint_commands only: the share of one output
-    'robot': ['-p', 'robot_file:=walker', '-p', 'forward_commands_topic:=fwd/commands',
+    'commands': ['-p', 'robot_file:=walker_boom'],  # joint_commands only: the share of one output
+    'robot': ['-p', 'robot_file:=walker_boom', '-p', 'forward_commands_topic:=fwd/commands',
               '-p', 'trajectory_topic:=jtc/joint_trajectory'],
 }
 SINK = benchlib.BENCH_DIR / 'sink.py'
@@ -101,7 +101,7 @@ def in_process(domain, quick):
     number = 2000 if quick else 20000
     rclpy.init()
     try:
-        overrides = [Parameter('robot_file', value='walker'),
+        overrides = [Parameter('robot_file', value='walker_boom'),
                      Parameter('forward_commands_topic', value='fwd/commands'),
                      Parameter('trajectory_topic', value='jtc/joint_trajectory')]
         node = CpgNode(parameter_overrides=overrides)

@@ -102,7 +102,7 @@ class Bench:
     def __init__(self, duration):
         self.duration = duration
         self.network = load_network(config_dir() / 'hip_knee_walk.yaml')
-        self.robot = load_robot_map('walker')
+        self.robot = load_robot_map('walker_boom')
         self.controller = load_controller()
         self.rtf = []
         self.plotted = None

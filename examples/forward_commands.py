@@ -3,7 +3,7 @@ Read the node's forward commands as ``forward_command_controller`` does (pip-onl
 
 Start the node with a robot map and the topic::
 
-    .venv/bin/cpg_node --ros-args -p robot_file:=walker -p forward_commands_topic:=commands
+    .venv/bin/cpg_node --ros-args -p robot_file:=walker_boom -p forward_commands_topic:=commands
     .venv/bin/python examples/forward_commands.py [--topic commands] [--count 5]
 
 Each ``std_msgs/Float64MultiArray`` holds one position [rad] per joint of the map, in the

@@ -3,7 +3,7 @@ Read the node's trajectories as ``joint_trajectory_controller`` does (pip-only i
 
 Start the node with a robot map and the topic::
 
-    .venv/bin/cpg_node --ros-args -p robot_file:=walker -p trajectory_topic:=joint_trajectory
+    .venv/bin/cpg_node --ros-args -p robot_file:=walker_boom -p trajectory_topic:=joint_trajectory
     .venv/bin/python examples/trajectory.py [--topic joint_trajectory] [--count 3]
 
 Each ``trajectory_msgs/JointTrajectory`` is the gait's own future: ``trajectory_points``

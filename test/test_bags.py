@@ -178,7 +178,7 @@ def test_walk_bag_holds_the_json_run(tmp_path):
     assert worst < 1e-6, worst
     # joints: the robot map's names; measured states follow the commands within a few deg
     from cpg_gait.robot.robot_map import load_robot_map
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     assert all(tuple(m.name) == robot.joint_names for _, m in states + commands)
     q = np.array([m.position for _, m in states])
     q_ref = np.array([m.position for _, m in commands])

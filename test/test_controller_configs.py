@@ -38,7 +38,7 @@ def test_controller_names_the_walker_map_joints_in_its_order(stem):
         'joint_state_broadcaster/JointStateBroadcaster'
     params = data[name]['ros__parameters']
     # Float64MultiArray commands are positional: the controller's order is the map's order.
-    assert tuple(params['joints']) == load_robot_map('walker').joint_names
+    assert tuple(params['joints']) == load_robot_map('walker_boom').joint_names
     # the comment's command line uses a parameter cpg_node has, with the controller's topic
     assert parameter in {spec.name for spec in PARAMETERS}
     assert f'{parameter}:={topic}' in (CONTROLLERS / f'{stem}.yaml').read_text()

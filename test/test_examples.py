@@ -148,7 +148,7 @@ def test_diagnostics_echo_prints_the_nodes_status(node):
 def robot_node(ros, launch_node):
     """Start a node with the walker's robot map and both controller topics, in ``/exr``."""
     recorder = ros.recorder('/exr/joint_commands')
-    process = launch_node('--ros-args', '-r', '__ns:=/exr', '-p', 'robot_file:=walker',
+    process = launch_node('--ros-args', '-r', '__ns:=/exr', '-p', 'robot_file:=walker_boom',
                           '-p', 'forward_commands_topic:=commands',
                           '-p', 'trajectory_topic:=joint_trajectory', label='examples-robot')
     recorder.wait_for(1)

@@ -40,7 +40,9 @@ def test_every_default_passes_its_own_check():
         'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
         'trajectory_horizon', 'trajectory_rate', 'start_walking',
         'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
-        'max_phase_reset']
+        'max_phase_reset', 'feedback_entrainment', 'feedback_hold', 'feedback_gravity',
+        'feedback_placement_offset', 'feedback_placement_speed', 'feedback_liftoff_blend',
+        'feedback_placement_fade', 'feedback_earliest_touchdown', 'feedback_timeout']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -93,7 +95,8 @@ def test_every_double_refuses_non_finite_and_out_of_range(name):
     spec = SPECS[name]
     check_parameter(name, spec.low)
     check_parameter(name, spec.high)
-    for value in (math.nan, math.inf, -math.inf, spec.high * 1.01 + 1e-9, -1.0, 1e308):
+    below = spec.low - 1.0 if spec.low < 0.0 else -1.0
+    for value in (math.nan, math.inf, -math.inf, spec.high * 1.01 + 1e-9, below, 1e308):
         with pytest.raises(InputError) as err:
             check_parameter(name, value)
         assert name in str(err.value)

@@ -138,7 +138,7 @@ def test_configure_refuses_a_gait_the_robot_map_refuses_then_takes_a_good_one(
         ros, launch_node, manager):
     refs = ros.recorder('/joint_commands')
     # 69 deg of hip amplitude: the walker's rear hip would pass its -20 deg limit
-    node = launch_node('--lifecycle', '--ros-args', '-p', 'robot_file:=walker',
+    node = launch_node('--lifecycle', '--ros-args', '-p', 'robot_file:=walker_boom',
                        '-p', 'hip_amplitude:=1.2', label='cpg_node_lifecycle_refused')
     m = manager()
     assert m.state() == 'unconfigured'

@@ -1,7 +1,7 @@
 """
 ``cpg_node`` with a robot map, over real DDS: joint_commands and the ros2_control formats.
 
-The node runs with ``robot_file:=walker`` and both controller topics set. The messages are
+The node runs with ``robot_file:=walker_boom`` and both controller topics set. The messages are
 checked against the walker's map equations written out here (not through the module), the
 trajectory's look-ahead against what ``joint_commands`` later publishes at those times (in
 lock-step simulated time, so that the node ticks exactly at the trajectory's points), the
@@ -68,7 +68,7 @@ def launch_walker(ros, launch, namespace, *args, label=None):
         'forward': ros.recorder(f'{namespace}/{FORWARD}', Float64MultiArray),
         'trajectory': ros.recorder(f'{namespace}/{TRAJECTORY}', JointTrajectory),
     }
-    process = launch('--ros-args', '-r', f'__ns:={namespace}', '-p', 'robot_file:=walker',
+    process = launch('--ros-args', '-r', f'__ns:={namespace}', '-p', 'robot_file:=walker_boom',
                      '-p', f'forward_commands_topic:={FORWARD}',
                      '-p', f'trajectory_topic:={TRAJECTORY}', *args,
                      label=label or namespace.strip('/'))
@@ -288,12 +288,12 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
 
 
 @pytest.mark.parametrize('args, words', [
-    (['-p', 'robot_file:=walker', '-p', 'hip_amplitude:=1.2'], 'right_hip'),
+    (['-p', 'robot_file:=walker_boom', '-p', 'hip_amplitude:=1.2'], 'right_hip'),
     (['-p', 'robot_file:=android'], "no robot map 'android'"),
     (['-p', 'trajectory_topic:=x'], 'needs a robot map'),
-    (['-p', 'robot_file:=walker', '-p', 'forward_commands_topic:=a b'], "'a b'"),
-    (['-p', 'robot_file:=walker', '-p', 'trajectory_points:=1'], 'trajectory_points'),
-    (['-p', 'robot_file:=walker', '-p', 'trajectory_points:=10.0'], 'trajectory_points'),
+    (['-p', 'robot_file:=walker_boom', '-p', 'forward_commands_topic:=a b'], "'a b'"),
+    (['-p', 'robot_file:=walker_boom', '-p', 'trajectory_points:=1'], 'trajectory_points'),
+    (['-p', 'robot_file:=walker_boom', '-p', 'trajectory_points:=10.0'], 'trajectory_points'),
 ])
 def test_bad_startups_exit_with_one_error_line(launch_node, args, words):
     process = launch_node('--ros-args', *args, label='bad')
@@ -314,14 +314,14 @@ def test_a_fifo_an_alias_bomb_or_absurd_legs_as_robot_file_exit_with_one_error_l
         os.mkfifo(path)
         words = 'not a regular file'
     elif kind.startswith('1.0e'):
-        path.write_text(open(load_robot_map('walker').name).read().replace(
+        path.write_text(open(load_robot_map('walker_boom').name).read().replace(
             'thigh: 0.45', f'thigh: {kind}'))
         words = 'leg.thigh must be within'
     else:
         width = 9
         parts = ['&a0 [' + ', '.join(['1.0'] * width) + ']']
         parts += [f'&a{k} [' + ', '.join([f'*a{k - 1}'] * width) + ']' for k in range(1, 9)]
-        path.write_text(open(load_robot_map('walker').name).read().replace(
+        path.write_text(open(load_robot_map('walker_boom').name).read().replace(
             'thigh: 0.45', 'thigh: [' + ', '.join(parts) + ']'))
         words = 'aliases'
     process = launch_node('--ros-args', '-p', f'robot_file:={path}', label='bad')
@@ -349,7 +349,7 @@ def test_a_standing_posture_beyond_the_limits_is_refused_at_start_up(launch_node
     path = tmp_path / 'standing.yaml'
     path.write_text(yaml.safe_dump(data))
     process = launch_node('--ros-args', '-p', f'network_file:={path}',
-                          '-p', 'robot_file:=walker', label='bad')
+                          '-p', 'robot_file:=walker_boom', label='bad')
     assert process.wait() == 1, process.output
     errors = [line for line in process.stderr.splitlines() if 'ERROR' in line]
     assert len(errors) == 1, process.stderr

@@ -406,7 +406,7 @@ def test_with_a_robot_map_the_robot_stands_too(ros, launch_node):
     ns = '/skill_robot'
     commands = ros.recorder(f'{ns}/joint_commands')
     trajectories = ros.recorder(f'{ns}/walker_trajectory', JointTrajectory)
-    start(ros, launch_node, ns, 'robot_file:=walker', 'start_walking:=false',
+    start(ros, launch_node, ns, 'robot_file:=walker_boom', 'start_walking:=false',
           'trajectory_topic:=walker_trajectory')
     commands.wait_for(20)
     trajectories.wait_for(3)

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 NET = load_network()
-WALKER = load_robot_map('walker')
+WALKER = load_robot_map('walker_boom')
 NAMES = ('right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle')
 LEAN = math.radians(10.0)
 ANKLE = math.radians(45.0)
@@ -153,7 +153,7 @@ def test_gaits_beyond_the_limits_are_refused_naming_the_joint(
     theta, dtheta = gen.target_cycle(omega, amplitude, unit='rad')
     with pytest.raises(LimitError, match=joint) as refused:
         WALKER.check_gait(gen, omega, amplitude)
-    assert 'walker.yaml' in str(refused.value)
+    assert 'walker_boom.yaml' in str(refused.value)
     violation = WALKER.first_violation(theta, dtheta, math.radians(0.5), 0.02)
     assert (violation.joint, violation.kind) == (joint, kind)
     assert (gen.target.omega, gen.target.hip_amplitude) == (NET.omega, NET.hip_amplitude)
@@ -264,6 +264,13 @@ BAD = [
     (lambda d: d.update(touchdown_lag=float('nan')), 'touchdown_lag must be finite'),
     (lambda d: d.update(touchdown_lag='late'), 'touchdown_lag must be a number'),
     (lambda d: d.update(touchdown_lag=120.0), 'within a quarter hip cycle'),
+    (lambda d: d.update(parameters=[1.0]), 'parameters must map'),
+    (lambda d: d.update(parameters={'omega': float('nan')}), 'omega must be a finite'),
+    (lambda d: d.update(parameters={'omega': 50.0}), 'out of range'),
+    (lambda d: d.update(parameters={'feedback_gravity': 2.0}), 'feedback_gravity'),
+    (lambda d: d.update(parameters={'robot_file': 'other'}), "'robot_file' is not"),
+    (lambda d: d.update(parameters={'colour': 1.0}), "'colour' is not a cpg_node"),
+    (lambda d: d.update(parameters={'start_walking': 'yes'}), 'must be a boolean'),
 ]
 
 
@@ -365,3 +372,26 @@ def test_a_standing_posture_beyond_the_limits_is_refused_naming_the_joint():
     WALKER.check_gait(PatternGenerator(network_standing_at(20.0)))  # within: accepted
     with pytest.raises(LimitError, match='right_hip'):
         WALKER.check_posture(np.radians([3.0, 250.0, -3.0]))
+
+
+# -- the map's parameters: the node's defaults for its robot ---------------------------------
+
+def test_the_free_walker_names_its_network_gait_and_feedback():
+    robot = load_robot_map('walker')
+    assert robot.joint_names == WALKER.joint_names
+    assert np.array_equal(robot.lower, WALKER.lower) and np.array_equal(robot.upper, WALKER.upper)
+    named = robot.parameters
+    assert named['network_file'].endswith('config/hip_knee_free.yaml')
+    load_network(named['network_file'])
+    assert {'omega', 'hip_amplitude', 'phase_reset_gain', 'feedback_hold',
+            'feedback_gravity'} <= set(named)
+    assert all(isinstance(v, float) for k, v in named.items() if k != 'network_file')
+    assert WALKER.parameters == {}
+
+
+def test_map_parameters_are_checked_as_the_node_checks_them(tmp_path):
+    data = walker_dict()
+    data['parameters'] = {'omega': 4, 'network_file': 'nets/free.yaml'}
+    robot = robot_map_from_dict(data, base=tmp_path)
+    assert robot.parameters['omega'] == 4.0   # an integer taken for a double
+    assert robot.parameters['network_file'] == str(tmp_path / 'nets' / 'free.yaml')

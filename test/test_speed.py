@@ -125,7 +125,7 @@ def test_speed_zero_and_the_timeout_stand_and_a_speed_walks_again():
 
 def walker_skill(**kwargs):
     from cpg_gait.robot.robot_map import load_robot_map
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     checks = []
 
     def check(generator, omega, hip_amplitude):

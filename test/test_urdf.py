@@ -98,11 +98,11 @@ def urdf():
 
 
 def test_the_robot_map_names_the_shipped_urdf():
-    assert load_robot_map('walker').urdf.resolve() == SHIPPED.resolve()
+    assert load_robot_map('walker_boom').urdf.resolve() == SHIPPED.resolve()
 
 
 def test_joints_are_the_robot_map_joints(urdf):
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     assert sorted(urdf.joints) == sorted(robot.joint_names)
     assert all(j['type'] == 'revolute' for j in urdf.joints.values())
     for name, limit in zip(robot.joint_names, robot.velocity_limit):

@@ -47,7 +47,7 @@ def test_shipped_preset_clears_mid_swing_where_the_papers_does_not(hip_amplitude
 def the_walker_as_held():
     """Return the walker's legs at the controller's thigh bias, and its map's touchdown lag."""
     from cpg_gait.walker.body import load_controller
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     bias = thigh_bias(robot, load_controller())
     return ('walker', robot.leg_model.femur, robot.leg_model.tibia, bias), robot.touchdown_lag
 

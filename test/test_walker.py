@@ -15,7 +15,7 @@ pytest.importorskip('mujoco')
 
 @pytest.fixture(scope='module')
 def parts():
-    return (load_network(config_dir() / 'hip_knee_walk.yaml'), load_robot_map('walker'),
+    return (load_network(config_dir() / 'hip_knee_walk.yaml'), load_robot_map('walker_boom'),
             load_controller())
 
 

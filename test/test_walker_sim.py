@@ -25,7 +25,7 @@ def stance_command():
     """Return the walker's joint command at the walking preset's double support."""
     gen = PatternGenerator(load_network(config_dir() / 'hip_knee_walk.yaml'), omega=3.0,
                            hip_amplitude=30.0)
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     theta, dtheta = gen.state_in('rad')
     q, _ = robot.map(theta, dtheta)
     return robot.joint_names, q
@@ -138,7 +138,7 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     # loaded CI machine starved both nodes at real time (the body fell behind, walked back)
     walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.5',
                          executable=WALKER_SIM, label='walker_sim')
-    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p',
+    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker_boom', '-p',
                       f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
                       'use_sim_time:=true', '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
                       '-p', 'publish_rate:=1000.0', '-p', 'start_walking:=false',

@@ -141,6 +141,8 @@ def _build_parser():
     cal.add_argument('--jobs', default='1', help='processes')
     from cpg_gait.cli.walk import add_parsers
     add_parsers(sub)
+    from cpg_gait.cli.tune import add_parser as add_tune
+    add_tune(sub)
     return parser
 
 

@@ -18,23 +18,38 @@ from cpg_gait.core.network import config_dir, load_network
 
 MAX_DURATION = 3600.0
 DEFAULT_NETWORK = 'hip_knee_walk.yaml'
+#: The robot map of each mode: the free walker's names its own gait, network and feedback.
+ROBOTS = {'free': 'walker', 'boom': 'walker_boom', 'hung': 'walker_boom'}
+#: The gait of a map that names none (the boom's).
+OMEGA, AMPLITUDE_DEG = 3.0, 40.0
 
 
 def add_parsers(sub):
     """Add ``walk`` and ``walk-preset`` to the ``cpg_sim`` sub-parsers ``sub``."""
     walk = sub.add_parser('walk', help='drive the MuJoCo walker with the references')
     walk.add_argument('--mode', default='boom', help='hung|boom|free')
-    walk.add_argument('--omega', default='3.0', help='hip frequency [rad/s]')
-    walk.add_argument('--hip-amplitude-deg', default='40', help='A_h [deg]')
+    walk.add_argument('--robot', default=None,
+                      help=f'robot map (default: {ROBOTS["free"]} free, {ROBOTS["boom"]} on the '
+                           'boom or hung); its parameters give the gait, network and feedback')
+    walk.add_argument('--omega', default=None,
+                      help=f"hip frequency [rad/s] (default: the map's, else {OMEGA})")
+    walk.add_argument('--hip-amplitude-deg', default=None,
+                      help=f"A_h [deg] (default: the map's, else {AMPLITUDE_DEG})")
+    walk.add_argument('--speed', default=None, metavar='V',
+                      help='walk at V [m/s] through the speed policy, as cmd_vel does (sets ω '
+                           'and A_h)')
     walk.add_argument('--network', default=None,
-                      help=f'network YAML (default: the walking preset {DEFAULT_NETWORK})')
+                      help=f"network YAML (default: the map's, else the walking preset "
+                           f'{DEFAULT_NETWORK})')
     walk.add_argument('--controller', default=None,
-                      help='controller YAML (default: config/walker_controller.yaml)')
+                      help='controller YAML (default: config/walker_controller.yaml, free: '
+                           'config/walker_controller_free.yaml)')
     walk.add_argument('--duration', default='10', help='simulated time [s]')
     walk.add_argument('--push', action='append', default=[], metavar='T:FX:DUR',
                       help='push the torso with FX [N] (+ forward) from T for DUR [s]')
-    walk.add_argument('--phase-reset-gain', default='0',
-                      help='touchdown phase resetting gain in [0, 1] (0: off)')
+    walk.add_argument('--phase-reset-gain', default=None,
+                      help="touchdown phase resetting gain in [0, 1] (default: the map's, "
+                           'else 0: off)')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
     walk.add_argument('--plot-window', default=None, metavar='A:B',
@@ -86,26 +101,37 @@ def parse_window(text, duration):
 
 def _walk(args):
     from cpg_gait.robot.robot_map import load_robot_map
-    from cpg_gait.walker.body import load_controller, MODES, run_walk
+    from cpg_gait.walker.body import load_controller, MODES, run_walk_with_map
     if args.mode not in MODES:
         raise UsageError(f'--mode must be one of {", ".join(MODES)}, got {args.mode!r}')
-    omega = _omega(args.omega)
-    amplitude = _hip_amplitude(args.hip_amplitude_deg)
+    robot = load_robot_map(args.robot or ROBOTS[args.mode])
+    named = robot.parameters
+    omega = (_omega(args.omega) if args.omega is not None
+             else named.get('omega', OMEGA))
+    amplitude = (_hip_amplitude(args.hip_amplitude_deg) if args.hip_amplitude_deg is not None
+                 else math.degrees(named['hip_amplitude']) if 'hip_amplitude' in named
+                 else AMPLITUDE_DEG)
     duration = _number(args.duration, 'duration [s]', 0.0, MAX_DURATION, low_open=True)
-    gain = _number(args.phase_reset_gain, 'phase reset gain', 0.0, 1.0)
+    gain = (_number(args.phase_reset_gain, 'phase reset gain', 0.0, 1.0)
+            if args.phase_reset_gain is not None else named.get('phase_reset_gain', 0.0))
+    speed = None if args.speed is None else _number(args.speed, 'speed [m/s]', 0.0, 5.0)
     pushes = [parse_push(p) for p in args.push]
     window = None if args.plot_window is None else parse_window(args.plot_window, duration)
-    network = load_network(args.network or config_dir() / DEFAULT_NETWORK)
-    robot = load_robot_map('walker')
-    controller = load_controller(args.controller)
+    network = load_network(args.network or named.get('network_file')
+                           or config_dir() / DEFAULT_NETWORK)
+    controller = load_controller(args.controller, mode=args.mode)
     recorder = None
     if args.bag:
         from cpg_gait.cli.bags import WalkBag
         recorder = WalkBag(args.bag, robot.joint_names,
                            robot.urdf.read_text() if robot.urdf is not None else None)
     try:
-        result = run_walk(network, robot, controller, args.mode, omega, amplitude, duration,
-                          pushes, gain, record=args.plot is not None, observer=recorder)
+        result = run_walk_with_map(network, robot, controller, args.mode, duration, omega=omega,
+                                   hip_amplitude_deg=amplitude, pushes=pushes,
+                                   phase_reset_gain=gain, record=args.plot is not None,
+                                   observer=recorder, speed=speed)
+    except ValueError as err:   # a gait or a speed the map refuses
+        raise UsageError(str(err)) from None
     finally:
         if recorder is not None:
             recorder.close()

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import math
 
 from cpg_gait.core.network import unit_factor
+from cpg_gait.robot.inputs import SPECS
 
 TWO_PI = 2.0 * math.pi
 #: Time constant [s] of the gate's opening after a touchdown.
@@ -58,6 +59,11 @@ LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
 SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
 OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
 
+#: The node's parameter of each gain is ``feedback_<field>`` (cpg_gait.robot.inputs).
+PARAMETER_PREFIX = 'feedback_'
+_DEFAULT = {name[len(PARAMETER_PREFIX):]: spec.default for name, spec in SPECS.items()
+            if name.startswith(PARAMETER_PREFIX)}
+
 
 class FeedbackRefused(ValueError):
     """A sensor sample that is not used, with the reason in words."""
@@ -65,23 +71,37 @@ class FeedbackRefused(ValueError):
 
 @dataclass(frozen=True)
 class FeedbackGains:
-    """The gains of the feedback terms (0: off); see the module's text for each law."""
+    """
+    The gains of the feedback terms (0: off); see the module's text for each law.
 
-    entrainment: float = 0.0        # K_e [rad/s]
-    hold: float = 0.0               # w_h [rad]
-    gravity: float = 0.0            # k_g [1]
-    placement_offset: float = 0.0   # c_d [rad/m]
-    placement_speed: float = 0.0    # c_v [rad/(m/s)]
-    liftoff_blend: float = 0.0      # λ [1]
-    placement_fade: float = 0.5     # fraction of a swing over which placement fades in
-    earliest_touchdown: float = 0.4  # fraction of π of a swing before which no touchdown ends it
-    timeout: float = 0.1            # [s]
+    Each field is the node's parameter ``feedback_<field>``, whose spec (default, unit,
+    range) is in :data:`cpg_gait.robot.inputs.PARAMETERS`.
+    """
+
+    entrainment: float = _DEFAULT['entrainment']                # K_e [rad/s]
+    hold: float = _DEFAULT['hold']                              # w_h [rad]
+    gravity: float = _DEFAULT['gravity']                        # k_g [1]
+    placement_offset: float = _DEFAULT['placement_offset']      # c_d [rad/m]
+    placement_speed: float = _DEFAULT['placement_speed']        # c_v [rad/(m/s)]
+    liftoff_blend: float = _DEFAULT['liftoff_blend']            # λ [1]
+    placement_fade: float = _DEFAULT['placement_fade']          # fraction of a swing
+    earliest_touchdown: float = _DEFAULT['earliest_touchdown']  # fraction of a swing
+    timeout: float = _DEFAULT['timeout']                        # [s]
+
+    @classmethod
+    def from_parameters(cls, values):
+        """Return the gains of the node's ``feedback_*`` parameters (a name: value mapping)."""
+        return cls(**{field: float(values[PARAMETER_PREFIX + field]) for field in FIELDS
+                      if PARAMETER_PREFIX + field in values})
 
     @property
     def active(self):
         """Return True when at least one term is on."""
         return any((self.entrainment, self.hold, self.gravity, self.placement_offset,
                     self.placement_speed, self.liftoff_blend))
+
+
+FIELDS = tuple(FeedbackGains.__dataclass_fields__)
 
 
 def _finite(value, what, limit):
@@ -159,6 +179,7 @@ class SensoryFeedback:
         self._joints = None      # (t, {name: (position, velocity)})
         self._imu = None         # (t, pitch, pitch rate)
         self._odom = None        # (t, forward speed)
+        self._contacts = None    # (t,) of the last contact state of either leg
         self.progress = 0.0
         self.measured = None     # φᵐ of the last update, or None
         self.excess = 0.0
@@ -219,15 +240,21 @@ class SensoryFeedback:
         """Take the measured forward speed [m/s]; refuse a bad one."""
         self._odom = (float(t), _finite(speed, 'forward speed', LIMITS['speed']))
 
+    def contact(self, t):
+        """Take the time of a contact state (either leg's): the gate needs them fresh."""
+        self._contacts = (float(t),)
+
     def fresh(self, kind, t):
-        """Return True when the last ``kind`` sample ('joints', 'imu', 'odom') is fresh at t."""
-        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom}[kind]
+        """Return True when the last ``kind`` sample (joints, imu, odom, contacts) is fresh."""
+        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom,
+                  'contacts': self._contacts}[kind]
         return sample is not None and abs(t - sample[0]) <= self.gains.timeout
 
     def stale(self, t):
         """Return the inputs that an active term needs and that are missing or stale."""
         g = self.gains
-        needs = {'joints': g.entrainment or g.placement_offset,
+        needs = {'contacts': g.hold,
+                 'joints': g.entrainment or g.placement_offset,
                  'imu': g.gravity or g.placement_offset,
                  'odom': g.placement_speed}
         return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
@@ -265,7 +292,7 @@ class SensoryFeedback:
         phase = generator.phase
         self.progress = swing_progress(phase, self.swing, self.lag)
         target = 1.0
-        if g.hold:
+        if g.hold and self.fresh('contacts', t):   # no contacts: a gate would only stall
             target = hold_target(self.progress, g.hold)
             if target < 0.5:
                 if self.held_since is None:

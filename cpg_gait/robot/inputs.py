@@ -176,6 +176,52 @@ PARAMETERS = (
         'max_phase_reset', 'double', 1.0, 'rad',
         'Largest phase shift [rad] of one touchdown.',
         low=0.01, high=3.14159),
+    # The sensory feedback (cpg_gait.robot.feedback: each law in its module text and in
+    # docs/feedback.md); each term is off at 0, its inputs subscribed whenever a map is loaded.
+    ParameterSpec(
+        'feedback_entrainment', 'double', 0.0, 'rad/s',
+        'Entrainment gain K_e [rad/s] (joint_states): the hip oscillator runs faster or slower '
+        'by K_e/omega sin(measured hip phase - its own); 0 = off.',
+        low=0.0, high=10.0),
+    ParameterSpec(
+        'feedback_hold', 'double', 0.0, 'rad',
+        'Touchdown gate width w_h [rad of hip phase] (touchdown/*): a swing slows over w_h '
+        'before its end and holds until its foot lands; 0 = off (free-running timing).',
+        low=0.0, high=1.5),
+    ParameterSpec(
+        'feedback_gravity', 'double', 0.0, '1',
+        'Gravity frame k_g (imu): the hips get + k_g x torso pitch, so that the thighs keep '
+        'their angle to the vertical; 0 = off (hips relative to the torso), 1 = fully.',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'feedback_placement_offset', 'double', 0.0, 'rad/m',
+        'Foot placement gain c_d [rad/m] (joint_states, imu): the swing thigh moves by c_d '
+        "times the hip's horizontal distance ahead of the stance ankle; 0 = off.",
+        low=-3.0, high=3.0),
+    ParameterSpec(
+        'feedback_placement_speed', 'double', 0.0, 'rad/(m/s)',
+        'Foot placement gain c_v [rad/(m/s)] (odom): the swing thigh moves by c_v (v - v_ref), '
+        "v the measured forward speed, v_ref cmd_vel's (0 without one); 0 = off.",
+        low=-2.0, high=2.0),
+    ParameterSpec(
+        'feedback_liftoff_blend', 'double', 0.0, '1',
+        'Lift-off blend (joint_states, imu): a new swing thigh starts from its measured '
+        'angle and joins the reference over this fraction of the swing; 0 = off.',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'feedback_placement_fade', 'double', 0.5, '1',
+        'Fraction of a swing over which the placement shift fades in.',
+        low=0.01, high=1.0, positive=True),
+    ParameterSpec(
+        'feedback_earliest_touchdown', 'double', 0.4, '1',
+        "With feedback_hold: fraction of a swing before which its foot's contact does not "
+        'end it (a scuff at lift-off).',
+        low=0.0, high=0.95),
+    ParameterSpec(
+        'feedback_timeout', 'double', 0.1, 's',
+        'An input (joint_states, imu, odom) older than this [s] switches its terms off, with '
+        'a WARN and a diagnostics WARN.',
+        low=0.001, high=10.0, positive=True),
 )
 
 #: The specs by name.

@@ -169,11 +169,15 @@ class RobotMap:
     urdf : pathlib.Path or None
         The robot's URDF (what ``walker_sim`` publishes on ``robot_description``), if the map
         names one.
+    parameters : dict
+        cpg_node parameters that suit this robot (its network, gait and feedback gains), in
+        the node's units: the node's defaults when it loads the map (a ``-p`` wins).
 
     """
 
     def __init__(self, name, oscillators, joint_names, kind, coefficients, offset, lower,
-                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0, urdf=None):
+                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0, urdf=None,
+                 parameters=None):
         self.name = name
         self.oscillators = tuple(oscillators)
         self.joint_names = tuple(joint_names)
@@ -186,6 +190,7 @@ class RobotMap:
         self.leg_model = leg_model
         self.touchdown_lag = float(touchdown_lag)
         self.urdf = None if urdf is None else Path(urdf)
+        self.parameters = dict(parameters or {})
         # foot joints: index, thigh index, knee index, angle [rad], (s_t, s_k, s_a)
         self._foot = np.array([f[0] for f in foot], int)
         self._foot_thigh = np.array([f[1] for f in foot], int)
@@ -412,10 +417,12 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>', base=None)
     """
     if not isinstance(data, dict):
         raise ConfigError('a robot map must be a mapping')
-    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag', 'urdf'}
+    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag', 'urdf',
+                           'parameters'}
     if unknown:
         raise ConfigError(f'unknown key(s) {sorted(map(str, unknown))} (expected unit, leg, '
-                          'joints, description, touchdown_lag, urdf)')
+                          'joints, description, touchdown_lag, urdf, parameters)')
+    parameters = _parameters(data.get('parameters', {}), base)
     urdf = data.get('urdf')
     if urdf is not None:
         if not isinstance(urdf, str) or not urdf.strip():
@@ -454,7 +461,42 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>', base=None)
         upper.append(high * factor)
         velocity_limit.append(vmax * factor)
     return RobotMap(name, oscillators, names, kind, coefficients, offset, lower, upper,
-                    velocity_limit, foot, leg_model, lag, urdf)
+                    velocity_limit, foot, leg_model, lag, urdf, parameters)
+
+
+#: Node parameters a robot map cannot set: the map itself, and what only the deployment knows.
+NOT_MAP_PARAMETERS = ('robot_file', 'forward_commands_topic', 'trajectory_topic',
+                      'joint_names')
+
+
+def _parameters(block, base):
+    """
+    Return the map's ``parameters``: cpg_node parameters that suit its robot, checked.
+
+    Each is a node parameter (:data:`cpg_gait.robot.inputs.PARAMETERS`) in its own unit, checked
+    as a ``-p`` would be (an integer is taken for a double); ``network_file`` is relative to
+    the map's directory. The node takes them as defaults: a ``-p`` given explicitly wins.
+    """
+    from cpg_gait.robot.inputs import check_parameter, InputError, SPECS
+    if not isinstance(block, dict):
+        raise ConfigError(f'parameters must map cpg_node parameter names to values, got '
+                          f'{shown(block)}')
+    values = {}
+    for name, value in block.items():
+        if name not in SPECS or name in NOT_MAP_PARAMETERS:
+            raise ConfigError(f'parameters: {shown(name)} is not a cpg_node parameter a '
+                              'robot map sets')
+        if SPECS[name].kind == 'double' and isinstance(value, int) \
+                and not isinstance(value, bool):
+            value = float(value)
+        try:
+            check_parameter(name, value)
+        except InputError as err:
+            raise ConfigError(f'parameters: {err}') from None
+        if name == 'network_file' and value:
+            value = str((Path(base or '.') / value).resolve())
+        values[name] = value
+    return values
 
 
 def _leg_model(leg):

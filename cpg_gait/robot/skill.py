@@ -269,7 +269,16 @@ class GaitSkill:
     def contact(self, leg, loaded, t=None):
         """Feed a leg's contact state; return the phase shift of a used touchdown or None."""
         act = self.walking and not self.in_transition
-        if not (self.phase_reset.edge(leg, loaded) and act):
+        edge = self.phase_reset.edge(leg, loaded)
+        feedback = self.feedback
+        if feedback is not None:
+            feedback.contact(self.gen.t if t is None else t)
+        if act and loaded and feedback is not None and feedback.gains.hold \
+                and leg == feedback.swing:
+            # a held swing ends while its foot is on the ground, not only at the edge: a foot
+            # that landed before the swing's earliest touchdown ends it once that is reached
+            return self.touchdown(leg, t)
+        if not (edge and act):
             return None
         return self.touchdown(leg, t)
 

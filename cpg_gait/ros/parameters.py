@@ -18,6 +18,7 @@ from cpg_gait.robot.inputs import PARAMETERS
 from cpg_gait.robot.inputs import QUOTE_LENGTH
 from cpg_gait.robot.inputs import quoted
 from cpg_gait.robot.inputs import SPECS
+from cpg_gait.robot.robot_map import load_robot_map
 from cpg_gait.ros.port import locked
 from cpg_gait.ros.port import Port
 from cpg_gait.ros.port import StartupError
@@ -96,17 +97,41 @@ class ParameterPort(Port):
         node.add_post_set_parameters_callback(self._apply)
 
     def declare(self):
-        """Declare every parameter; return ``{name: start-up value}`` (StartupError if bad)."""
+        """
+        Declare every parameter; return ``{name: start-up value}`` (StartupError if bad).
+
+        ``robot_file`` first: the robot map's ``parameters`` (its network, gait and feedback)
+        are the defaults of the rest, and a ``-p`` given explicitly wins over them.
+        """
         node = self._node
-        for spec in PARAMETERS:
+        order = sorted(PARAMETERS, key=lambda spec: spec.name != 'robot_file')
+        defaults = {}
+        for spec in order:
             self._refusal = None
+            default = defaults.get(spec.name, spec.default)
             try:
-                node.declare_parameter(spec.name, spec.default, descriptor(spec))
+                node.declare_parameter(spec.name, default, descriptor(spec))
             except (InvalidParameterValueException, InvalidParameterTypeException) as err:
                 why = self._refusal or reason(err, spec.name)
                 raise StartupError(f'invalid start-up parameter {spec.name}: {why}') \
                     from None
+            if spec.name == 'robot_file':
+                defaults = self._map_defaults(node.get_parameter('robot_file').value)
         return {spec.name: node.get_parameter(spec.name).value for spec in PARAMETERS}
+
+    def _map_defaults(self, robot_file):
+        """Return the robot map's ``parameters`` ({} without a map or with a bad one)."""
+        if not robot_file:
+            return {}
+        try:
+            defaults = load_robot_map(robot_file).parameters
+        except ConfigError:
+            return {}   # the map is loaded again with the network, which says what is wrong
+        if defaults:
+            self._node.get_logger().info(
+                f'robot map {robot_file}: defaults {", ".join(sorted(defaults))} from its '
+                'parameters (a -p wins)')
+        return defaults
 
     def log_result(self, parameter_list, result):
         """Count and log (throttled WARN) a refused set with the very reason returned."""

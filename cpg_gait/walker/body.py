@@ -179,8 +179,12 @@ def load_controller(path=None, mode='boom'):
         raise ConfigError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
     path = Path(path) if path is not None else config_dir() / CONTROLLER_FILES[mode]
     text = read_bounded(path, MAX_CONTROLLER_BYTES, 'controller file')
-    data = parse_yaml(text, 'controller file', path)
-    where = shown(str(path), 300)
+    return controller_from_dict(parse_yaml(text, 'controller file', path),
+                                shown(str(path), 300))
+
+
+def controller_from_dict(data, where='controller'):
+    """Return the ControllerConfig of a parsed controller file; ConfigError naming ``where``."""
     if not isinstance(data, dict):
         raise ConfigError(f'{where}: expected a mapping')
     unknown = set(data) - set(CONTROLLER_KEYS)
@@ -761,6 +765,27 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         phase_resets=skill.phase_reset.used)
 
 
+def run_walk_with_map(network, robot, controller, mode='free', duration=10.0, **kwargs):
+    """
+    Run :func:`run_walk` with the gait, phase resetting and feedback the robot map names.
+
+    The map's ``parameters`` (cpg_node's, in its units) give ω, A_h, the phase reset and the
+    feedback gains, each defaulting to the node's own default; ``kwargs`` go to
+    :func:`run_walk` and win over the map.
+    """
+    from cpg_gait.robot.feedback import FeedbackGains
+    from cpg_gait.robot.inputs import SPECS
+    values = {name: spec.default for name, spec in SPECS.items()}
+    values.update(robot.parameters)
+    settings = {'omega': values['omega'],
+                'hip_amplitude_deg': math.degrees(values['hip_amplitude']),
+                'phase_reset_gain': values['phase_reset_gain'],
+                'max_phase_step': values['max_phase_reset'],
+                'feedback': FeedbackGains.from_parameters(values)}
+    settings.update(kwargs)
+    return run_walk(network, robot, controller, mode=mode, duration=duration, **settings)
+
+
 class _Recorder:
     """Samples every RECORD_INTERVAL of a walk, for the plot and the tracking figures."""
 
@@ -811,6 +836,7 @@ def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_pha
     from cpg_gait.robot.speed import SpeedPolicy
     to_unit = unit_factor('deg', network.unit)
     gen, ramp_at = _start_generator(network, omega, hip_amplitude_deg, to_unit, start_gait)
+    robot.check_gait(gen, omega, math.radians(hip_amplitude_deg))  # as the node does
     if start_phase:
         gen.reset('limit-cycle', phase=float(start_phase))
     fb = SensoryFeedback(robot, feedback) if feedback is not None and feedback.active else None

@@ -381,7 +381,7 @@ def _walker_parts():
     """Return the robot map ``walker``, the controller and the MuJoCo model (walker extra)."""
     from cpg_gait.robot.robot_map import load_robot_map
     from cpg_gait.walker.body import load_controller, load_model
-    return load_robot_map('walker'), load_controller(), load_model()
+    return load_robot_map('walker_boom'), load_controller(), load_model()
 
 
 def search_preset(output, omega=3.0, amplitudes_deg=(20, 25, 30, 35, 40, 45, 50),

@@ -1,0 +1,72 @@
+"""
+``cpg_sim tune``: the search of the free walker's settings (:mod:`cpg_gait.walker.tune`).
+
+Runs an Optuna study of free walks from standing, ``--workers`` local processes side by side
+with a progress bar, in ``--storage`` (an SQLite file by default: stop and rerun to resume;
+give several machines one URL to share the study). Prints the best trial, writes its values
+to ``--output`` (YAML) and, with ``--write DIR``, the robot map, network and controller
+files with them, the way the package's were made.
+"""
+
+import os
+
+from cpg_gait.cli.arguments import number as _number
+from cpg_gait.cli.arguments import UsageError
+
+DEFAULT_STORAGE = 'sqlite:///tune_free.db'
+
+
+def add_parser(sub):
+    """Add ``tune`` to the ``cpg_sim`` sub-parsers ``sub``."""
+    tune = sub.add_parser('tune', help="search the free walker's settings (Optuna)")
+    tune.add_argument('--trials', default='300', help='finished trials the study ends at')
+    tune.add_argument('--workers', default=str(os.cpu_count() or 1),
+                      help='local worker processes (default: one per CPU)')
+    tune.add_argument('--storage', default=DEFAULT_STORAGE,
+                      help=f'Optuna storage URL (default {DEFAULT_STORAGE}); one URL shared '
+                           'by several machines runs one study')
+    tune.add_argument('--study', default='walker_free', help='study name in the storage')
+    tune.add_argument('--duration', default='12', help='simulated seconds of a trial')
+    tune.add_argument('--speed', action='append', default=[], metavar='V',
+                      help='walk each trial at these commanded speeds [m/s] and score the '
+                           "speed held (repeat; default: the map's own gait)")
+    tune.add_argument('--seed', default='0', help="the first worker's sampler seed")
+    tune.add_argument('--output', default='tune_free_best.yaml',
+                      help="the best trial's values (YAML)")
+    tune.add_argument('--write', default=None, metavar='DIR',
+                      help='write the robot map, network and controller files of the best '
+                           'trial into DIR')
+    tune.add_argument('--no-progress', action='store_true', help='no progress bar')
+    tune.set_defaults(run=_tune)
+
+
+def _tune(args):
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise UsageError("cpg_sim tune needs Optuna: pip install '.[tune]'") from None
+    import yaml
+    from cpg_gait.walker.tune import Budget, rounded, search, write_settings
+    trials = int(_number(args.trials, 'trials', 1.0, 1e6))
+    workers = int(_number(args.workers, 'workers', 1.0, 512.0))
+    duration = _number(args.duration, 'duration [s]', 0.0, 600.0, low_open=True)
+    speeds = tuple(_number(v, 'speed [m/s]', 0.0, 3.0, low_open=True) for v in args.speed)
+    seed = int(_number(args.seed, 'seed', 0.0, 2 ** 31))
+    study = search(args.storage, args.study, trials, Budget(duration, speeds), workers,
+                   progress=not args.no_progress, seed=seed)
+    best = study.best_trial
+    values = rounded(best.params)
+    try:
+        with open(args.output, 'w', encoding='utf-8') as out:
+            yaml.safe_dump({'study': args.study, 'storage': args.storage,
+                            'trial': best.number, 'score': round(best.value, 3),
+                            'duration_s': duration, 'speeds_mps': list(speeds),
+                            'values': values}, out, sort_keys=False)
+    except OSError as err:
+        raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None
+    print(f'best trial {best.number}: score {best.value:.3f} of {len(study.trials)} trials; '
+          f'values in {args.output}')
+    if args.write:
+        for path in write_settings(values, args.write).values():
+            print(f'wrote {path}')
+    return 0

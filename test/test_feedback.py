@@ -1,0 +1,173 @@
+"""
+The sensory feedback's laws (cpg_gait.robot.feedback), each against what its text says.
+
+A real pattern generator and the walker's robot map; the samples are what the walker's
+sensors (or its topics) give: joint angles, the torso's pitch and rate, the forward speed.
+"""
+
+import math
+
+from cpg_gait.core.network import load_network
+from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.core.phase_reset import PhaseReset
+from cpg_gait.robot.feedback import entrainment_excess, FeedbackGains, FeedbackRefused
+from cpg_gait.robot.feedback import hold_target, measured_phase, SensoryFeedback
+from cpg_gait.robot.feedback import stance_offset, swing_progress
+from cpg_gait.robot.inputs import SPECS
+from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.robot.skill import GaitSkill
+import pytest
+
+ROBOT = load_robot_map('walker_boom')
+NAMES = list(ROBOT.joint_names)
+NET = load_network()
+
+
+def generator(omega=4.0, phase=0.0):
+    gen = PatternGenerator(NET, omega=omega, dt=1e-3)
+    gen.reset('limit-cycle', phase=phase)
+    return gen
+
+
+def joints(feedback, t, positions=None, velocities=None):
+    positions = positions or [0.0] * len(NAMES)
+    feedback.joints(t, NAMES, positions, velocities or [0.0] * len(NAMES))
+
+
+def test_the_gains_are_the_node_parameters_with_their_defaults():
+    gains = FeedbackGains()
+    assert not gains.active
+    for field in ('entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
+                  'liftoff_blend', 'placement_fade', 'earliest_touchdown', 'timeout'):
+        assert getattr(gains, field) == SPECS[f'feedback_{field}'].default
+    chosen = FeedbackGains.from_parameters({'feedback_hold': 0.2, 'feedback_gravity': 1.0,
+                                            'omega': 3.0})
+    assert (chosen.hold, chosen.gravity, chosen.entrainment) == (0.2, 1.0, 0.0)
+    assert chosen.active
+
+
+def test_swing_progress_runs_from_lift_off_to_touchdown_for_each_leg():
+    lag = 0.3
+    assert swing_progress(lag, 'leg_a', lag) == pytest.approx(0.0)
+    assert swing_progress(lag + math.pi, 'leg_a', lag) == pytest.approx(math.pi)
+    assert swing_progress(lag + math.pi, 'leg_b', lag) == pytest.approx(0.0)
+    assert swing_progress(lag + 0.5 * math.pi, 'leg_b', lag) < 0.0   # before its swing
+
+
+def test_the_gate_closes_smoothly_over_its_width_and_holds_at_the_end():
+    width = 0.4
+    assert hold_target(math.pi - width - 0.01, width) == 1.0
+    values = [hold_target(math.pi - width * (1 - k / 10), width) for k in range(11)]
+    assert values == sorted(values, reverse=True)
+    assert values[-1] == 0.0 and hold_target(math.pi + 0.2, width) == 0.0
+
+
+def test_a_held_swing_waits_for_its_touchdown_then_walks_on():
+    gen = generator(omega=4.0)
+    fb = SensoryFeedback(ROBOT, FeedbackGains(hold=0.3))
+    skill = GaitSkill(gen, phase_reset=PhaseReset(0.0, touchdown_lag=ROBOT.touchdown_lag),
+                      feedback=fb)
+    fb.start(gen.phase)
+    t = 0.0
+    while t < 1.5:   # two swings' worth at ω 4, no foot lands
+        t += 1e-3
+        skill.contact('leg_b', True, t)
+        skill.contact('leg_a', False, t)
+        skill.advance_to(t)
+    held = gen.phase
+    assert fb.swing == 'leg_a' and fb.gate < 1e-3
+    assert swing_progress(held, 'leg_a', fb.lag) == pytest.approx(math.pi, abs=0.05)
+    for _ in range(200):   # leg A lands: the roles swap, the gate opens, the phase runs
+        t += 1e-3
+        skill.contact('leg_b', True, t)
+        skill.contact('leg_a', True, t)
+        skill.advance_to(t)
+    assert fb.swing == 'leg_b' and fb.gate == 1.0
+    assert gen.phase - held > 0.3
+
+
+def test_without_fresh_contacts_the_gate_stays_open():
+    gen = generator(omega=4.0)
+    fb = SensoryFeedback(ROBOT, FeedbackGains(hold=0.3))
+    skill = GaitSkill(gen, feedback=fb)
+    skill.advance_to(3.0)
+    assert fb.gate == 1.0 and 'contacts' in fb.stale(3.0)
+    assert gen.t == pytest.approx(3.0)
+
+
+def test_the_measured_hip_phase_and_the_entrainment_pull_toward_it():
+    omega, amplitude = 4.0, 0.5
+    for phase in (0.3, 2.0, 4.0):
+        theta, dtheta = amplitude * math.cos(phase), -amplitude * omega * math.sin(phase)
+        assert measured_phase(theta / amplitude, dtheta / amplitude, omega) \
+            == pytest.approx(phase)
+    assert entrainment_excess(2.0, omega, 1.0, 0.5) > 0.0    # the body leads: speed up
+    assert entrainment_excess(2.0, omega, 0.5, 1.0) < 0.0
+
+
+def test_entrainment_speeds_the_network_toward_a_body_ahead_of_it():
+    gen = generator(omega=4.0, phase=1.0)
+    fb = SensoryFeedback(ROBOT, FeedbackGains(entrainment=3.0))
+    hips = [j for j, _ in fb._hips.values()]
+    hip_b, hip_a = fb._hips['leg_b'], fb._hips['leg_a']
+    to_rad = math.pi / 180.0
+    amplitude = gen.hip_amplitude * to_rad
+    ahead = 1.6   # the body's hip phase leads the network's by 0.6 rad
+    theta9, dtheta9 = amplitude * math.cos(ahead), -amplitude * 4.0 * math.sin(ahead)
+    positions, velocities = [0.0] * len(NAMES), [0.0] * len(NAMES)
+    for (j, c) in (hip_b, hip_a):
+        positions[j], velocities[j] = c * theta9, c * dtheta9
+    joints(fb, 0.0, positions, velocities)
+    fb.update(0.0, gen, 1e-3)
+    assert len(hips) == 2
+    assert fb.measured == pytest.approx(ahead, abs=0.1)
+    assert fb.excess > 0.0 and gen.warp.bias == fb.excess
+
+
+def test_the_stance_distance_is_the_hip_ahead_of_the_ankle():
+    assert stance_offset(0.0, 0.0, 0.45, 0.5) == 0.0
+    assert stance_offset(-0.2, 0.0, 0.45, 0.5) == pytest.approx(-0.95 * math.sin(0.2))
+
+
+def test_gravity_tilts_the_hips_by_the_pitch_and_placement_moves_the_swing_thigh():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0, placement_speed=0.5))
+    fb.start(0.5)
+    fb.imu(0.0, 0.1, 0.2)
+    fb.odom(0.0, 0.8)
+    fb.progress = math.pi   # late in the swing: the placement fully in
+    shift, tilt, rate = fb.shifts(0.0, 0.6, [0.0] * len(NAMES))
+    assert (tilt, rate) == (pytest.approx(0.1), pytest.approx(0.2))
+    swing_hip = fb._hips[fb.swing][0]
+    assert shift[swing_hip] == pytest.approx(0.5 * (0.8 - 0.6))
+    assert sum(abs(s) for j, s in enumerate(shift) if j != swing_hip) == 0.0
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9, True, '0.1', None])
+def test_bad_samples_are_refused_and_never_used(bad):
+    fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0))
+    with pytest.raises(FeedbackRefused):
+        fb.imu(0.0, bad, 0.0)
+    with pytest.raises(FeedbackRefused):
+        fb.odom(0.0, bad)
+    positions = [0.0] * len(NAMES)
+    positions[0] = bad
+    with pytest.raises(FeedbackRefused):
+        joints(fb, 0.0, positions)
+    assert not fb.fresh('imu', 0.0) and not fb.fresh('joints', 0.0)
+
+
+def test_a_stale_input_switches_its_terms_off():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0, timeout=0.1))
+    fb.imu(1.0, 0.2, 0.0)
+    assert fb.shifts(1.05, None, [0.0] * len(NAMES))[1] == pytest.approx(0.2)
+    assert fb.stale(1.05) == []
+    assert fb.shifts(1.2, None, [0.0] * len(NAMES))[1] == 0.0
+    assert fb.stale(1.2) == ['imu']
+
+
+def test_a_joint_states_sample_needs_the_hips():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(entrainment=1.0))
+    with pytest.raises(FeedbackRefused, match='hips'):
+        fb.joints(0.0, ['right_knee'], [0.0], [0.0])
+    with pytest.raises(FeedbackRefused, match='as many'):
+        fb.joints(0.0, NAMES, [0.0], [0.0])
