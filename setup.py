@@ -46,7 +46,7 @@ setup(
         # rosbag2 (MCAP) recordings of cpg_sim simulate/walk --bag: pure Python, no rclpy.
         'bag': ['rosbags'],
         # cpg_sim tune: the search of the free walker's settings.
-        'tune': ['optuna'],
+        'tune': ['optuna', 'cmaes'],
     },
     entry_points={
         'console_scripts': [

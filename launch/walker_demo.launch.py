@@ -56,7 +56,7 @@ def generate_launch_description():
             package='cpg_gait', executable='cpg_node', name='cpg_node', output='screen',
             parameters=[{
                 'use_sim_time': True,
-                'robot_file': 'walker',
+                'robot_file': 'walker_boom',
                 'network_file': os.path.join(share, 'config', 'hip_knee_walk.yaml'),
                 'omega': LaunchConfiguration('omega'),
                 'hip_amplitude': LaunchConfiguration('hip_amplitude'),

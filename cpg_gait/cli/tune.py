@@ -31,6 +31,8 @@ def add_parser(sub):
                       help='walk each trial at these commanded speeds [m/s] and score the '
                            "speed held (repeat; default: the map's own gait)")
     tune.add_argument('--seed', default='0', help="the first worker's sampler seed")
+    tune.add_argument('--sampler', default='tpe', help='tpe (explore the whole space) or '
+                      "cmaes (refine around the study's best trial)")
     tune.add_argument('--output', default='tune_free_best.yaml',
                       help="the best trial's values (YAML)")
     tune.add_argument('--write', default=None, metavar='DIR',
@@ -46,14 +48,16 @@ def _tune(args):
     except ImportError:
         raise UsageError("cpg_sim tune needs Optuna: pip install '.[tune]'") from None
     import yaml
-    from cpg_gait.walker.tune import Budget, rounded, search, write_settings
+    from cpg_gait.walker.tune import Budget, rounded, SAMPLERS, search, write_settings
     trials = int(_number(args.trials, 'trials', 1.0, 1e6))
     workers = int(_number(args.workers, 'workers', 1.0, 512.0))
     duration = _number(args.duration, 'duration [s]', 0.0, 600.0, low_open=True)
     speeds = tuple(_number(v, 'speed [m/s]', 0.0, 3.0, low_open=True) for v in args.speed)
     seed = int(_number(args.seed, 'seed', 0.0, 2 ** 31))
+    if args.sampler not in SAMPLERS:
+        raise UsageError(f'--sampler must be one of {", ".join(SAMPLERS)}, got {args.sampler!r}')
     study = search(args.storage, args.study, trials, Budget(duration, speeds), workers,
-                   progress=not args.no_progress, seed=seed)
+                   progress=not args.no_progress, seed=seed, sampler=args.sampler)
     best = study.best_trial
     values = rounded(best.params)
     try:

@@ -110,7 +110,7 @@ def _start(args):
     env = dict(os.environ)  # whole: the wheel bootstrap needs LD_LIBRARY_PATH
     walker = ['--ros-args', '-p', f'mode:={args.mode}',
               '-p', f'real_time_factor:={float(args.real_time_factor)!r}']
-    cpg = ['--ros-args', '-p', 'robot_file:=walker',
+    cpg = ['--ros-args', '-p', 'robot_file:=walker_boom',
            '-p', f'network_file:={config_dir() / "hip_knee_walk.yaml"}',
            '-p', 'use_sim_time:=true', '-p', f'omega:={float(args.omega)!r}',
            '-p', f'hip_amplitude:={float(args.hip_amplitude)!r}',

@@ -16,6 +16,7 @@ the files' copies under a directory, the way the shipped ones were made.
 
 from dataclasses import dataclass
 import multiprocessing
+import os
 from pathlib import Path
 import time
 
@@ -241,13 +242,38 @@ def _suggest(trial):
             for name, (low, high, _, _) in SPACE.items()}
 
 
-def _worker(storage, study_name, trials, budget, seed):
-    """Run trials of the study until it holds ``trials`` finished ones (one process)."""
+#: The samplers of ``--sampler``: TPE explores the whole space; CMA-ES refines around the
+#: study's best trial so far (the shipped values in a new study), steps of SIGMA0 of each range.
+SAMPLERS = ('tpe', 'cmaes')
+SIGMA0 = 0.1
+
+
+def _sampler(kind, study, seed):
     import optuna
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.load_study(study_name=study_name, storage=storage,
-                              sampler=optuna.samplers.TPESampler(multivariate=True, seed=seed,
-                                                                 n_startup_trials=40))
+    if kind == 'tpe':
+        return optuna.samplers.TPESampler(multivariate=True, seed=seed, n_startup_trials=40)
+    done = [t for t in study.get_trials(deepcopy=False)
+            if t.state == optuna.trial.TrialState.COMPLETE and set(t.params) == set(SPACE)]
+    start = max(done, key=lambda t: t.value).params if done else shipped_values()
+    start = {name: start.get(name, 0.5 * (low + high))
+             for name, (low, high, _, _) in SPACE.items()}
+    return optuna.samplers.CmaEsSampler(x0=start, sigma0=SIGMA0, seed=seed,
+                                        warn_independent_sampling=False)
+
+
+def _worker(storage, study_name, trials, budget, seed, sampler='tpe', parent=None):
+    """
+    Run trials of the study until it holds ``trials`` finished ones (one process).
+
+    Stops, too, once ``parent`` (the search's process) is gone: a killed search leaves no
+    workers behind.
+    """
+    import warnings
+    import optuna
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    warnings.filterwarnings('ignore', category=FutureWarning)   # CMA-ES's x0, sigma0
+    study = optuna.load_study(study_name=study_name, storage=storage)
+    study.sampler = _sampler(sampler, study, seed)
     base = _base_files()
 
     def run(trial):
@@ -255,14 +281,18 @@ def _worker(storage, study_name, trials, budget, seed):
 
     done = optuna.trial.TrialState.COMPLETE
     while len(study.get_trials(deepcopy=False, states=(done,))) < trials:
+        if parent is not None and os.getppid() != parent:
+            return
         study.optimize(run, n_trials=1)
 
 
-def search(storage, study_name, trials, budget, workers, progress=True, seed=0):
+def search(storage, study_name, trials, budget, workers, progress=True, seed=0,
+           sampler='tpe'):
     """
     Run the study ``study_name`` in ``storage`` to ``trials`` trials with ``workers`` processes.
 
-    A new study starts with the shipped values as its first trial. Returns the study.
+    ``sampler`` is one of :data:`SAMPLERS`. A new study starts with the shipped values as its
+    first trial. Returns the study.
     """
     import optuna
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -272,7 +302,8 @@ def search(storage, study_name, trials, budget, workers, progress=True, seed=0):
         study.enqueue_trial(shipped_values())
     context = multiprocessing.get_context('spawn')
     procs = [context.Process(target=_worker,
-                             args=(storage, study_name, trials, budget, seed + i))
+                             args=(storage, study_name, trials, budget, seed + i, sampler,
+                                   os.getpid()))
              for i in range(max(1, workers))]
     for p in procs:
         p.start()
