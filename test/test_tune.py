@@ -27,7 +27,7 @@ def test_the_shipped_values_are_where_the_space_says():
     assert math.radians(values['touchdown_lag_deg']) == pytest.approx(robot.touchdown_lag)
     controller = load_controller(mode='free')
     assert math.radians(values['torso_pitch_deg']) == pytest.approx(controller.torso_pitch)
-    assert values['hip_kp'] == controller.gains['hip'][0]
+    assert 'hip_kp' not in tune.SPACE   # the client's gains are the baseline's, not searched
     for name, value in values.items():
         low, high, _, _ = tune.SPACE[name]
         assert low <= value <= high, name
@@ -36,10 +36,10 @@ def test_the_shipped_values_are_where_the_space_says():
 def test_values_put_in_change_exactly_their_place():
     base = tune._base_files()
     files = tune.apply({'omega': 5.0, 'knee_swing': 50.0, 'lean_deg': 12.0,
-                        'hip_kp': 321.0}, base)
+                        'stance_ankle_deg': 3.0}, base)
     network, robot, controller = tune.build(files, base['map_dir'])
     assert robot.parameters['omega'] == 5.0
-    assert controller.gains['hip'][0] == 321.0
+    assert controller.stance_ankle == pytest.approx(math.radians(3.0))
     hips = [robot.offset[robot.joint_names.index(n)] for n in ('right_hip', 'left_hip')]
     assert hips == [pytest.approx(math.radians(12.0))] * 2
     d, swing, stance = tune._knee_shape(files['network'])
@@ -64,7 +64,8 @@ def test_a_study_runs_in_its_storage_and_its_best_writes_files_that_load(tmp_pat
     study = optuna.load_study(study_name='walker_free', storage=storage)
     complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     assert len(complete) >= 3
-    assert study.trials[0].params == pytest.approx(tune.shipped_values())  # the first trial
+    shipped = tune.shipped_values()   # the first trial (what the files lack is sampled)
+    assert {k: study.trials[0].params[k] for k in shipped} == pytest.approx(shipped)
     result = yaml.safe_load(best.read_text())
     assert result['score'] == pytest.approx(study.best_value, abs=1e-3)
     robot = load_robot_map(str(written / 'walker.yaml'))

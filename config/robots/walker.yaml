@@ -36,7 +36,7 @@ parameters:               # cpg_node's parameters that suit the free walker (a -
 joints:
   - name: right_hip       # leg B
     oscillators: {theta9: 0.5}
-    offset: 10.8          # lean
+    offset: 0.0           # lean: none, the torso leans instead (walker_controller_free.yaml)
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: right_knee
@@ -49,7 +49,7 @@ joints:
     velocity_limit: 573.0
   - name: left_hip        # leg A
     oscillators: {theta9: -0.5}
-    offset: 10.8
+    offset: 0.0
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: left_knee

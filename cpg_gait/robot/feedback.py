@@ -279,11 +279,19 @@ class SensoryFeedback:
 
     def start(self, phase):
         """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
-        self.swing = ('leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi
-                      else 'leg_b')
+        self.swing = self._swing_of(phase)
         self.gate, self.held_since, self._latch = 1.0, None, None
 
+    def _swing_of(self, phase):
+        return 'leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi else 'leg_b'
+
     # -- per tick ------------------------------------------------------------------------------
+
+    def idle(self, generator):
+        """Leave the generator's rate alone (standing, blending): the swing follows the phase."""
+        self.start(generator.phase)
+        generator.warp.gate, generator.warp.bias = 1.0, 0.0
+        self.excess = 0.0
 
     def update(self, t, generator, dt):
         """Set the generator's gate and entrainment excess for the next ``dt`` seconds."""
@@ -343,6 +351,12 @@ class SensoryFeedback:
         leg = self.robot.leg_model
         return stance_offset(hip - self._imu[1], knee, leg.femur, leg.tibia)
 
+    def tilt(self, t):
+        """Return the gravity term's (tilt [rad], tilt rate [rad/s]) of the hips at ``t``."""
+        if self.gains.gravity and self.fresh('imu', t):
+            return self.gains.gravity * self._imu[1], self.gains.gravity * self._imu[2]
+        return 0.0, 0.0
+
     def shifts(self, t, speed_reference, plain):
         """
         Return (per-joint shifts [rad], tilt [rad], tilt rate [rad/s]) for the map.
@@ -353,10 +367,8 @@ class SensoryFeedback:
         """
         g = self.gains
         shift = [0.0] * self.robot.size
-        tilt = tilt_rate = 0.0
         imu = self.fresh('imu', t)
-        if g.gravity and imu:
-            tilt, tilt_rate = g.gravity * self._imu[1], g.gravity * self._imu[2]
+        tilt, tilt_rate = self.tilt(t)
         if self.swing not in self._hips:
             return shift, tilt, tilt_rate
         hip = self._hips[self.swing][0]

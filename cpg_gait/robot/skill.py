@@ -87,7 +87,10 @@ class GaitSkill:
         """Integrate the generator to ``t`` [s] (its rate set by the feedback); return steps."""
         gen = self.gen
         if self.feedback is not None and t > gen.t:
-            self.feedback.update(gen.t, gen, t - gen.t)
+            if self.walking and not self.in_transition:
+                self.feedback.update(gen.t, gen, t - gen.t)
+            else:   # standing or blending: no gate (its touchdowns are not taken), no pull
+                self.feedback.idle(gen)
         return gen.advance_to(t)
 
     @property
@@ -131,13 +134,15 @@ class GaitSkill:
         ``robot.map_lists`` with the feedback's corrections, placement measured against the
         commanded speed (none: against standing still, the bare speed term).
         """
-        if self.feedback is None or not self.walking:
+        feedback = self.feedback
+        if feedback is None or not feedback.gains.active:
             return robot.map_lists(theta, dtheta)
+        if not self.walking or self.in_transition:   # standing too needs gravity's frame
+            tilt, tilt_rate = feedback.tilt(self.gen.t)
+            return robot.map_lists(theta, dtheta, None, tilt, tilt_rate)
         reference = self.speed_command if self.speed_command is not None else 0.0
         plain = robot.map_lists(theta, dtheta)
-        if not self.feedback.gains.active:
-            return plain
-        shift, tilt, tilt_rate = self.feedback.shifts(self.gen.t, reference, plain[0])
+        shift, tilt, tilt_rate = feedback.shifts(self.gen.t, reference, plain[0])
         return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
 
     def output_in(self, unit):

@@ -640,7 +640,7 @@ def _body_points(sim):
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
-             start_phase=0.0, observer=None):
+             start_phase=0.0, observer=None, stand_first=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -686,6 +686,10 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         and A_h (ramped from ``omega``, ``hip_amplitude_deg``) and the placement's v_ref.
     start_phase : float
         Hip phase [rad] of the start on the limit cycle.
+    stand_first : float or None
+        Start at rest in the standing posture and walk (``GaitSkill.walk(True)``, the node's
+        ``~/walk``: the posture blends into the gait) after this long [s]; None: start on the
+        gait's limit cycle.
     observer : callable or None
         Called as ``observer(k, t, sim, q_ref, dq_ref)`` at the start (k = 0, t = 0) and after
         every step k (t = k ms): the body after the step and the robot map's commands for
@@ -694,7 +698,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
 
     """
     skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
-                                  start_phase, phase_reset_gain, max_phase_step, feedback, speed)
+                                  start_phase, phase_reset_gain, max_phase_step, feedback, speed,
+                                  walking=stand_first is None)
     gen, fb = skill.gen, skill.feedback
     sim = WalkerSim(robot, controller, mode)
     q_ref, dq_ref = _references(skill, robot)
@@ -719,6 +724,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     names = list(robot.joint_names)
     for k in range(1, steps + 1):
         t = k * TIMESTEP
+        if stand_first is not None and t >= stand_first and not skill.requested:
+            skill.walk(True)
         if pushes:
             sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
         sim.step(q_cmd, dq_ref, ddq_ref)
@@ -828,7 +835,7 @@ def _references(skill, robot):
 
 
 def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_phase,
-                 phase_reset_gain, max_phase_step, feedback, speed):
+                 phase_reset_gain, max_phase_step, feedback, speed, walking=True):
     """Return the walk's GaitSkill and when to ramp it to the gait (None: no ramp)."""
     from cpg_gait.core.phase_reset import PhaseReset
     from cpg_gait.robot.feedback import SensoryFeedback
@@ -840,8 +847,9 @@ def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_pha
     if start_phase:
         gen.reset('limit-cycle', phase=float(start_phase))
     fb = SensoryFeedback(robot, feedback) if feedback is not None and feedback.active else None
-    skill = GaitSkill(gen, phase_reset=PhaseReset(phase_reset_gain, max_phase_step,
-                                                  touchdown_lag=robot.touchdown_lag),
+    skill = GaitSkill(gen, walking=walking,
+                      phase_reset=PhaseReset(phase_reset_gain, max_phase_step,
+                                             touchdown_lag=robot.touchdown_lag),
                       feedback=fb, speed_policy=SpeedPolicy(model=robot.leg_model),
                       gait_check=robot.check_gait)
     if speed is not None:

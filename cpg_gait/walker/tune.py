@@ -27,9 +27,10 @@ import yaml
 #: name: (low, high, where, key). ``where`` is the file the value belongs to and ``key`` its
 #: place there: ``parameters`` is the robot map's block of cpg_node parameters (node units:
 #: rad, rad/s, m), ``map`` and ``network`` the map's and the network's own values (degrees),
-#: ``controller`` the free walker's controller file (degrees, N·m/rad).
+#: ``controller`` the free walker's controller file (degrees): its torso target and stance
+#: ankle only; its gains are SIMBICON's, the baseline's (bench/simbicon.py), not searched.
 SPACE = {
-    'omega': (3.5, 7.5, 'parameters', 'omega'),
+    'omega': (3.5, 9.0, 'parameters', 'omega'),
     'hip_amplitude': (0.35, 0.8, 'parameters', 'hip_amplitude'),
     'phase_reset_gain': (0.0, 1.0, 'parameters', 'phase_reset_gain'),
     'max_phase_reset': (0.1, 1.5, 'parameters', 'max_phase_reset'),
@@ -43,19 +44,11 @@ SPACE = {
     'knee_double_support': (2.0, 20.0, 'network', 'd'),
     'knee_swing': (30.0, 80.0, 'network', 'S'),
     'knee_stance': (5.0, 25.0, 'network', 's'),
-    'lean_deg': (0.0, 20.0, 'map', 'lean'),
+    'lean_deg': (-5.0, 5.0, 'map', 'lean'),
     'toe_deg': (-15.0, 5.0, 'map', 'toe'),
     'touchdown_lag_deg': (0.0, 40.0, 'map', 'touchdown_lag'),
-    'torso_pitch_deg': (0.0, 25.0, 'controller', 'torso_pitch_deg'),
+    'torso_pitch_deg': (3.0, 20.0, 'controller', 'torso_pitch_deg'),
     'stance_ankle_deg': (-10.0, 20.0, 'controller', 'stance_ankle_deg'),
-    'hip_kp': (200.0, 900.0, 'controller', ('gains', 'hip', 'kp')),
-    'hip_kd': (10.0, 80.0, 'controller', ('gains', 'hip', 'kd')),
-    'knee_kp': (100.0, 500.0, 'controller', ('gains', 'knee', 'kp')),
-    'knee_kd': (5.0, 50.0, 'controller', ('gains', 'knee', 'kd')),
-    'ankle_kp': (50.0, 300.0, 'controller', ('gains', 'ankle', 'kp')),
-    'ankle_kd': (1.0, 20.0, 'controller', ('gains', 'ankle', 'kd')),
-    'torso_kp': (100.0, 1000.0, 'controller', ('balance', 'kp')),
-    'torso_kd': (5.0, 100.0, 'controller', ('balance', 'kd')),
 }
 
 
@@ -92,6 +85,8 @@ def speed_score(result, duration, speed):
     return score(result, duration) - (100.0 * error if not result.fell else 100.0)
 
 
+#: A trial starts at rest in the standing posture and walks after this long [s].
+STAND_FIRST = 0.5
 #: The robot map whose free walk is tuned.
 ROBOT = 'walker'
 
@@ -183,7 +178,8 @@ def walk_trial(values, budget, base=None, record=False, pushes=(), speed=None):
     base = base or _base_files()
     network, robot, controller = build(apply(values, base), base['map_dir'])
     return run_walk_with_map(network, robot, controller, mode='free', duration=budget.duration,
-                             record=record, pushes=pushes, speed=speed)
+                             record=record, pushes=pushes, speed=speed,
+                             stand_first=STAND_FIRST)
 
 
 #: Score of a trial whose settings are refused (a gait without a limit cycle, a joint limit).
