@@ -40,7 +40,9 @@ def test_every_default_passes_its_own_check():
         'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
         'trajectory_horizon', 'trajectory_rate', 'start_walking',
         'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
-        'max_phase_reset']
+        'max_phase_reset', 'feedback_entrainment', 'feedback_hold', 'feedback_gravity',
+        'feedback_placement_offset', 'feedback_placement_speed', 'feedback_liftoff_blend',
+        'feedback_timeout']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -67,6 +69,23 @@ def test_defaults_and_ranges_are_the_documented_ones():
         assert spec.description, spec.name
         if spec.kind == 'double':
             assert spec.unit and spec.low <= spec.default <= spec.high, spec.name
+
+
+def test_the_feedback_terms_are_off_by_default_and_name_the_gains():
+    from dataclasses import fields
+    from cpg_gait.robot.feedback import FeedbackGains
+    from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
+    assert set(FEEDBACK_PARAMETERS.values()) <= {f.name for f in fields(FeedbackGains)}
+    gains = FeedbackGains(**{field: SPECS[name].default
+                             for name, field in FEEDBACK_PARAMETERS.items()})
+    assert not gains.active and gains.timeout == 0.1
+    for name in FEEDBACK_PARAMETERS:
+        spec = SPECS[name]
+        assert spec.kind == 'double' and not spec.read_only, name
+        if name != 'feedback_timeout':
+            assert spec.default == spec.low == 0.0 < spec.high, name
+    assert (SPECS['feedback_gravity'].high, SPECS['feedback_liftoff_blend'].high) == (1.0, 1.0)
+    assert SPECS['feedback_timeout'].positive
 
 
 @pytest.mark.parametrize('value, words', [

@@ -264,6 +264,18 @@ BAD = [
     (lambda d: d.update(touchdown_lag=float('nan')), 'touchdown_lag must be finite'),
     (lambda d: d.update(touchdown_lag='late'), 'touchdown_lag must be a number'),
     (lambda d: d.update(touchdown_lag=120.0), 'within a quarter hip cycle'),
+    # the feedback block: the node's parameters' names and ranges (robot/inputs.py)
+    (lambda d: d.update(feedback=[0.5]), 'feedback must be a mapping'),
+    (lambda d: d.update(feedback={'gain': 0.5}), "in feedback: .'gain'"),
+    (lambda d: d.update(feedback={'feedback_gravity': 0.5}), 'unknown key'),
+    (lambda d: d.update(feedback={'gravity': 1.5}), r'feedback.gravity = 1.5 1 is out of range'),
+    (lambda d: d.update(feedback={'gravity': -0.1}), 'out of range'),
+    (lambda d: d.update(feedback={'hold': float('nan')}), 'feedback.hold must be finite'),
+    (lambda d: d.update(feedback={'entrainment': 'strong'}), 'feedback.entrainment must be a '
+     'number'),
+    (lambda d: d.update(feedback={'liftoff_blend': True}), 'must be a number'),
+    (lambda d: d.update(feedback={'timeout': 0.0}), 'feedback.timeout must be > 0'),
+    (lambda d: d.update(feedback={'placement_speed': 1e300}), 'out of range'),
 ]
 
 
@@ -271,6 +283,29 @@ BAD = [
 def test_bad_maps_are_refused_naming_the_value(change, words):
     with pytest.raises(ConfigError, match=words.replace('(', r'\(')):
         robot_map_from_dict(bad(change))
+
+
+def test_the_feedback_block_gives_the_parameters_defaults():
+    assert WALKER.feedback == {}  # the shipped walker names none: every term off
+    data = walker_dict()
+    data['feedback'] = {'gravity': 0.5, 'hold': 1, 'placement_speed': 0.3, 'timeout': 0.05,
+                        'entrainment': 2.0, 'placement_offset': 0.1, 'liftoff_blend': 0.25}
+    robot = robot_map_from_dict(data)
+    # in the parameters' own units (not the map's deg), a whole number taken as a float
+    assert robot.feedback == {
+        'feedback_gravity': 0.5, 'feedback_hold': 1.0, 'feedback_placement_speed': 0.3,
+        'feedback_timeout': 0.05, 'feedback_entrainment': 2.0,
+        'feedback_placement_offset': 0.1, 'feedback_liftoff_blend': 0.25}
+    assert all(type(v) is float for v in robot.feedback.values())
+    data['feedback'] = {}
+    assert robot_map_from_dict(data).feedback == {}
+
+
+def test_a_bad_feedback_block_in_a_file_names_the_file(tmp_path):
+    path = tmp_path / 'fb.yaml'
+    path.write_text(open(WALKER.name).read() + 'feedback: {gravity: .inf}\n')
+    with pytest.raises(ConfigError, match='fb.yaml.*feedback.gravity must be finite'):
+        load_robot_map(str(path))
 
 
 def test_bad_files(tmp_path):

@@ -176,7 +176,48 @@ PARAMETERS = (
         'max_phase_reset', 'double', 1.0, 'rad',
         'Largest phase shift [rad] of one touchdown.',
         low=0.01, high=3.14159),
+    # The sensory feedback's gains (cpg_gait.robot.feedback; docs/feedback.md has the laws).
+    # Each term is off at 0; a robot map's feedback block gives the defaults, -p wins.
+    ParameterSpec(
+        'feedback_entrainment', 'double', 0.0, 'rad/s',
+        'Entrainment K_e [rad/s]: the network rate gets K_e/omega sin(phi_measured - phi9), '
+        'the hips measured on joint_states (0 = off).',
+        low=0.0, high=10.0),
+    ParameterSpec(
+        'feedback_hold', 'double', 0.0, 'rad',
+        'Touchdown gate width w_h [rad] of hip phase: the swing slows over w_h before its '
+        'end and holds until the swing foot touches down (touchdown topics; 0 = off).',
+        low=0.0, high=3.0),
+    ParameterSpec(
+        'feedback_gravity', 'double', 0.0, '1',
+        'Gravity term k_g: every hip reference gets + k_g * torso pitch from imu, the thighs '
+        'keep their angle to gravity (0 = off, 1 = all of the pitch).',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'feedback_placement_offset', 'double', 0.0, 'rad/m',
+        'Foot placement c_d [rad/m]: the swing thigh moves forward by c_d * d, d the hip '
+        'ahead of the stance ankle (joint_states and imu; 0 = off).',
+        low=0.0, high=2.0),
+    ParameterSpec(
+        'feedback_placement_speed', 'double', 0.0, 'rad s/m',
+        'Foot placement c_v [rad s/m]: the swing thigh moves forward by c_v (v - v_ref), v '
+        'the forward speed on odom, v_ref the commanded one (0 = off).',
+        low=0.0, high=2.0),
+    ParameterSpec(
+        'feedback_liftoff_blend', 'double', 0.0, '1',
+        'Lift-off blend: fraction of a swing over which a new swing thigh goes from where it '
+        'is measured (joint_states and imu) to the reference (0 = off).',
+        low=0.0, high=1.0),
+    ParameterSpec(
+        'feedback_timeout', 'double', 0.1, 's',
+        'An input (joint_states, imu, odom) older than this [s] on the gait clock switches '
+        'its terms off, with a WARN, until it is fresh again.',
+        low=0.001, high=10.0, positive=True),
 )
+
+#: The feedback parameters, ``FeedbackGains`` field by parameter name.
+FEEDBACK_PARAMETERS = {spec.name: spec.name[len('feedback_'):] for spec in PARAMETERS
+                       if spec.name.startswith('feedback_')}
 
 #: The specs by name.
 SPECS = {spec.name: spec for spec in PARAMETERS}

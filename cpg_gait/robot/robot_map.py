@@ -17,6 +17,7 @@ API (what the node and the simulation clients use)::
     robot.leg_model                                # kinematics.LegModel (thigh, shank, foot)
     robot.touchdown_lag                            # rad: its feet land this late (phase reset)
     robot.urdf                                     # Path of its URDF, or None
+    robot.feedback                                 # {parameter: value}: its feedback gains
     robot.first_violation(theta_cycle, dtheta_cycle)   # None or a LimitViolation
     robot.check_gait(generator, omega, hip_amplitude)  # raises LimitError naming the joint
 
@@ -49,6 +50,9 @@ The file (see ``config/robots/walker.yaml``)::
     leg: {thigh: 0.45, shank: 0.50, foot: 0.21}   # metres, for the step length
     touchdown_lag: 19.0       # optional (default 0): hip phase from double support to touchdown
     urdf: ../urdf/walker.urdf # optional: the robot's URDF, relative to this file's directory
+    feedback:                 # optional: defaults of cpg_node's feedback_* parameters, in
+      gravity: 0.5            # their own units (rad, s; not the map's unit), their ranges
+      timeout: 0.05
     joints:
       - {name: right_hip, oscillators: {theta9: 0.5}, offset: 10.0,
          limits: [-20.0, 100.0], velocity_limit: 573.0}
@@ -72,6 +76,10 @@ from cpg_gait.core.network import parse_yaml
 from cpg_gait.core.network import read_bounded
 from cpg_gait.core.network import unit_factor
 from cpg_gait.core.phase_reset import check_touchdown_lag
+from cpg_gait.robot.inputs import check_double
+from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
+from cpg_gait.robot.inputs import InputError
+from cpg_gait.robot.inputs import SPECS
 from cpg_gait.robot.posture import stand_posture
 import numpy as np
 
@@ -169,11 +177,15 @@ class RobotMap:
     urdf : pathlib.Path or None
         The robot's URDF (what ``walker_sim`` publishes on ``robot_description``), if the map
         names one.
+    feedback : dict
+        ``{parameter name: value}`` of the feedback gains the map names (``feedback_gravity``
+        for its ``gravity``...): the defaults of ``cpg_node``'s parameters for this robot.
 
     """
 
     def __init__(self, name, oscillators, joint_names, kind, coefficients, offset, lower,
-                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0, urdf=None):
+                 upper, velocity_limit, foot, leg_model, touchdown_lag=0.0, urdf=None,
+                 feedback=None):
         self.name = name
         self.oscillators = tuple(oscillators)
         self.joint_names = tuple(joint_names)
@@ -186,6 +198,7 @@ class RobotMap:
         self.leg_model = leg_model
         self.touchdown_lag = float(touchdown_lag)
         self.urdf = None if urdf is None else Path(urdf)
+        self.feedback = dict(feedback or {})
         # foot joints: index, thigh index, knee index, angle [rad], (s_t, s_k, s_a)
         self._foot = np.array([f[0] for f in foot], int)
         self._foot_thigh = np.array([f[1] for f in foot], int)
@@ -412,10 +425,12 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>', base=None)
     """
     if not isinstance(data, dict):
         raise ConfigError('a robot map must be a mapping')
-    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag', 'urdf'}
+    unknown = set(data) - {'unit', 'leg', 'joints', 'description', 'touchdown_lag', 'urdf',
+                           'feedback'}
     if unknown:
         raise ConfigError(f'unknown key(s) {sorted(map(str, unknown))} (expected unit, leg, '
-                          'joints, description, touchdown_lag, urdf)')
+                          'joints, description, touchdown_lag, urdf, feedback)')
+    feedback = _feedback(data.get('feedback', {}))
     urdf = data.get('urdf')
     if urdf is not None:
         if not isinstance(urdf, str) or not urdf.strip():
@@ -454,7 +469,36 @@ def robot_map_from_dict(data, oscillators=OSCILLATORS, name='<dict>', base=None)
         upper.append(high * factor)
         velocity_limit.append(vmax * factor)
     return RobotMap(name, oscillators, names, kind, coefficients, offset, lower, upper,
-                    velocity_limit, foot, leg_model, lag, urdf)
+                    velocity_limit, foot, leg_model, lag, urdf, feedback)
+
+
+def _feedback(block):
+    """
+    Return ``{parameter name: value}`` of a map's ``feedback`` block, checked as the node's.
+
+    Its keys are the ``feedback_*`` parameters' names without the prefix; each value is
+    checked with the parameter's own range (one place for the ranges: ``PARAMETERS``). A
+    whole number is taken as a float here (YAML's ``1`` for ``1.0``).
+    """
+    if not isinstance(block, dict):
+        raise ConfigError(f'feedback must be a mapping of gains, got {shown(block)}')
+    keys = {field: name for name, field in FEEDBACK_PARAMETERS.items()}
+    unknown = sorted(map(str, set(block) - set(keys)))
+    if unknown:
+        raise ConfigError(f'unknown key(s) in feedback: {unknown} (expected '
+                          f'{", ".join(keys)})')
+    values = {}
+    for key, value in block.items():
+        name = keys[key]
+        number = _number(value, f'feedback.{key}')
+        spec = SPECS[name]
+        try:
+            check_double(f'feedback.{key}', number, spec.low, spec.high, spec.positive,
+                         spec.unit)
+        except InputError as err:
+            raise ConfigError(str(err)) from None
+        values[name] = number
+    return values
 
 
 def _leg_model(leg):
