@@ -219,6 +219,11 @@ class SensoryFeedback:
         """Take the measured forward speed [m/s]; refuse a bad one."""
         self._odom = (float(t), _finite(speed, 'forward speed', LIMITS['speed']))
 
+    def sample_time(self, kind):
+        """Return the time [s] of the last ``kind`` sample ('joints', 'imu', 'odom'), or None."""
+        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom}[kind]
+        return None if sample is None else sample[0]
+
     def fresh(self, kind, t):
         """Return True when the last ``kind`` sample ('joints', 'imu', 'odom') is fresh at t."""
         sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom}[kind]
@@ -227,8 +232,8 @@ class SensoryFeedback:
     def stale(self, t):
         """Return the inputs that an active term needs and that are missing or stale."""
         g = self.gains
-        needs = {'joints': g.entrainment or g.placement_offset,
-                 'imu': g.gravity or g.placement_offset,
+        needs = {'joints': g.entrainment or g.placement_offset or g.liftoff_blend,
+                 'imu': g.gravity or g.placement_offset or g.liftoff_blend,
                  'odom': g.placement_speed}
         return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
 
