@@ -49,3 +49,8 @@ def gait_status(rate, publish_rate, since_refusal=None, since_trip=None):
     if warn and level == 'OK':
         level = 'WARN'
     return level, reasons + warn
+
+
+def worse(level, other):
+    """Return the more severe of two levels (:data:`LEVELS`)."""
+    return max(level, other, key=LEVELS.index)

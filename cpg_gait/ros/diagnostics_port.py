@@ -2,11 +2,13 @@
 The diagnostics of ``cpg_node``: one ``DiagnosticStatus`` a second on ``/diagnostics``.
 
 The level and its reasons are :func:`cpg_gait.robot.diagnostics.gait_status`'s (the achieved
-rate, a recent refusal, a recent guard trip); the values are the gait, the skill's state and
-the node's counts.
+rate, a recent refusal, a recent guard trip), and the WARN reasons of the node's ports (the
+feedback's stale inputs and refused samples); the values are the gait, the skill's state, the
+node's counts and the ports' own.
 """
 
 from cpg_gait.robot.diagnostics import gait_status
+from cpg_gait.robot.diagnostics import worse
 from cpg_gait.ros.port import locked
 from cpg_gait.ros.port import Port
 from cpg_gait.ros.port import QUEUE_DEPTH
@@ -52,11 +54,17 @@ class DiagnosticsPort(Port):
             rate, node._rate,
             None if node._refusal_ns is None else (now_ns - node._refusal_ns) * 1e-9,
             None if node._trip_ns is None else (now_ns - node._trip_ns) * 1e-9)
+        # the ports' own warnings (the feedback's stale inputs), values after the node's
+        extra = [port.status() for port in node.ports]
+        warn = [reason for port_warn, _ in extra for reason in port_warn]
+        level = worse(level, 'WARN') if warn else level
+        reasons = list(reasons) + warn
         skill = node._skill
         status = DiagnosticStatus(name=node.get_fully_qualified_name(), hardware_id='',
                                   level=getattr(DiagnosticStatus, level))
         status.message = '; '.join(reasons) or ('walking' if skill.walking else 'standing')
-        status.values = [KeyValue(key=k, value=v) for k, v in self._values(rate)]
+        status.values = [KeyValue(key=k, value=v) for k, v in self._values(rate)] + [
+            KeyValue(key=k, value=v) for _, values in extra for k, v in values]
         array = DiagnosticArray(status=[status])
         array.header.stamp = node.get_clock().now().to_msg()
         self._publisher.publish(array)

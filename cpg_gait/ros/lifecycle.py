@@ -163,5 +163,6 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
                     destroy(entity)
         self._gen = None
         self._robot = None
+        self._feedback_port = None
         self.ports = [self._single_instance, self._parameter_port]
         self._configured = False

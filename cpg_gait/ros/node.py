@@ -16,6 +16,7 @@ in are in :mod:`cpg_gait.robot.inputs`.
 :class:`CpgNode` is a composition of ports (:class:`~cpg_gait.ros.port.Port`), one module
 each: :mod:`~cpg_gait.ros.parameters`, :mod:`~cpg_gait.ros.perturbation_port`,
 :mod:`~cpg_gait.ros.robot_outputs`, :mod:`~cpg_gait.ros.skill_port`,
+:mod:`~cpg_gait.ros.feedback_port` (with a robot map: ``joint_states``, ``imu``, ``odom``),
 :mod:`~cpg_gait.ros.diagnostics_port` and :mod:`~cpg_gait.ros.single_instance`. The node itself
 holds the core (generator, skill), the one lock and the ticking: it advances the core to the
 clock and publishes ``joint_references``.
@@ -44,6 +45,7 @@ from cpg_gait.core.pattern_generator import DEFAULT_MAX_GAP
 from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.robot.inputs import JOINT_COUNT
 from cpg_gait.ros.diagnostics_port import DiagnosticsPort
+from cpg_gait.ros.feedback_port import FeedbackPort
 from cpg_gait.ros.message_layout import joint_state_layout
 from cpg_gait.ros.parameters import ParameterPort
 from cpg_gait.ros.parameters import reason
@@ -159,6 +161,8 @@ class CpgNode(Node):
         self._rate = value['publish_rate']
         self._perturbation = PerturbationPort(self, value)
         self._robot = RobotOutputs.from_parameters(self, value)
+        # before the skill, which takes its SensoryFeedback (None without a robot map)
+        self._feedback_port = FeedbackPort.from_parameters(self, value)
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         self._skill_port = SkillPort(self, value)
         self._skill = self._skill_port.skill
@@ -166,7 +170,7 @@ class CpgNode(Node):
         #: The node's ports, in the order they apply parameter changes and start.
         self.ports = [port for port in (
             self._single_instance, self._parameter_port, self._skill_port, self._perturbation,
-            self._robot, self._diagnostics) if port is not None]
+            self._robot, self._feedback_port, self._diagnostics) if port is not None]
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
             f'{2.0 * math.pi / self._gen.omega:.3f} s), {self._gait_words()}, '

@@ -90,6 +90,10 @@ class ParameterPort(Port):
         self._refusal = None  # the reason of the last refusal by _check
         #: The gait an accepted omega/hip_amplitude change resolved to (for apply_parameters).
         self.pending_gait = None
+        #: Names given explicitly (-p, --params-file, any later set): a robot map's default
+        #: (:meth:`set_default`) does not replace them.
+        self.given = set()
+        self._quiet = True  # while declaring or setting a default: a set that is not a user's
         # The values in effect, so that a parameter re-set to its value changes nothing.
         self._values = {'use_sim_time': node.get_parameter('use_sim_time').value}
         node.add_on_set_parameters_callback(self._check)
@@ -98,6 +102,8 @@ class ParameterPort(Port):
     def declare(self):
         """Declare every parameter; return ``{name: start-up value}`` (StartupError if bad)."""
         node = self._node
+        # rclpy keeps the -p and --params-file values of this node there (no public getter)
+        self.given = set(getattr(node, '_parameter_overrides', {})) & set(SPECS)
         for spec in PARAMETERS:
             self._refusal = None
             try:
@@ -106,7 +112,19 @@ class ParameterPort(Port):
                 why = self._refusal or reason(err, spec.name)
                 raise StartupError(f'invalid start-up parameter {spec.name}: {why}') \
                     from None
+        self._quiet = False
         return {spec.name: node.get_parameter(spec.name).value for spec in PARAMETERS}
+
+    def set_default(self, name, value):
+        """Set ``name`` to a default of the robot map (checked as any set; not 'given')."""
+        from rclpy.parameter import Parameter
+        self._quiet = True
+        try:
+            result = self._node.set_parameters([Parameter(name, value=value)])[0]
+        finally:
+            self._quiet = False
+        if not result.successful:
+            raise StartupError(f"the robot map's {name} {value!r} is refused: {result.reason}")
 
     def log_result(self, parameter_list, result):
         """Count and log (throttled WARN) a refused set with the very reason returned."""
@@ -172,6 +190,8 @@ class ParameterPort(Port):
         the last tick).
         """
         values = {p.name: p.value for p in parameters}
+        if not self._quiet:
+            self.given.update(values)
         changed = {name: value for name, value in values.items()
                    if name not in self._values or self._values[name] != value}
         self._values.update(values)

@@ -80,6 +80,10 @@ class Port:
     def start(self):
         """Begin (called by ``CpgNode.start``, once the node is in its executor)."""
 
+    def status(self):
+        """Return (WARN reasons, ``(key, value)`` pairs) this port adds to /diagnostics."""
+        return (), ()
+
     def info_change(self, kind, text):
         """Log the change of ``kind`` at INFO, throttled per kind (THROTTLE_S)."""
         suffix = self._node._throttled(f'set {kind}')

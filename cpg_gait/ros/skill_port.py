@@ -46,7 +46,8 @@ class SkillPort(Port):
                 phase_reset=PhaseReset(
                     value['phase_reset_gain'], value['max_phase_reset'],
                     touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag),
-                gait_check=None if robot is None else robot.robot.check_gait)
+                gait_check=None if robot is None else robot.robot.check_gait,
+                feedback=None if node._feedback_port is None else node._feedback_port.feedback)
         except ConfigError as err:
             raise StartupError(f'the standing posture cannot be used: {err}') from None
         #: True while the speed comes from cmd_vel (the parameter cmd_vel_enabled).
