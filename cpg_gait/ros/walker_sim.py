@@ -13,6 +13,10 @@ and publishes
 * ``touchdown/leg_a``, ``touchdown/leg_b`` (``std_msgs/Bool``): true while the leg is loaded
   (leg B is the right leg), published on every change and with the states;
 * ``odom`` (``nav_msgs/Odometry``): the torso in the plane (x forward, z up, pitch about y);
+* ``imu`` (``sensor_msgs/Imu``, frame ``torso``, with the states): the torso's orientation
+  (its pitch about +y, + forward, as odom's), angular velocity and linear acceleration (the
+  specific force, +9.81 m/s² up at rest) in the torso's frame, from the model
+  (:mod:`cpg_gait.walker.imu`): what ``cpg_node``'s feedback takes;
 * ``robot_description`` (``std_msgs/String``, transient local, once at start): the URDF the
   robot map names (``config/urdf/walker.urdf``, generated from the same MJCF by
   ``cpg_sim urdf``), as ``robot_state_publisher`` takes it;
@@ -22,7 +26,7 @@ and publishes
 Before the first command the body waits in the air and time runs; the first command puts it
 at that pose in its mode's start (on the ground for ``boom`` and ``free``). Parameters
 (read-only): ``mode`` hung|boom|free (default boom), ``real_time_factor`` (default 1),
-``state_rate`` [Hz of simulated time] for joint_states and odom (default 200),
+``state_rate`` [Hz of simulated time] for joint_states, odom and imu (default 200),
 ``controller_file`` (default the package's ``walker_controller.yaml``).
 
 A command beyond the map's position or velocity limits is clipped to them, with a throttled
@@ -41,6 +45,7 @@ from cpg_gait.core.network import ConfigError
 from cpg_gait.robot.robot_map import load_robot_map
 from cpg_gait.ros.single_instance import SingleInstance
 from cpg_gait.walker.body import load_controller, MODES, TIMESTEP, WalkerSim
+from cpg_gait.walker.imu import torso_imu
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
@@ -54,6 +59,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_msgs.msg import String
@@ -120,6 +126,7 @@ class WalkerSimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self._state_pub = self.create_publisher(JointState, 'joint_states', 10)
         self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self._imu_pub = self.create_publisher(Imu, 'imu', 10)
         self._touch_pub = {leg: self.create_publisher(Bool, f'touchdown/{leg}', 10)
                            for leg in self._loaded}
         self.create_subscription(JointState, 'joint_commands', self._on_command, 10)
@@ -255,6 +262,7 @@ class WalkerSimNode(Node):
         odom.twist.twist.linear.z = vz
         odom.twist.twist.angular.y = rate
         self._odom_pub.publish(odom)
+        self._publish_imu(stamp)
         if self._tf_pub is not None:
             tf = TransformStamped()
             tf.header = odom.header
@@ -264,6 +272,20 @@ class WalkerSimNode(Node):
             tf.transform.rotation = odom.pose.pose.orientation
             self._tf_pub.publish(TFMessage(transforms=[tf]))
         self._publish_touchdowns(True)
+
+    def _publish_imu(self, stamp):
+        """Publish the torso's IMU (:func:`~cpg_gait.walker.imu.torso_imu`), frame torso."""
+        quaternion, angular, linear = torso_imu(self.sim)
+        imu = Imu()
+        imu.header.stamp = stamp
+        imu.header.frame_id = 'torso'
+        o = imu.orientation
+        o.x, o.y, o.z, o.w = quaternion
+        w = imu.angular_velocity
+        w.x, w.y, w.z = angular
+        a = imu.linear_acceleration
+        a.x, a.y, a.z = linear
+        self._imu_pub.publish(imu)
 
 
 class _Stop:
