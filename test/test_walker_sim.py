@@ -88,6 +88,57 @@ def test_walker_sim_stands_on_the_commands_and_reports_over_dds(ros, launch_node
     node.check_clean_exit(node.stop())
 
 
+def test_walker_sim_publishes_the_torso_imu_with_the_states(ros, launch_node):
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import Imu
+    imu = ros.recorder('imu', Imu)
+    odom = ros.recorder('odom', Odometry)
+    states = ros.recorder('joint_states')
+    node = launch_node('--ros-args', '-p', 'mode:=boom', executable=WALKER_SIM,
+                       label='walker_sim')
+    names, q = stance_command()
+    pub = ros.publisher('joint_commands')
+    stop = threading.Event()
+
+    def publish():
+        while not stop.wait(0.01):
+            pub.publish(command_msg(names, q))
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        start = stamp(imu.wait_for(1)[1])
+        wait_until(lambda: odom.count() and imu.count() and states.count() and min(
+            stamp(r.last()) for r in (imu, odom, states)) > start + 1.0, 2 * TIMEOUT,
+            '1 s of simulated time on imu, odom and joint_states')
+    finally:
+        stop.set()
+        thread.join(5.0)
+    by_time = {stamp(m): m for m in odom.messages()}
+    state_times = {stamp(m) for m in states.messages()}
+    pairs = [(m, by_time[stamp(m)]) for m in imu.messages() if stamp(m) in by_time]
+    assert len(pairs) >= 100  # 1 s at the default 200 Hz: one imu with each odom
+    assert {stamp(m) for m, _ in pairs} <= state_times
+    gravity = []
+    for m, o in pairs:
+        assert m.header.frame_id == 'torso'
+        # the orientation is odom's (a rotation about +y, + forward), the rate odom's too
+        assert (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w) == (
+            o.pose.pose.orientation.x, o.pose.pose.orientation.y, o.pose.pose.orientation.z,
+            o.pose.pose.orientation.w)
+        assert (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z) == (
+            0.0, o.twist.twist.angular.y, 0.0)
+        a = m.linear_acceleration
+        pitch = 2.0 * math.atan2(m.orientation.y, m.orientation.w)
+        # the specific force in the torso's frame, turned into the world's
+        gravity.append((math.cos(pitch) * a.x + math.sin(pitch) * a.z, a.y,
+                        -math.sin(pitch) * a.x + math.cos(pitch) * a.z))
+        assert all(math.isfinite(v) for v in (a.x, a.y, a.z))
+    # standing in the boom: on average it reads gravity, +9.81 m/s² up, as a real IMU does
+    mean = np.mean(gravity[len(gravity) // 2:], axis=0)
+    assert abs(mean[2] - 9.81) < 0.5 and abs(mean[0]) < 0.5 and mean[1] == 0.0, mean
+    node.check_clean_exit(node.stop())
+
+
 def test_walker_sim_latches_the_urdf_on_robot_description(ros, launch_node):
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from std_msgs.msg import String
