@@ -220,6 +220,29 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     walker.check_clean_exit(walker.stop())
 
 
+def test_cpg_node_takes_walker_sims_imu_odom_and_joint_states_as_feedback(ros, launch_node):
+    from test_node_skill import Diagnostics, values
+    diagnostics = Diagnostics(ros, '/cpg_node')
+    walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.5',
+                         executable=WALKER_SIM, label='walker_sim')
+    # a term on each input; a timeout that a loaded machine's delivery keeps within
+    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p', 'use_sim_time:=true',
+                      '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
+                      '-p', 'feedback_gravity:=0.5', '-p', 'feedback_entrainment:=0.5',
+                      '-p', 'feedback_placement_speed:=0.1', '-p', 'feedback_timeout:=0.5',
+                      label='cpg_node')
+    status = diagnostics.wait_for(
+        lambda s: values(s).get('feedback_terms') == 'entrainment,gravity,placement_speed'
+        and values(s)['feedback_stale'] == '', 'a status with every input fresh',
+        timeout=4 * TIMEOUT)
+    assert values(status)['feedback_refused'] == '0' and 'stale' not in status.message
+    for topic in ('joint_states', 'imu', 'odom'):  # missing until the body started
+        assert f'feedback input {topic} fresh again' in cpg.stderr, cpg.stderr
+    assert 'sample refused' not in cpg.stderr
+    cpg.check_clean_exit(cpg.stop())
+    walker.check_clean_exit(walker.stop())
+
+
 @pytest.mark.parametrize('kind', ['fifo', 'dev_zero', 'gains_list'])
 def test_a_bad_controller_file_exits_with_one_error_line(launch_node, tmp_path, kind):
     # issue 22 item 6: a FIFO hung walker_sim (deaf to SIGINT and SIGTERM then), /dev/zero
