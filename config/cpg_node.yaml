@@ -65,3 +65,19 @@
     phase_reset_gain: 0.0
     # Largest phase shift [rad] of one touchdown, 0.01 ... 3.14159.
     max_phase_reset: 1.0
+    # Sensory feedback (docs/feedback.md), with a robot map: each term off at 0. Commented
+    # out on purpose: a value given here is explicit and wins over the robot map's feedback
+    # block, which is where a robot's own gains belong.
+    # Entrainment K_e [rad/s] to the hips measured on joint_states, 0 ... 10.
+    # feedback_entrainment: 0.0
+    # Touchdown gate width w_h [rad of hip phase]: the swing holds until its touchdown, 0 ... 3.
+    # feedback_hold: 0.0
+    # Gravity term k_g: hips + k_g * torso pitch (imu), 0 ... 1.
+    # feedback_gravity: 0.0
+    # Foot placement c_d [rad/m] (joint_states, imu) and c_v [rad s/m] (odom), 0 ... 2 each.
+    # feedback_placement_offset: 0.0
+    # feedback_placement_speed: 0.0
+    # Lift-off blend: fraction of a swing from the measured thigh to the reference, 0 ... 1.
+    # feedback_liftoff_blend: 0.0
+    # An input older than this [s] switches its terms off (WARN), 0.001 ... 10.
+    # feedback_timeout: 0.1

@@ -24,7 +24,9 @@ from cpg_gait.core.network import default_network_path
 from cpg_gait.core.network import load_network
 from cpg_gait.core.network import unit_factor
 from cpg_gait.core.pattern_generator import PatternGenerator
+from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
 from cpg_gait.robot.inputs import PARAMETERS
+from cpg_gait.robot.inputs import SPECS
 import numpy as np
 import pytest
 import yaml
@@ -255,7 +257,13 @@ class TestGait:
 def test_params_file_holds_every_default():
     data = yaml.safe_load(open('config/cpg_node.yaml'))
     params = data['/**']['ros__parameters']
-    assert params == {spec.name: spec.default for spec in PARAMETERS}
+    # the feedback gains only as comments: a value there would win over a robot map's own
+    feedback = {name for name in FEEDBACK_PARAMETERS}
+    assert params == {spec.name: spec.default for spec in PARAMETERS
+                      if spec.name not in feedback}
+    text = open('config/cpg_node.yaml').read()
+    for name in feedback:
+        assert f'    # {name}: {SPECS[name].default!r}' in text, name
 
 
 # -- rate --------------------------------------------------------------------------------------

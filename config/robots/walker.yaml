@@ -29,6 +29,9 @@ description: dm_control suite walker (planar biped), level feet
 # robot_description, robot_state_publisher and RViz/Foxglove draw it.
 urdf: ../urdf/walker.urdf
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
+# feedback: the defaults of cpg_node's feedback_* gains for this robot (docs/feedback.md),
+# in the parameters' own units (rad, s), e.g. {gravity: 0.5, hold: 0.4}. None yet: every term
+# off until the gains for walking free are measured.
 touchdown_lag: 19.0       # deg of hip phase (0.33 rad)
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)
   thigh: 0.45
