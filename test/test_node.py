@@ -258,7 +258,7 @@ def test_params_file_holds_every_default():
     data = yaml.safe_load(open('config/cpg_node.yaml'))
     params = data['/**']['ros__parameters']
     # the feedback gains only as comments: a value there would win over a robot map's own
-    feedback = {name for name in FEEDBACK_PARAMETERS}
+    feedback = set(FEEDBACK_PARAMETERS)
     assert params == {spec.name: spec.default for spec in PARAMETERS
                       if spec.name not in feedback}
     text = open('config/cpg_node.yaml').read()

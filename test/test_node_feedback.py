@@ -255,7 +255,7 @@ def test_bad_samples_are_refused_and_extreme_feedback_stays_within_the_limits(
     commands.wait_for(1)
 
     def extreme(k):
-        """Accepted but extreme samples (stamp 0: the node clock's), each sign in turn."""
+        """Publish accepted but extreme samples (stamp 0: the node clock), each sign in turn."""
         sign = 1.0 if (k // 20) % 2 else -1.0
         imu.publish(imu_msg(sign * 3.0, sign * 99.0))
         joints.publish(JointState(name=names, position=[sign * 6.0, -6.0, 0.0] * 2,
