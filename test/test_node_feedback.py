@@ -290,7 +290,9 @@ def test_bad_samples_are_refused_and_extreme_feedback_stays_within_the_limits(
                poll=0.05)
     refused = [line for line in process.stderr.splitlines() if 'sample refused' in line]
     assert all(line.startswith('[WARN]') for line in refused)
-    assert len(refused) <= 3 * 4  # throttled: at most one a second of each kind
+    # throttled (one line a second per topic), the lines held back counted in the next
+    assert len(refused) < 3 * 20 and any('more since the last such line' in line
+                                         for line in refused)
     status = wait_until(lambda: [s for _, s in diagnostics.statuses(since)
                                  if 'feedback sample was refused' in s.message],
                         TIMEOUT, 'the refusals on /diagnostics')[-1]
