@@ -42,7 +42,7 @@ def test_every_default_passes_its_own_check():
         'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
         'max_phase_reset', 'feedback_entrainment', 'feedback_hold', 'feedback_gravity',
         'feedback_placement_offset', 'feedback_placement_speed', 'feedback_liftoff_blend',
-        'feedback_timeout']
+        'feedback_placement_fade', 'feedback_earliest_touchdown', 'feedback_timeout']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)
 
@@ -75,16 +75,14 @@ def test_the_feedback_terms_are_off_by_default_and_name_the_gains():
     from dataclasses import fields
     from cpg_gait.robot.feedback import FeedbackGains
     from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
-    assert set(FEEDBACK_PARAMETERS.values()) <= {f.name for f in fields(FeedbackGains)}
+    # every field of the gains is a parameter (the node builds them from these alone)
+    assert set(FEEDBACK_PARAMETERS.values()) == {f.name for f in fields(FeedbackGains)}
     gains = FeedbackGains(**{field: SPECS[name].default
                              for name, field in FEEDBACK_PARAMETERS.items()})
-    assert not gains.active and gains.timeout == 0.1
+    assert gains == FeedbackGains() and not gains.active
     for name in FEEDBACK_PARAMETERS:
         spec = SPECS[name]
-        assert spec.kind == 'double' and not spec.read_only, name
-        if name != 'feedback_timeout':
-            assert spec.default == spec.low == 0.0 < spec.high, name
-    assert (SPECS['feedback_gravity'].high, SPECS['feedback_liftoff_blend'].high) == (1.0, 1.0)
+        assert spec.kind == 'double' and not spec.read_only and spec.low < spec.high, name
     assert SPECS['feedback_timeout'].positive
 
 
@@ -112,7 +110,8 @@ def test_every_double_refuses_non_finite_and_out_of_range(name):
     spec = SPECS[name]
     check_parameter(name, spec.low)
     check_parameter(name, spec.high)
-    for value in (math.nan, math.inf, -math.inf, spec.high * 1.01 + 1e-9, -1.0, 1e308):
+    below = spec.low - 1.0 if spec.low < 0.0 else -1.0
+    for value in (math.nan, math.inf, -math.inf, spec.high * 1.01 + 1e-9, below, 1e308):
         with pytest.raises(InputError) as err:
             check_parameter(name, value)
         assert name in str(err.value)

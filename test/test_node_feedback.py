@@ -1,10 +1,11 @@
 """
 ``cpg_node``'s sensory feedback inputs over real DDS: joint_states, imu, odom.
 
-The node runs with the walker's robot map in its own namespace; the test publishes the
-inputs. The gravity term is checked against the map's equations written out
-(``test_node_robot.walker_equations``), in lock-step simulated time so that every tick is
-compared with the very sample it used, and against the same node with the term at 0. Stale
+The node runs with the boom walker's robot map (no feedback gains of its own) in its own
+namespace; the test publishes the inputs. The gravity term is checked against the map's
+equations written out (``test_node_robot.walker_equations``), in lock-step simulated time so
+that every tick is compared with the very sample it used, and against the same node with the
+term at 0. Stale
 inputs, refused samples and extreme feedback are checked in the log, on ``/diagnostics`` and
 in what the node publishes (never beyond the map's limits).
 """
@@ -48,13 +49,13 @@ def imu_msg(pitch, rate, stamp_ns=0, nan=False):
     return msg
 
 
-def map_file(tmp_path, feedback=''):
-    """Write the walker's map with a ``feedback`` block (YAML text) and no URDF; return it."""
+def map_file(tmp_path, parameters=''):
+    """Write the boom walker's map with a ``parameters`` block (YAML) and no URDF; return it."""
     from cpg_gait.robot.robot_map import robot_map_path
-    text = robot_map_path('walker').read_text()
+    text = robot_map_path('walker_boom').read_text()
     text = '\n'.join(line for line in text.splitlines() if not line.startswith('urdf:'))
     path = tmp_path / 'walker_fb.yaml'
-    path.write_text(text + '\n' + feedback + '\n')
+    path.write_text(text + '\n' + parameters + '\n')
     return path
 
 
@@ -118,7 +119,8 @@ def check_within_limits(messages):
 def test_the_gains_are_parameters_with_ranges_and_the_map_gives_defaults(
         ros, launch_node, tmp_path):
     from rcl_interfaces.msg import ParameterType
-    path = map_file(tmp_path, 'feedback: {gravity: 0.5, hold: 0.4, timeout: 0.2}')
+    path = map_file(tmp_path, 'parameters: {feedback_gravity: 0.5, feedback_hold: 0.4, '
+                    'feedback_timeout: 0.2}')
     process = launch_node('--ros-args', '-r', '__ns:=/fb_params', '-p', f'robot_file:={path}',
                           '-p', 'feedback_timeout:=0.3', label='fb_params')
     client = ros.parameter_client('/fb_params/cpg_node')
@@ -132,10 +134,10 @@ def test_the_gains_are_parameters_with_ranges_and_the_map_gives_defaults(
         assert descriptor.description
     # the map's block gives the defaults; an explicit -p wins over it
     got = ros.get_parameters(client, names)
-    assert got == {'feedback_entrainment': 0.0, 'feedback_gravity': 0.5, 'feedback_hold': 0.4,
-                   'feedback_liftoff_blend': 0.0, 'feedback_placement_offset': 0.0,
-                   'feedback_placement_speed': 0.0, 'feedback_timeout': 0.3}
-    assert 'feedback on joint_states, imu, odom: hold 0.4, gravity 0.5 (timeout 0.3 s)' \
+    assert got == {name: SPECS[name].default for name in names} | {
+        'feedback_gravity': 0.5, 'feedback_hold': 0.4, 'feedback_timeout': 0.3}
+    assert ('feedback on joint_states, imu, odom, touchdown/leg_a|leg_b: hold 0.4, gravity 0.5 '
+            '(timeout 0.3 s)') \
         in process.stderr
     # the inputs are subscribed, in the node's namespace
     for topic in ('joint_states', 'imu', 'odom'):
@@ -143,6 +145,7 @@ def test_the_gains_are_parameters_with_ranges_and_the_map_gives_defaults(
                    f'the node on {topic}')
     # out of range or of the wrong type: refused with the reason; in range: taken
     for name, value, words in (('feedback_gravity', 1.5, 'out of range'),
+                               ('feedback_hold', 1.6, 'out of range'),
                                ('feedback_timeout', 0.0, 'out of range'),
                                ('feedback_entrainment', 11.0, 'out of range'),
                                ('feedback_hold', math.nan, 'feedback_hold'),
@@ -174,7 +177,8 @@ def test_gravity_shifts_the_hips_by_k_g_pitch_and_a_stale_imu_switches_it_off(
     commands = ros.recorder(f'{space}/joint_commands')
     references = ros.recorder(f'{space}/joint_references')
     diagnostics = Diagnostics(ros, f'{space}/cpg_node')
-    process = launch_node('--ros-args', '-r', f'__ns:={space}', '-p', 'robot_file:=walker',
+    process = launch_node('--ros-args', '-r', f'__ns:={space}',
+                          '-p', 'robot_file:=walker_boom',
                           '-p', 'use_sim_time:=true', '-p', f'publish_rate:={RATE_HZ}',
                           '-p', f'feedback_gravity:={k_g}', '-p', 'omega:=3.0',
                           label='fb_gravity')
@@ -245,7 +249,8 @@ def test_bad_samples_are_refused_and_extreme_feedback_stays_within_the_limits(
     diagnostics = Diagnostics(ros, f'{space}/cpg_node')
     gains = [f'{name}:={SPECS[name].high}' for name in FEEDBACK_PARAMETERS
              if name != 'feedback_timeout']
-    process = launch_node('--ros-args', '-r', f'__ns:={space}', '-p', 'robot_file:=walker',
+    process = launch_node('--ros-args', '-r', f'__ns:={space}',
+                          '-p', 'robot_file:=walker_boom',
                           '-p', 'omega:=3.0', '-p', 'feedback_timeout:=1.0',
                           *[arg for gain in gains for arg in ('-p', gain)], label='fb_extreme')
     imu = ros.publisher(f'{space}/imu', msg_type=type(imu_msg(0.0, 0.0)))

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 NET = load_network()
-WALKER = load_robot_map('walker')
+WALKER = load_robot_map('walker_boom')
 NAMES = ('right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle')
 LEAN = math.radians(10.0)
 ANKLE = math.radians(45.0)
@@ -153,7 +153,7 @@ def test_gaits_beyond_the_limits_are_refused_naming_the_joint(
     theta, dtheta = gen.target_cycle(omega, amplitude, unit='rad')
     with pytest.raises(LimitError, match=joint) as refused:
         WALKER.check_gait(gen, omega, amplitude)
-    assert 'walker.yaml' in str(refused.value)
+    assert 'walker_boom.yaml' in str(refused.value)
     violation = WALKER.first_violation(theta, dtheta, math.radians(0.5), 0.02)
     assert (violation.joint, violation.kind) == (joint, kind)
     assert (gen.target.omega, gen.target.hip_amplitude) == (NET.omega, NET.hip_amplitude)
@@ -264,18 +264,13 @@ BAD = [
     (lambda d: d.update(touchdown_lag=float('nan')), 'touchdown_lag must be finite'),
     (lambda d: d.update(touchdown_lag='late'), 'touchdown_lag must be a number'),
     (lambda d: d.update(touchdown_lag=120.0), 'within a quarter hip cycle'),
-    # the feedback block: the node's parameters' names and ranges (robot/inputs.py)
-    (lambda d: d.update(feedback=[0.5]), 'feedback must be a mapping'),
-    (lambda d: d.update(feedback={'gain': 0.5}), "in feedback: .'gain'"),
-    (lambda d: d.update(feedback={'feedback_gravity': 0.5}), 'unknown key'),
-    (lambda d: d.update(feedback={'gravity': 1.5}), r'feedback.gravity = 1.5 1 is out of range'),
-    (lambda d: d.update(feedback={'gravity': -0.1}), 'out of range'),
-    (lambda d: d.update(feedback={'hold': float('nan')}), 'feedback.hold must be finite'),
-    (lambda d: d.update(feedback={'entrainment': 'strong'}), 'feedback.entrainment must be a '
-     'number'),
-    (lambda d: d.update(feedback={'liftoff_blend': True}), 'must be a number'),
-    (lambda d: d.update(feedback={'timeout': 0.0}), 'feedback.timeout must be > 0'),
-    (lambda d: d.update(feedback={'placement_speed': 1e300}), 'out of range'),
+    (lambda d: d.update(parameters=[1.0]), 'parameters must map'),
+    (lambda d: d.update(parameters={'omega': float('nan')}), 'omega must be a finite'),
+    (lambda d: d.update(parameters={'omega': 50.0}), 'out of range'),
+    (lambda d: d.update(parameters={'feedback_gravity': 2.0}), 'feedback_gravity'),
+    (lambda d: d.update(parameters={'robot_file': 'other'}), "'robot_file' is not"),
+    (lambda d: d.update(parameters={'colour': 1.0}), "'colour' is not a cpg_node"),
+    (lambda d: d.update(parameters={'start_walking': 'yes'}), 'must be a boolean'),
 ]
 
 
@@ -283,29 +278,6 @@ BAD = [
 def test_bad_maps_are_refused_naming_the_value(change, words):
     with pytest.raises(ConfigError, match=words.replace('(', r'\(')):
         robot_map_from_dict(bad(change))
-
-
-def test_the_feedback_block_gives_the_parameters_defaults():
-    assert WALKER.feedback == {}  # the shipped walker names none: every term off
-    data = walker_dict()
-    data['feedback'] = {'gravity': 0.5, 'hold': 1, 'placement_speed': 0.3, 'timeout': 0.05,
-                        'entrainment': 2.0, 'placement_offset': 0.1, 'liftoff_blend': 0.25}
-    robot = robot_map_from_dict(data)
-    # in the parameters' own units (not the map's deg), a whole number taken as a float
-    assert robot.feedback == {
-        'feedback_gravity': 0.5, 'feedback_hold': 1.0, 'feedback_placement_speed': 0.3,
-        'feedback_timeout': 0.05, 'feedback_entrainment': 2.0,
-        'feedback_placement_offset': 0.1, 'feedback_liftoff_blend': 0.25}
-    assert all(type(v) is float for v in robot.feedback.values())
-    data['feedback'] = {}
-    assert robot_map_from_dict(data).feedback == {}
-
-
-def test_a_bad_feedback_block_in_a_file_names_the_file(tmp_path):
-    path = tmp_path / 'fb.yaml'
-    path.write_text(open(WALKER.name).read() + 'feedback: {gravity: .inf}\n')
-    with pytest.raises(ConfigError, match='fb.yaml.*feedback.gravity must be finite'):
-        load_robot_map(str(path))
 
 
 def test_bad_files(tmp_path):
@@ -400,3 +372,26 @@ def test_a_standing_posture_beyond_the_limits_is_refused_naming_the_joint():
     WALKER.check_gait(PatternGenerator(network_standing_at(20.0)))  # within: accepted
     with pytest.raises(LimitError, match='right_hip'):
         WALKER.check_posture(np.radians([3.0, 250.0, -3.0]))
+
+
+# -- the map's parameters: the node's defaults for its robot ---------------------------------
+
+def test_the_free_walker_names_its_network_gait_and_feedback():
+    robot = load_robot_map('walker')
+    assert robot.joint_names == WALKER.joint_names
+    assert np.array_equal(robot.lower, WALKER.lower) and np.array_equal(robot.upper, WALKER.upper)
+    named = robot.parameters
+    assert named['network_file'].endswith('config/hip_knee_free.yaml')
+    load_network(named['network_file'])
+    assert {'omega', 'hip_amplitude', 'phase_reset_gain', 'feedback_hold',
+            'feedback_gravity'} <= set(named)
+    assert all(isinstance(v, float) for k, v in named.items() if k != 'network_file')
+    assert WALKER.parameters == {}
+
+
+def test_map_parameters_are_checked_as_the_node_checks_them(tmp_path):
+    data = walker_dict()
+    data['parameters'] = {'omega': 4, 'network_file': 'nets/free.yaml'}
+    robot = robot_map_from_dict(data, base=tmp_path)
+    assert robot.parameters['omega'] == 4.0   # an integer taken for a double
+    assert robot.parameters['network_file'] == str(tmp_path / 'nets' / 'free.yaml')

@@ -25,7 +25,7 @@ def stance_command():
     """Return the walker's joint command at the walking preset's double support."""
     gen = PatternGenerator(load_network(config_dir() / 'hip_knee_walk.yaml'), omega=3.0,
                            hip_amplitude=30.0)
-    robot = load_robot_map('walker')
+    robot = load_robot_map('walker_boom')
     theta, dtheta = gen.state_in('rad')
     q, _ = robot.map(theta, dtheta)
     return robot.joint_names, q
@@ -189,7 +189,7 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     # loaded CI machine starved both nodes at real time (the body fell behind, walked back)
     walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.5',
                          executable=WALKER_SIM, label='walker_sim')
-    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p',
+    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker_boom', '-p',
                       f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
                       'use_sim_time:=true', '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
                       '-p', 'publish_rate:=1000.0', '-p', 'start_walking:=false',
@@ -225,14 +225,14 @@ def test_cpg_node_takes_walker_sims_imu_odom_and_joint_states_as_feedback(ros, l
     diagnostics = Diagnostics(ros, '/cpg_node')
     walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.5',
                          executable=WALKER_SIM, label='walker_sim')
-    # a term on each input; a timeout that a loaded machine's delivery keeps within
+    # the walker map's own gains (a term on each input, the touchdowns' gate too); a timeout
+    # that a loaded machine's delivery keeps within
     cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p', 'use_sim_time:=true',
-                      '-p', 'omega:=3.0', '-p', 'hip_amplitude:=0.6981',
-                      '-p', 'feedback_gravity:=0.5', '-p', 'feedback_entrainment:=0.5',
-                      '-p', 'feedback_placement_speed:=0.1', '-p', 'feedback_timeout:=0.5',
-                      label='cpg_node')
+                      '-p', 'feedback_timeout:=0.5', label='cpg_node')
+    terms = {'entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
+             'liftoff_blend'}
     status = diagnostics.wait_for(
-        lambda s: values(s).get('feedback_terms') == 'entrainment,gravity,placement_speed'
+        lambda s: set(values(s).get('feedback_terms', '').split(',')) == terms
         and values(s)['feedback_stale'] == '', 'a status with every input fresh',
         timeout=4 * TIMEOUT)
     assert values(status)['feedback_refused'] == '0' and 'stale' not in status.message

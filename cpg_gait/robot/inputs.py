@@ -176,46 +176,56 @@ PARAMETERS = (
         'max_phase_reset', 'double', 1.0, 'rad',
         'Largest phase shift [rad] of one touchdown.',
         low=0.01, high=3.14159),
-    # The sensory feedback's gains (cpg_gait.robot.feedback; docs/feedback.md has the laws).
-    # Each term is off at 0; a robot map's feedback block gives the defaults, -p wins.
+    # The sensory feedback (cpg_gait.robot.feedback: each law in its module text and in
+    # docs/feedback.md); each term is off at 0, its inputs subscribed whenever a map is loaded.
     ParameterSpec(
         'feedback_entrainment', 'double', 0.0, 'rad/s',
-        'Entrainment K_e [rad/s]: the network rate gets K_e/omega sin(phi_measured - phi9), '
-        'the hips measured on joint_states (0 = off).',
+        'Entrainment gain K_e [rad/s] (joint_states): the hip oscillator runs faster or slower '
+        'by K_e/omega sin(measured hip phase - its own); 0 = off.',
         low=0.0, high=10.0),
     ParameterSpec(
         'feedback_hold', 'double', 0.0, 'rad',
-        'Touchdown gate width w_h [rad] of hip phase: the swing slows over w_h before its '
-        'end and holds until the swing foot touches down (touchdown topics; 0 = off).',
-        low=0.0, high=3.0),
+        'Touchdown gate width w_h [rad of hip phase] (touchdown/*): a swing slows over w_h '
+        'before its end and holds until its foot lands; 0 = off (free-running timing).',
+        low=0.0, high=1.5),
     ParameterSpec(
         'feedback_gravity', 'double', 0.0, '1',
-        'Gravity term k_g: every hip reference gets + k_g * torso pitch from imu, the thighs '
-        'keep their angle to gravity (0 = off, 1 = all of the pitch).',
+        'Gravity frame k_g (imu): the hips get + k_g x torso pitch, so that the thighs keep '
+        'their angle to the vertical; 0 = off (hips relative to the torso), 1 = fully.',
         low=0.0, high=1.0),
     ParameterSpec(
         'feedback_placement_offset', 'double', 0.0, 'rad/m',
-        'Foot placement c_d [rad/m]: the swing thigh moves forward by c_d * d, d the hip '
-        'ahead of the stance ankle (joint_states and imu; 0 = off).',
-        low=0.0, high=2.0),
+        'Foot placement gain c_d [rad/m] (joint_states, imu): the swing thigh moves by c_d '
+        "times the hip's horizontal distance ahead of the stance ankle; 0 = off.",
+        low=-3.0, high=3.0),
     ParameterSpec(
-        'feedback_placement_speed', 'double', 0.0, 'rad s/m',
-        'Foot placement c_v [rad s/m]: the swing thigh moves forward by c_v (v - v_ref), v '
-        'the forward speed on odom, v_ref the commanded one (0 = off).',
-        low=0.0, high=2.0),
+        'feedback_placement_speed', 'double', 0.0, 'rad/(m/s)',
+        'Foot placement gain c_v [rad/(m/s)] (odom): the swing thigh moves by c_v (v - v_ref), '
+        "v the measured forward speed, v_ref cmd_vel's (0 without one); 0 = off.",
+        low=-2.0, high=2.0),
     ParameterSpec(
         'feedback_liftoff_blend', 'double', 0.0, '1',
-        'Lift-off blend: fraction of a swing over which a new swing thigh goes from where it '
-        'is measured (joint_states and imu) to the reference (0 = off).',
+        'Lift-off blend (joint_states, imu): a new swing thigh starts from its measured '
+        'angle and joins the reference over this fraction of the swing; 0 = off.',
         low=0.0, high=1.0),
     ParameterSpec(
+        'feedback_placement_fade', 'double', 0.5, '1',
+        'Fraction of a swing over which the placement shift fades in.',
+        low=0.01, high=1.0, positive=True),
+    ParameterSpec(
+        'feedback_earliest_touchdown', 'double', 0.4, '1',
+        "With feedback_hold: fraction of a swing before which its foot's contact does not "
+        'end it (a scuff at lift-off).',
+        low=0.0, high=0.95),
+    ParameterSpec(
         'feedback_timeout', 'double', 0.1, 's',
-        'An input (joint_states, imu, odom) older than this [s] on the gait clock switches '
-        'its terms off, with a WARN, until it is fresh again.',
+        'An input (joint_states, imu, odom) older than this [s] switches its terms off, with '
+        'a WARN and a diagnostics WARN.',
         low=0.001, high=10.0, positive=True),
 )
 
-#: The feedback parameters, ``FeedbackGains`` field by parameter name.
+#: The feedback parameters: ``FeedbackGains`` field by parameter name (the node builds the
+#: gains from them).
 FEEDBACK_PARAMETERS = {spec.name: spec.name[len('feedback_'):] for spec in PARAMETERS
                        if spec.name.startswith('feedback_')}
 

@@ -7,7 +7,7 @@ Made whenever a robot map is loaded (``robot_file``): the measured joints
 go into the skill's :class:`~cpg_gait.robot.feedback.SensoryFeedback`, whose laws set the
 generator's rate and correct the robot's joint references (docs/feedback.md). Every term is
 off by default; its gain is a ``feedback_*`` parameter (:data:`cpg_gait.robot.inputs.PARAMETERS`),
-whose default a robot map's ``feedback`` block may give (``-p`` and later sets win).
+whose default a robot map's ``parameters`` block may give (``-p`` and later sets win).
 
 Samples are stamped with their header stamp, or the node clock when it is zero, and kept on
 the gait's own clock. A sample the feedback refuses (non-finite, beyond its range, lacking
@@ -32,12 +32,15 @@ from rclpy.clock_type import ClockType
 from sensor_msgs.msg import Imu
 from sensor_msgs.msg import JointState
 
-#: The topic of each input of SensoryFeedback.
-TOPICS = {'joints': 'joint_states', 'imu': 'imu', 'odom': 'odom'}
-#: The terms (FeedbackGains fields) that each input feeds.
+#: The topic of each input of SensoryFeedback (the contacts: the skill port's touchdowns).
+TOPICS = {'joints': 'joint_states', 'imu': 'imu', 'odom': 'odom',
+          'contacts': 'touchdown/leg_a|leg_b'}
+#: The terms (FeedbackGains fields, each off at 0) that each input feeds.
 INPUT_TERMS = {'joints': ('entrainment', 'placement_offset', 'liftoff_blend'),
                'imu': ('gravity', 'placement_offset', 'liftoff_blend'),
-               'odom': ('placement_speed',)}
+               'odom': ('placement_speed',), 'contacts': ('hold',)}
+TERMS = ('entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
+         'liftoff_blend')
 #: Interval [s, steady clock] of the look for stale inputs.
 STALE_CHECK_S = 0.05
 #: How far [relative] an orientation's norm may be from 1 (beyond: refused, not normalised).
@@ -73,17 +76,13 @@ class FeedbackPort(Port):
     The feedback inputs and gains of a node with a robot map (see the module docstring).
 
     Made before the skill, which takes :attr:`feedback`; :meth:`from_parameters` returns
-    None without a robot map. The robot map's feedback defaults are set here, as parameters
-    (so that ``ros2 param get`` shows what is in use), for those not given explicitly.
+    None without a robot map. The gains are the parameters' values (a robot map's own are
+    their defaults already: :meth:`~cpg_gait.ros.parameters.ParameterPort.declare`).
     """
 
     def __init__(self, node):
         super().__init__(node)
         robot = node._robot.robot
-        parameters = node._parameter_port
-        for name, value in robot.feedback.items():
-            if name not in parameters.given:
-                parameters.set_default(name, value)
         #: The skill's SensoryFeedback (GaitSkill(feedback=...)).
         self.feedback = SensoryFeedback(robot, self._gains())
         self._stale = ()          # the inputs found stale at the last look
@@ -112,8 +111,7 @@ class FeedbackPort(Port):
 
     def _terms_words(self):
         gains = self.feedback.gains
-        on = [f'{field} {getattr(gains, field):g}' for field in FEEDBACK_PARAMETERS.values()
-              if field != 'timeout' and getattr(gains, field)]
+        on = [f'{field} {getattr(gains, field):g}' for field in TERMS if getattr(gains, field)]
         return (', '.join(on) if on else 'every term off') + \
             f' (timeout {gains.timeout:g} s)'
 
@@ -204,7 +202,7 @@ class FeedbackPort(Port):
                 and gen.t - self._refused_t <= RECENT_S:
             warn.append(f'a feedback sample was refused in the last {RECENT_S:g} s')
         gains = self.feedback.gains
-        terms = [f for f in FEEDBACK_PARAMETERS.values() if f != 'timeout' and getattr(gains, f)]
+        terms = [f for f in TERMS if getattr(gains, f)]
         values = (('feedback_terms', ','.join(terms)),
                   ('feedback_stale', ','.join(TOPICS[k] for k in self._stale)),
                   ('feedback_refused', str(self.feedback.refused)))

@@ -18,6 +18,7 @@ from cpg_gait.robot.inputs import PARAMETERS
 from cpg_gait.robot.inputs import QUOTE_LENGTH
 from cpg_gait.robot.inputs import quoted
 from cpg_gait.robot.inputs import SPECS
+from cpg_gait.robot.robot_map import load_robot_map
 from cpg_gait.ros.port import locked
 from cpg_gait.ros.port import Port
 from cpg_gait.ros.port import StartupError
@@ -90,41 +91,47 @@ class ParameterPort(Port):
         self._refusal = None  # the reason of the last refusal by _check
         #: The gait an accepted omega/hip_amplitude change resolved to (for apply_parameters).
         self.pending_gait = None
-        #: Names given explicitly (-p, --params-file, any later set): a robot map's default
-        #: (:meth:`set_default`) does not replace them.
-        self.given = set()
-        self._quiet = True  # while declaring or setting a default: a set that is not a user's
         # The values in effect, so that a parameter re-set to its value changes nothing.
         self._values = {'use_sim_time': node.get_parameter('use_sim_time').value}
         node.add_on_set_parameters_callback(self._check)
         node.add_post_set_parameters_callback(self._apply)
 
     def declare(self):
-        """Declare every parameter; return ``{name: start-up value}`` (StartupError if bad)."""
+        """
+        Declare every parameter; return ``{name: start-up value}`` (StartupError if bad).
+
+        ``robot_file`` first: the robot map's ``parameters`` (its network, gait and feedback)
+        are the defaults of the rest, and a ``-p`` given explicitly wins over them.
+        """
         node = self._node
-        # rclpy keeps the -p and --params-file values of this node there (no public getter)
-        self.given = set(getattr(node, '_parameter_overrides', {})) & set(SPECS)
-        for spec in PARAMETERS:
+        order = sorted(PARAMETERS, key=lambda spec: spec.name != 'robot_file')
+        defaults = {}
+        for spec in order:
             self._refusal = None
+            default = defaults.get(spec.name, spec.default)
             try:
-                node.declare_parameter(spec.name, spec.default, descriptor(spec))
+                node.declare_parameter(spec.name, default, descriptor(spec))
             except (InvalidParameterValueException, InvalidParameterTypeException) as err:
                 why = self._refusal or reason(err, spec.name)
                 raise StartupError(f'invalid start-up parameter {spec.name}: {why}') \
                     from None
-        self._quiet = False
+            if spec.name == 'robot_file':
+                defaults = self._map_defaults(node.get_parameter('robot_file').value)
         return {spec.name: node.get_parameter(spec.name).value for spec in PARAMETERS}
 
-    def set_default(self, name, value):
-        """Set ``name`` to a default of the robot map (checked as any set; not 'given')."""
-        from rclpy.parameter import Parameter
-        self._quiet = True
+    def _map_defaults(self, robot_file):
+        """Return the robot map's ``parameters`` ({} without a map or with a bad one)."""
+        if not robot_file:
+            return {}
         try:
-            result = self._node.set_parameters([Parameter(name, value=value)])[0]
-        finally:
-            self._quiet = False
-        if not result.successful:
-            raise StartupError(f"the robot map's {name} {value!r} is refused: {result.reason}")
+            defaults = load_robot_map(robot_file).parameters
+        except ConfigError:
+            return {}   # the map is loaded again with the network, which says what is wrong
+        if defaults:
+            self._node.get_logger().info(
+                f'robot map {robot_file}: defaults {", ".join(sorted(defaults))} from its '
+                'parameters (a -p wins)')
+        return defaults
 
     def log_result(self, parameter_list, result):
         """Count and log (throttled WARN) a refused set with the very reason returned."""
@@ -190,8 +197,6 @@ class ParameterPort(Port):
         the last tick).
         """
         values = {p.name: p.value for p in parameters}
-        if not self._quiet:
-            self.given.update(values)
         changed = {name: value for name, value in values.items()
                    if name not in self._values or self._values[name] != value}
         self._values.update(values)
