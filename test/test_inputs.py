@@ -71,6 +71,21 @@ def test_defaults_and_ranges_are_the_documented_ones():
             assert spec.unit and spec.low <= spec.default <= spec.high, spec.name
 
 
+def test_the_feedback_terms_are_off_by_default_and_name_the_gains():
+    from dataclasses import fields
+    from cpg_gait.robot.feedback import FeedbackGains
+    from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
+    # every field of the gains is a parameter (the node builds them from these alone)
+    assert set(FEEDBACK_PARAMETERS.values()) == {f.name for f in fields(FeedbackGains)}
+    gains = FeedbackGains(**{field: SPECS[name].default
+                             for name, field in FEEDBACK_PARAMETERS.items()})
+    assert gains == FeedbackGains() and not gains.active
+    for name in FEEDBACK_PARAMETERS:
+        spec = SPECS[name]
+        assert spec.kind == 'double' and not spec.read_only and spec.low < spec.high, name
+    assert SPECS['feedback_timeout'].positive
+
+
 @pytest.mark.parametrize('value, words', [
     (math.nan, 'NaN'),
     (math.inf, r'\+inf'),

@@ -244,6 +244,12 @@ class SensoryFeedback:
         """Take the time of a contact state (either leg's): the gate needs them fresh."""
         self._contacts = (float(t),)
 
+    def sample_time(self, kind):
+        """Return the time [s] of the last ``kind`` sample (as in :meth:`fresh`), or None."""
+        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom,
+                  'contacts': self._contacts}[kind]
+        return None if sample is None else sample[0]
+
     def fresh(self, kind, t):
         """Return True when the last ``kind`` sample (joints, imu, odom, contacts) is fresh."""
         sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom,
@@ -254,8 +260,8 @@ class SensoryFeedback:
         """Return the inputs that an active term needs and that are missing or stale."""
         g = self.gains
         needs = {'contacts': g.hold,
-                 'joints': g.entrainment or g.placement_offset,
-                 'imu': g.gravity or g.placement_offset,
+                 'joints': g.entrainment or g.placement_offset or g.liftoff_blend,
+                 'imu': g.gravity or g.placement_offset or g.liftoff_blend,
                  'odom': g.placement_speed}
         return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
 
