@@ -130,7 +130,7 @@ def summary(out):
 
 
 def tables(out):
-    rows = [['CPG, the map\'s gait', f'{out["walk"]["distance_m"]:.2f}',
+    rows = [["CPG, the map's gait", f'{out["walk"]["distance_m"]:.2f}',
              out['walk']['fall_time_s'] or '-', f'{out["walk"]["speed_mps"]:.3f}']]
     rows += [[f'CPG, --speed {r["command_mps"]:g}', f'{r["distance_m"]:.2f}',
               r['fall_time_s'] or '-', f'{r["speed_mps"]:.3f}'] for r in out['speeds']]

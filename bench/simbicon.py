@@ -18,17 +18,15 @@ figures go into bench/simbicon.json and bench_free.py's table.
 import argparse
 from dataclasses import dataclass, replace
 import json
-import math
 from pathlib import Path
 import sys
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cpg_gait.robot.robot_map import load_robot_map  # noqa: E402
 from cpg_gait.walker.body import load_controller, TIMESTEP, WalkerSim  # noqa: E402
+import numpy as np  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / 'simbicon.json'
 FALL_HEIGHT, FALL_PITCH = 0.5, 1.0

@@ -73,7 +73,8 @@ def package_text(loader):
 BOMB_SITES = {
     'network': [('omega: 1.0', 'omega: {}'), ('unit: deg', 'unit: deg\nextra: {}')],
     'robot_map': [('thigh: 0.45', 'thigh: {}'),
-                  ('description: dm_control suite walker (planar biped), level feet',
+                  ('description: dm_control suite walker (planar biped), free, with sensory '
+                   'feedback',
                    'description: {}')],
     'calibration': [('unit: deg', 'unit: {}'), ('fingerprint: ', 'comment: {}\nfingerprint: ')],
     'controller': [('torso_pitch_deg: 0.0', 'torso_pitch_deg: {}'),

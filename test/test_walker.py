@@ -179,3 +179,30 @@ def test_a_foot_rolling_over_its_toe_does_not_slip(parts):
                       duration=3.0, record=False)
     assert result.stance_slip_mps < 0.05
     assert result.stance_slip_mps < 0.5 * result.stance_foot_speed_mps
+
+
+# -- free, on the feedback ---------------------------------------------------------------------
+
+def free_walk(duration, **kwargs):
+    from cpg_gait.walker.body import run_walk_with_map
+    robot = load_robot_map('walker')
+    return run_walk_with_map(load_network(robot.parameters['network_file']), robot,
+                             load_controller(mode='free'), 'free', duration,
+                             stand_first=0.5, **kwargs)
+
+
+def test_the_free_walker_walks_from_standing_on_its_feedback():
+    """Seconds of simulated time: the shipped map's gait and feedback, no other setting."""
+    result = free_walk(8.0, record=True)
+    assert not result.fell
+    assert result.distance_m > 1.5   # 13.7 m in 40 s (bench/bench_free.py)
+    assert result.phase_resets > 5   # its touchdowns end its swings
+    torso = np.asarray(result.record['torso'])
+    assert torso[:, 1].min() > 1.0   # upright throughout
+
+
+def test_the_free_walker_falls_without_its_feedback():
+    """The same gait open loop: the feedback is what keeps it up (a test that can fail)."""
+    from cpg_gait.robot.feedback import FeedbackGains
+    result = free_walk(8.0, feedback=FeedbackGains())
+    assert result.fell or result.distance_m < 0.5

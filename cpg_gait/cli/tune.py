@@ -30,6 +30,9 @@ def add_parser(sub):
     tune.add_argument('--speed', action='append', default=[], metavar='V',
                       help='walk each trial at these commanded speeds [m/s] and score the '
                            "speed held (repeat; default: the map's own gait)")
+    tune.add_argument('--start', action='append', default=[], metavar='S',
+                      help='seconds stood before walking, or "cycle" to start on the limit '
+                           'cycle (repeat: a trial scores its worst start; default 0.5)')
     tune.add_argument('--seed', default='0', help="the first worker's sampler seed")
     tune.add_argument('--sampler', default='tpe', help='tpe (explore the whole space) or '
                       "cmaes (refine around the study's best trial)")
@@ -48,15 +51,18 @@ def _tune(args):
     except ImportError:
         raise UsageError("cpg_sim tune needs Optuna: pip install '.[tune]'") from None
     import yaml
-    from cpg_gait.walker.tune import Budget, rounded, SAMPLERS, search, write_settings
+    from cpg_gait.walker.tune import Budget, rounded, SAMPLERS, search, STAND_FIRST
+    from cpg_gait.walker.tune import write_settings
     trials = int(_number(args.trials, 'trials', 1.0, 1e6))
     workers = int(_number(args.workers, 'workers', 1.0, 512.0))
     duration = _number(args.duration, 'duration [s]', 0.0, 600.0, low_open=True)
     speeds = tuple(_number(v, 'speed [m/s]', 0.0, 3.0, low_open=True) for v in args.speed)
     seed = int(_number(args.seed, 'seed', 0.0, 2 ** 31))
+    starts = tuple(None if text == 'cycle' else _number(text, 'start [s]', 0.0, 60.0)
+                   for text in args.start) or (STAND_FIRST,)
     if args.sampler not in SAMPLERS:
         raise UsageError(f'--sampler must be one of {", ".join(SAMPLERS)}, got {args.sampler!r}')
-    study = search(args.storage, args.study, trials, Budget(duration, speeds), workers,
+    study = search(args.storage, args.study, trials, Budget(duration, speeds, starts), workers,
                    progress=not args.no_progress, seed=seed, sampler=args.sampler)
     best = study.best_trial
     values = rounded(best.params)
@@ -65,6 +71,7 @@ def _tune(args):
             yaml.safe_dump({'study': args.study, 'storage': args.storage,
                             'trial': best.number, 'score': round(best.value, 3),
                             'duration_s': duration, 'speeds_mps': list(speeds),
+                            'starts_s': list(starts),
                             'values': values}, out, sort_keys=False)
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None

@@ -55,6 +55,8 @@ TWO_PI = 2.0 * math.pi
 HOLD_RELEASE = 0.03
 #: Largest accepted magnitudes of the inputs (beyond: refused).
 LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
+#: Hip phase [rad] past a lift-off at which a walk from standing starts.
+WALK_START = 0.1
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
 SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
 OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
@@ -287,6 +289,10 @@ class SensoryFeedback:
         """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
         self.swing = self._swing_of(phase)
         self.gate, self.held_since, self._latch = 1.0, None, None
+
+    def walk_start_phase(self):
+        """Return the hip phase a walk from standing starts at: leg B's lift-off, + WALK_START."""
+        return (SWING_START['leg_b'] + self.lag + WALK_START) % TWO_PI
 
     def _swing_of(self, phase):
         return 'leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi else 'leg_b'

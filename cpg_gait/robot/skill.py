@@ -200,6 +200,14 @@ class GaitSkill:
     def _apply(self):
         walking = self.requested and not self.speed_stands
         duration = blend_duration(self.gen.transition_time, self.gen.omega)
+        feedback = self.feedback
+        if walking and not self.walking and not self.in_transition and feedback is not None \
+                and feedback.gains.hold:
+            # A walk that follows its body starts as one: at a lift-off. Hidden behind the
+            # standing posture, the restart moves no joint; the first step no longer depends
+            # on how long the robot stood.
+            self.gen.reset('limit-cycle', phase=feedback.walk_start_phase())
+            feedback.start(self.gen.phase)
         return self.posture.set_walking(walking, self.gen.t, duration)
 
     # -- speed -----------------------------------------------------------------------------

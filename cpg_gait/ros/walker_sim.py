@@ -110,7 +110,7 @@ class WalkerSimNode(Node):
                 raise StartupError(f'{name} must be a number in (0, {high:g}], got {value!r}')
         try:
             self.robot = load_robot_map('walker')
-            controller = load_controller(controller_file or None)
+            controller = load_controller(controller_file or None, mode=mode)
             self.sim = WalkerSim(self.robot, controller, mode)
         except ConfigError as err:
             raise StartupError(str(err)) from None

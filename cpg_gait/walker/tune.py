@@ -52,12 +52,23 @@ SPACE = {
 }
 
 
+#: A trial starts at rest in the standing posture and walks after this long [s].
+STAND_FIRST = 0.5
+
+
 @dataclass(frozen=True)
 class Budget:
-    """What one trial costs: its simulated seconds and the speeds it is walked at."""
+    """
+    What one trial costs: its simulated seconds, the speeds and the starts it is walked at.
+
+    ``starts`` are the seconds stood before walking (``~/walk`` after them; None: on the
+    gait's limit cycle from rest): a trial scores its worst start, so that the gait does not
+    depend on when the walk begins (over DDS it begins when the node's clock says).
+    """
 
     duration: float = 12.0
-    speeds: tuple = ()        # m/s; () walks the map's own gait once
+    speeds: tuple = ()        # m/s; () walks the map's own gait
+    starts: tuple = (STAND_FIRST,)
 
 
 #: Fastest speed [m/s] a trial's distance is rewarded for: beyond it, only standing counts.
@@ -85,8 +96,6 @@ def speed_score(result, duration, speed):
     return score(result, duration) - (100.0 * error if not result.fell else 100.0)
 
 
-#: A trial starts at rest in the standing posture and walks after this long [s].
-STAND_FIRST = 0.5
 #: The robot map whose free walk is tuned.
 ROBOT = 'walker'
 
@@ -172,14 +181,15 @@ def build(files, map_dir):
     return network, robot, controller
 
 
-def walk_trial(values, budget, base=None, record=False, pushes=(), speed=None):
+def walk_trial(values, budget, base=None, record=False, pushes=(), speed=None,
+               stand_first=STAND_FIRST):
     """Walk the walker free with ``values`` put into the shipped files; return a WalkResult."""
     from cpg_gait.walker.body import run_walk_with_map
     base = base or _base_files()
     network, robot, controller = build(apply(values, base), base['map_dir'])
     return run_walk_with_map(network, robot, controller, mode='free', duration=budget.duration,
                              record=record, pushes=pushes, speed=speed,
-                             stand_first=STAND_FIRST)
+                             stand_first=stand_first)
 
 
 #: Score of a trial whose settings are refused (a gait without a limit cycle, a joint limit).
@@ -188,7 +198,9 @@ REFUSED = -20.0
 
 def objective(values, budget, base=None):
     """
-    Return the score of one trial: :func:`score`, or the mean :func:`speed_score`.
+    Return the score of one trial: its worst score over the budget's starts and speeds.
+
+    :func:`score` each, or :func:`speed_score` with speeds.
 
     Settings the package refuses (ConfigError: no limit cycle, a joint beyond its limits)
     score :data:`REFUSED`, below any walk, so that the sampler learns to avoid them.
@@ -200,13 +212,15 @@ def objective(values, budget, base=None):
 
 
 def _objective(values, budget, base):
-    if not budget.speeds:
-        return score(walk_trial(values, budget, base), budget.duration)
-    total = 0.0
-    for speed in budget.speeds:
-        result = walk_trial(values, budget, base, speed=speed)
-        total += speed_score(result, budget.duration, speed)
-    return total / len(budget.speeds)
+    scores = []
+    for start in budget.starts:
+        if not budget.speeds:
+            result = walk_trial(values, budget, base, stand_first=start)
+            scores.append(score(result, budget.duration))
+        for speed in budget.speeds:
+            result = walk_trial(values, budget, base, speed=speed, stand_first=start)
+            scores.append(speed_score(result, budget.duration, speed))
+    return min(scores)
 
 
 def shipped_values(base=None):
