@@ -1,13 +1,13 @@
 # The FREE-WALKING network of the walker map (config/robots/walker.yaml names it): the
 # paper's network (config/hip_knee.yaml) with the knee sets of the free walker's search
-# (cpg_sim tune; bench/tune_free.md gives the study): d, S, s = 16.4, 63.6, 24.1 deg.
+# (cpg_sim tune; bench/tune_free.md gives the study): d, S, s = 17, 60.4, 22.6 deg.
 unit: deg
 omega: 1.0
 hip: theta9
 oscillators:
-  - {name: theta3, joint: 3, multiple: 2, delta: 0.01, amplitude: [-23.59, -3.845], offset: [39.98, 20.235]}
+  - {name: theta3, joint: 3, multiple: 2, delta: 0.01, amplitude: [-21.68, -2.782], offset: [38.691, 19.793]}
   - {name: theta9, joint: 9, multiple: 1, delta: 0.1, amplitude: [50.0, 50.0], offset: [0.0, 0.0]}
-  - {name: theta12, joint: 12, multiple: 2, delta: 0.01, amplitude: [3.845, 23.59], offset: [-20.235, -39.98]}
+  - {name: theta12, joint: 12, multiple: 2, delta: 0.01, amplitude: [2.782, 21.68], offset: [-19.793, -38.691]}
 same_frequency_coupling:
   - [0.0, 0.0, 0.1]
   - [0.0, 0.0, 0.0]

@@ -14,29 +14,29 @@ description: dm_control suite walker (planar biped), free, with sensory feedback
 # robot_description, robot_state_publisher and RViz/Foxglove draw it.
 urdf: ../urdf/walker.urdf
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
-touchdown_lag: 38.02       # deg of hip phase
+touchdown_lag: 26.435606       # deg of hip phase
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)
   thigh: 0.45
   shank: 0.50
   foot: 0.21
 parameters:               # cpg_node's parameters that suit the free walker (a -p wins)
   network_file: ../hip_knee_free.yaml
-  omega: 7.811
-  hip_amplitude: 0.3666
-  phase_reset_gain: 0.825
-  max_phase_reset: 0.2898
-  feedback_earliest_touchdown: 0.3643
-  feedback_entrainment: 0.2874
+  omega: 7.6070163
+  hip_amplitude: 0.38640347
+  phase_reset_gain: 0.88599883
+  max_phase_reset: 0.20270618
+  feedback_earliest_touchdown: 0.46349371
+  feedback_entrainment: 0.40032532
   feedback_gravity: 1.0
-  feedback_hold: 0.3401
-  feedback_liftoff_blend: 0.4151
-  feedback_placement_fade: 0.7528
-  feedback_placement_offset: -1.373
-  feedback_placement_speed: 0.1852
+  feedback_hold: 0.39390708
+  feedback_liftoff_blend: 0.40241877
+  feedback_placement_fade: 0.54727824
+  feedback_placement_offset: -0.83932851
+  feedback_placement_speed: 0.29562914
 joints:
   - name: right_hip       # leg B
     oscillators: {theta9: 0.5}
-    offset: 4.64          # lean (the torso's own: walker_controller_free.yaml)
+    offset: 3.5917189          # lean (the torso's own: walker_controller_free.yaml)
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: right_knee
@@ -44,12 +44,12 @@ joints:
     limits: [-150.0, 0.0]
     velocity_limit: 573.0
   - name: right_ankle     # keep the foot level: ankle = -(hip + knee), clipped to +-45 deg
-    foot: {thigh: right_hip, knee: right_knee, angle: -3.94}
+    foot: {thigh: right_hip, knee: right_knee, angle: -4.6239342}
     limits: [-45.0, 45.0]
     velocity_limit: 573.0
   - name: left_hip        # leg A
     oscillators: {theta9: -0.5}
-    offset: 4.64
+    offset: 3.5917189
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: left_knee
@@ -57,6 +57,6 @@ joints:
     limits: [-150.0, 0.0]
     velocity_limit: 573.0
   - name: left_ankle
-    foot: {thigh: left_hip, knee: left_knee, angle: -3.94}
+    foot: {thigh: left_hip, knee: left_knee, angle: -4.6239342}
     limits: [-45.0, 45.0]
     velocity_limit: 573.0

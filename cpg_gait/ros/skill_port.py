@@ -26,6 +26,8 @@ from std_srvs.srv import SetBool
 PHASE_TOPIC = 'gait_phase'
 CMD_VEL_TOPIC = 'cmd_vel'
 TOUCHDOWN_TOPICS = {'leg_a': 'touchdown/leg_a', 'leg_b': 'touchdown/leg_b'}
+#: Seconds [gait clock] between the feedback inputs turning fresh and a start on sensing.
+SENSED_WALK_S = 0.5
 
 
 class SkillPort(Port):
@@ -39,15 +41,22 @@ class SkillPort(Port):
     def __init__(self, node, value):
         super().__init__(node)
         robot = node._robot
+        feedback = None if node._feedback_port is None else node._feedback_port.feedback
+        # A gait that waits for its feet (the touchdown gate) waits for its body too: it
+        # stands until every input it needs is fresh, then walks (as a robot would not step
+        # before its sensors report).
+        self._start_on_sensing = bool(value['start_walking'] and feedback is not None
+                                      and feedback.gains.hold)
+        self._sensed_at = None
         try:
             self.skill = GaitSkill(
-                node._gen, walking=value['start_walking'],
+                node._gen, walking=value['start_walking'] and not self._start_on_sensing,
                 speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=node._leg_model),
                 phase_reset=PhaseReset(
                     value['phase_reset_gain'], value['max_phase_reset'],
                     touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag),
                 gait_check=None if robot is None else robot.robot.check_gait,
-                feedback=None if node._feedback_port is None else node._feedback_port.feedback)
+                feedback=feedback)
         except ConfigError as err:
             raise StartupError(f'the standing posture cannot be used: {err}') from None
         #: True while the speed comes from cmd_vel (the parameter cmd_vel_enabled).
@@ -66,8 +75,28 @@ class SkillPort(Port):
         if lag:
             node.get_logger().info(f'touchdowns expected {lag:.4g} rad of hip phase after '
                                    "double support (the robot map's touchdown_lag)")
-        if not self.skill.walking:
+        if self._start_on_sensing:
+            node.get_logger().info('standing until the feedback inputs are fresh, then walking '
+                                   f'{SENSED_WALK_S:g} s later')
+        elif not self.skill.walking:
             node.get_logger().info('standing (start_walking false): call ~/walk true to walk')
+
+    def watch_start(self, t):
+        """With a start on sensing: walk once every input is fresh (and SENSED_WALK_S on)."""
+        if not self._start_on_sensing:
+            return
+        if self.skill.requested:   # walking already (~/walk true)
+            self._start_on_sensing = False
+            return
+        if self.skill.feedback.stale(t):
+            self._sensed_at = None
+            return
+        if self._sensed_at is None:
+            self._sensed_at = t
+        elif t - self._sensed_at >= SENSED_WALK_S:
+            self._start_on_sensing = False
+            words = self.skill.walk(True)
+            self._node.get_logger().info(f'feedback inputs fresh: {words} (start_walking)')
 
     # -- each tick (the ticker thread, with the lock) --------------------------------------
 
@@ -121,6 +150,7 @@ class SkillPort(Port):
     @locked
     def _on_walk(self, request, response):
         """Service ~/walk: true walks, false stands; the message says what happened."""
+        self._start_on_sensing = False   # asked: no start of its own any more
         words = self.skill.walk(request.data)
         response.success = True
         response.message = words
