@@ -74,7 +74,8 @@ def moonshot(walk, limit_s):
     pushes = [(PUSH_AT + PUSH_EVERY * k + 0.13 * k, 150.0 * (-1) ** k, 0.2)
               for k in range(int(limit_s // PUSH_EVERY) + 1)]
     distance, fell, when = walk(limit_s, pushes)
-    return {'distance_m': round(distance, 1), 'fell': fell, 'fall_time_s': when,
+    return {'distance_m': None if fell else round(distance, 1), 'fell': fell,
+            'fall_time_s': when,
             'pushes_before_the_end': sum(a < (when or limit_s) for a, _, _ in pushes)}
 
 

@@ -2,7 +2,7 @@
 Launch ``cpg_node`` with a parameters file, a robot map and a namespace.
 
     ros2 launch cpg_gait cpg_node.launch.py
-    ros2 launch cpg_gait cpg_node.launch.py robot_file:=walker namespace:=left_rig
+    ros2 launch cpg_gait cpg_node.launch.py robot_file:=walker_boom namespace:=left_rig
     ros2 launch cpg_gait cpg_node.launch.py params_file:=/path/to/my_params.yaml
 
 ``params_file`` defaults to the package's ``config/cpg_node.yaml`` (every parameter at its

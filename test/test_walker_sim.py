@@ -220,6 +220,43 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     walker.check_clean_exit(walker.stop())
 
 
+def test_the_free_walker_over_dds_stands_for_its_sensors_then_steps(ros, launch_node):
+    """
+    ``cpg_node -p robot_file:=walker -p use_sim_time:=true`` beside ``walker_sim`` free.
+
+    No other parameter: the map names the gait, the network and the feedback. The node
+    stands until its feedback inputs are fresh, then walks; the body's touchdowns alternate
+    and end the swings (phase resets), and both nodes exit 0 on SIGINT. How far it goes
+    before a fall is the bench's figure (bench_free.py), not this test's: over DDS the free
+    walker falls within seconds (in process it walks 12 m), and when depends on timing.
+    """
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Bool
+    odom = ros.recorder('odom', Odometry)
+    touch = {leg: ros.recorder(f'touchdown/{leg}', Bool) for leg in ('leg_a', 'leg_b')}
+    # a quarter of real time: the loop's commands keep up with the clock on a busy machine
+    walker = launch_node('--ros-args', '-p', 'mode:=free', '-p', 'real_time_factor:=0.25',
+                         executable=WALKER_SIM, label='walker_sim')
+    cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p', 'use_sim_time:=true',
+                      label='cpg_node')
+    wait_until(lambda: 'feedback inputs fresh: starting to walk' in cpg.stderr, 8 * TIMEOUT,
+               'the walk on fresh feedback inputs')
+    assert 'standing until the feedback inputs are fresh' in cpg.stderr
+    started = odom.messages()[-1]
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(started) + 3.0, 8 * TIMEOUT,
+               '3 s of simulated walking')
+    walked = [m for m in odom.messages() if stamp(started) <= stamp(m) <= stamp(started) + 3.0]
+    advance = walked[-1].pose.pose.position.x - walked[0].pose.pose.position.x
+    for leg in ('leg_a', 'leg_b'):   # each foot lifted and landed again
+        states = [m.data for m in touch[leg].messages()]
+        assert sum(1 for a, b in zip(states, states[1:]) if b and not a) >= 2, leg
+    assert 'touchdown leg_a: phase moved' in cpg.stderr
+    report('free walker over DDS (real-time factor 0.25): first 3 s of walking',
+           f'{advance:.2f} m')
+    cpg.check_clean_exit(cpg.stop())
+    walker.check_clean_exit(walker.stop())
+
+
 def test_cpg_node_takes_walker_sims_imu_odom_and_joint_states_as_feedback(ros, launch_node):
     from test_node_skill import Diagnostics, values
     diagnostics = Diagnostics(ros, '/cpg_node')

@@ -4,7 +4,7 @@
 # /forward_position_controller/commands, in the order of `joints`: the robot map's order
 # (config/robots/walker.yaml), which is the order cpg_node publishes its forward commands in:
 #
-#   ros2 run cpg_gait cpg_node --ros-args -p robot_file:=walker -p publish_rate:=500.0 \
+#   ros2 run cpg_gait cpg_node --ros-args -p robot_file:=walker_boom -p publish_rate:=500.0 \
 #       -p forward_commands_topic:=/forward_position_controller/commands
 #
 # Load it with the controller manager of a ros2_control hardware interface that exports a

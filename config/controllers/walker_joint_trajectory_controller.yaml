@@ -5,7 +5,7 @@
 # there (positions and velocities of the robot map's joints, 10 points over 0.1 s, every
 # 20 ms by default):
 #
-#   ros2 run cpg_gait cpg_node --ros-args -p robot_file:=walker \
+#   ros2 run cpg_gait cpg_node --ros-args -p robot_file:=walker_boom \
 #       -p trajectory_topic:=/joint_trajectory_controller/joint_trajectory
 #
 # The trajectories are stamped with the node's clock: the node and the controller manager

@@ -20,6 +20,8 @@ MAX_DURATION = 3600.0
 DEFAULT_NETWORK = 'hip_knee_walk.yaml'
 #: The robot map of each mode: the free walker's names its own gait, network and feedback.
 ROBOTS = {'free': 'walker', 'boom': 'walker_boom', 'hung': 'walker_boom'}
+#: Free, a walk starts at rest in the standing posture and walks after this long [s].
+STAND_FIRST = 0.5
 #: The gait of a map that names none (the boom's).
 OMEGA, AMPLITUDE_DEG = 3.0, 40.0
 
@@ -129,7 +131,8 @@ def _walk(args):
         result = run_walk_with_map(network, robot, controller, args.mode, duration, omega=omega,
                                    hip_amplitude_deg=amplitude, pushes=pushes,
                                    phase_reset_gain=gain, record=args.plot is not None,
-                                   observer=recorder, speed=speed)
+                                   observer=recorder, speed=speed,
+                                   stand_first=STAND_FIRST if args.mode == 'free' else None)
     except ValueError as err:   # a gait or a speed the map refuses
         raise UsageError(str(err)) from None
     finally:
