@@ -59,15 +59,16 @@ def wait_until(predicate, timeout=TIMEOUT, what='the condition', poll=0.005):
         time.sleep(poll)
 
 
-def log_time(stderr, words):
+def log_time(stderr, words, last=False):
     """
     Return the node-clock time [s] of the first log line of ``stderr`` that holds ``words``.
 
-    rclpy stamps each line ``[LEVEL] [sec.nanosec] [name]: message`` when the node logs it:
-    a time on the node's own clock, as its messages' stamps are, however late the test
-    process reads either.
+    With ``last``, of the last such line. rclpy stamps each line
+    ``[LEVEL] [sec.nanosec] [name]: message`` when the node logs it: a time on the node's own
+    clock, as its messages' stamps are, however late the test process reads either.
     """
-    for line in stderr.splitlines():
+    lines = stderr.splitlines()
+    for line in reversed(lines) if last else lines:
         if words in line:
             match = re.match(r'\[\w+\] \[(\d+\.\d+)\]', line)
             assert match, f'a log line without a time: {line!r}'

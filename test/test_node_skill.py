@@ -231,8 +231,10 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
         commander.speed = None
         silent = time.time()
         words = 'no cmd_vel for 0.5 s: stopping'
-        wait_until(lambda: words in process.stderr, TIMEOUT, 'the cmd_vel timeout')
-        timed_out = log_time(process.stderr, words)   # the node's clock, as the stamps
+        before = process.stderr.count(words)   # a starved sender may have timed out before
+        wait_until(lambda: process.stderr.count(words) > before, TIMEOUT,
+                   'the cmd_vel timeout')
+        timed_out = log_time(process.stderr, words, last=True)   # the node's clock
         standing = wait_until(lambda: [stamp(m) for m in recorder.messages()
                                        if stamp(m) >= timed_out
                                        and np.all(np.abs(np.array(m.position) - STAND) < 1e-9)],
@@ -325,8 +327,10 @@ def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node)
     assert np.all(rate <= 1.5 * omega) and np.all(rate >= -0.01 * omega)
     # the whole network moved along its orbit: the hip's amplitude sqrt(θ9² + (θ̇9/ω)²)
     # stays that of the gait (the core's tests check every half-cycle amplitude)
-    hip = np.hypot(position[:, HIP], velocity[:, HIP] / omega)
-    np.testing.assert_allclose(hip[after], hip[before].mean(), rtol=0.05)
+    # (from the positions: the published velocities carry the warp's rate, as the
+    # derivative of the positions published must)
+    assert np.abs(position[after, HIP]).max() == pytest.approx(
+        np.abs(position[before, HIP]).max(), rel=0.05)
     status = diagnostics.wait_for(lambda s: values(s)['touchdowns_ignored'] == '1',
                                   'the bounce in the diagnostics')
     assert values(status)['touchdowns_used'] == '1'

@@ -43,7 +43,7 @@ def test_values_put_in_change_exactly_their_place():
     hips = [robot.offset[robot.joint_names.index(n)] for n in ('right_hip', 'left_hip')]
     assert hips == [pytest.approx(math.radians(12.0))] * 2
     d, swing, stance = tune._knee_shape(files['network'])
-    assert swing == pytest.approx(50.0)
+    assert swing == pytest.approx(50.0, abs=0.01)   # the knee sets carry 3 decimals
     assert (d, stance) == pytest.approx(tune._knee_shape(base['network'])[::2])
     assert base['map']['parameters']['omega'] != 5.0   # the base is left as it was
     with pytest.raises(ConfigError, match='not a tuned value'):

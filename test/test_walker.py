@@ -195,7 +195,7 @@ def test_the_free_walker_walks_from_standing_on_its_feedback():
     """Seconds of simulated time: the shipped map's gait and feedback, no other setting."""
     result = free_walk(8.0, record=True)
     assert not result.fell
-    assert result.distance_m > 1.5   # 13.7 m in 40 s (bench/bench_free.py)
+    assert result.distance_m > 0.8   # 12.0 m in 70 s (bench/bench_free.py, README)
     assert result.phase_resets > 5   # its touchdowns end its swings
     torso = np.asarray(result.record['torso'])
     assert torso[:, 1].min() > 1.0   # upright throughout

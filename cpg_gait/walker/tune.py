@@ -116,7 +116,7 @@ def _base_files(robot=ROBOT):
 
 def apply(values, base):
     """Return copies of ``base``'s dicts with ``values`` (names of :data:`SPACE`) put in."""
-    from cpg_gait.walker.walk_preset import knee_sets
+    from cpg_gait.walker.walk_preset import preset_dict
     files = {k: yaml.safe_load(yaml.safe_dump(v)) for k, v in base.items() if k != 'map_dir'}
     robot, network, controller = files['map'], files['network'], files['controller']
     knees = {}
@@ -134,12 +134,8 @@ def apply(values, base):
             _set(controller, key, float(value))
     if knees:
         d, swing, stance = _knee_shape(network)
-        sets = knee_sets(knees.get('d', d), knees.get('S', swing), knees.get('s', stance))
-        for osc in network['oscillators']:
-            if osc['name'] in sets:
-                amplitude, offset = sets[osc['name']]
-                osc['amplitude'] = [round(float(v), 3) for v in amplitude]
-                osc['offset'] = [round(float(v), 3) for v in offset]
+        files['network'] = preset_dict(network, knees.get('d', d), knees.get('S', swing),
+                                       knees.get('s', stance))
     return files
 
 
