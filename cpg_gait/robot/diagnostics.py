@@ -13,7 +13,7 @@ RECENT_S = 10.0
 RATE_WARN_FRACTION = 0.9
 
 
-def gait_status(rate, publish_rate, since_refusal=None, since_trip=None):
+def gait_status(rate, publish_rate, since_refusal=None, since_trip=None, stalled=None):
     """
     Return (level, reasons) of a gait: ERROR, WARN or OK and what made it so.
 
@@ -27,13 +27,17 @@ def gait_status(rate, publish_rate, since_refusal=None, since_trip=None):
         Seconds since a change (parameter, perturbation, command) was last refused.
     since_trip : float or None
         Seconds since the bounds guard last tripped.
+    stalled : float or None
+        Seconds (steady) for which the gait's clock has shown no new time, or None while it
+        runs; a stalled clock warns instead of the rate (which it leaves undefined).
 
     Returns
     -------
     (str, list of str)
-        ``'ERROR'`` when the guard tripped within :data:`RECENT_S`; ``'WARN'`` when the rate
-        is below :data:`RATE_WARN_FRACTION` of ``publish_rate`` or a change was refused
-        within :data:`RECENT_S`; ``'OK'`` otherwise. Every reason that applies is listed.
+        ``'ERROR'`` when the guard tripped within :data:`RECENT_S`; ``'WARN'`` when the clock
+        stalled, the rate is below :data:`RATE_WARN_FRACTION` of ``publish_rate`` or a change
+        was refused within :data:`RECENT_S`; ``'OK'`` otherwise. Every reason that applies is
+        listed.
 
     """
     reasons = []
@@ -42,7 +46,10 @@ def gait_status(rate, publish_rate, since_refusal=None, since_trip=None):
         reasons.append(f'bounds guard tripped in the last {RECENT_S:g} s')
         level = 'ERROR'
     warn = []
-    if rate < RATE_WARN_FRACTION * publish_rate:
+    if stalled is not None:
+        warn.append(f'the clock stalled: no new time for {stalled:.1f} s (is /clock '
+                    'published?)')
+    elif rate < RATE_WARN_FRACTION * publish_rate:
         warn.append(f'publishing at {rate:.1f} Hz of {publish_rate:g} Hz')
     if since_refusal is not None and since_refusal <= RECENT_S:
         warn.append(f'a change was refused in the last {RECENT_S:g} s')

@@ -2,8 +2,9 @@
 The diagnostics of ``cpg_node``: one ``DiagnosticStatus`` a second on ``/diagnostics``.
 
 The level and its reasons are :func:`cpg_gait.robot.diagnostics.gait_status`'s (the achieved
-rate, a recent refusal, a recent guard trip); the values are the gait, the skill's state and
-the node's counts.
+rate, a stalled clock, a recent refusal, a recent guard trip); the values are the gait, the
+skill's state and the node's counts. Published on the steady clock (a stopped /clock is
+reported, not silent).
 """
 
 from cpg_gait.robot.diagnostics import gait_status
@@ -13,6 +14,8 @@ from cpg_gait.ros.port import QUEUE_DEPTH
 from diagnostic_msgs.msg import DiagnosticArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from diagnostic_msgs.msg import KeyValue
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 
 DIAGNOSTICS_TOPIC = '/diagnostics'
 #: Period [s] of /diagnostics.
@@ -20,14 +23,23 @@ DIAGNOSTICS_PERIOD = 1.0
 
 
 class DiagnosticsPort(Port):
-    """Publish the node's status on /diagnostics every DIAGNOSTICS_PERIOD (node clock)."""
+    """
+    Publish the node's status on /diagnostics every DIAGNOSTICS_PERIOD of the steady clock.
+
+    On the steady clock, so that a /clock that stops (or never starts) is reported, not
+    silent: the rate is the ticks over the gait's own time in the period, and a period in
+    which the gait's time did not move is a stalled clock (WARN). The gait's time never goes
+    back, so a refusal or a guard trip stays recent for RECENT_S of it whatever /clock does.
+    """
 
     def __init__(self, node):
         super().__init__(node)
-        self._last = None  # (clock ns, tick count) of the last diagnostics
+        self._last = None  # (gait time [s], tick count) of the last diagnostics
+        self._stalled_since = None  # steady ns from which the gait's time has not moved
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                 QUEUE_DEPTH)
-        self._timer = node.create_timer(DIAGNOSTICS_PERIOD, self._publish)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(DIAGNOSTICS_PERIOD, self._publish, clock=self._steady)
 
     def pause(self):
         """Stop publishing (a managed node while inactive)."""
@@ -42,16 +54,27 @@ class DiagnosticsPort(Port):
     def _publish(self):
         """Publish one DiagnosticStatus on /diagnostics: OK, WARN or ERROR, and the values."""
         node = self._node
-        now_ns = node.get_clock().now().nanoseconds
+        gen = node._gen
+        steady_ns = self._steady.now().nanoseconds
+        t = gen.t
         last = self._last
-        self._last = (now_ns, node._ticks)
-        if last is None or now_ns <= last[0]:
+        self._last = (t, node._ticks)
+        if last is None:
+            self._stalled_since = steady_ns
             return
-        rate = (node._ticks - last[1]) / ((now_ns - last[0]) * 1e-9)
+        if t > last[0]:
+            rate = (node._ticks - last[1]) / (t - last[0])
+            self._stalled_since = None
+        else:
+            rate = 0.0
+            if self._stalled_since is None:
+                self._stalled_since = steady_ns - round(DIAGNOSTICS_PERIOD * 1e9)
+        stalled = (None if self._stalled_since is None
+                   else (steady_ns - self._stalled_since) * 1e-9)
         level, reasons = gait_status(
             rate, node._rate,
-            None if node._refusal_ns is None else (now_ns - node._refusal_ns) * 1e-9,
-            None if node._trip_ns is None else (now_ns - node._trip_ns) * 1e-9)
+            None if node._refusal_t is None else t - node._refusal_t,
+            None if node._trip_t is None else t - node._trip_t, stalled)
         skill = node._skill
         status = DiagnosticStatus(name=node.get_fully_qualified_name(), hardware_id='',
                                   level=getattr(DiagnosticStatus, level))
@@ -82,4 +105,5 @@ class DiagnosticsPort(Port):
             ('perturbations_refused', str(perturbations.refused)),
             ('changes_refused', str(node._refusals)),
             ('touchdowns_used', str(reset.used)), ('touchdowns_ignored', str(reset.ignored)),
-            ('guard_trips', str(gen.recoveries + node._guard_resets)))
+            ('guard_trips', str(gen.recoveries + node._guard_resets)),
+            ('clock_back_and_forth', str(node._clock_watch.back_and_forth)))

@@ -43,6 +43,9 @@ from cpg_gait.core.network import unit_factor
 from cpg_gait.core.pattern_generator import DEFAULT_MAX_GAP
 from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.robot.inputs import JOINT_COUNT
+from cpg_gait.ros.clock_watch import ClockWatch
+from cpg_gait.ros.clock_watch import HOLD
+from cpg_gait.ros.clock_watch import REWIND
 from cpg_gait.ros.diagnostics_port import DiagnosticsPort
 from cpg_gait.ros.message_layout import joint_state_layout
 from cpg_gait.ros.parameters import ParameterPort
@@ -53,6 +56,7 @@ from cpg_gait.ros.port import StartupError
 from cpg_gait.ros.port import Throttle
 from cpg_gait.ros.port import THROTTLE_S
 from cpg_gait.ros.robot_outputs import RobotOutputs
+from cpg_gait.ros.services import guard_responses
 from cpg_gait.ros.single_instance import DUPLICATE_WINDOW_S  # noqa: F401 - re-exported
 from cpg_gait.ros.single_instance import SingleInstance
 from cpg_gait.ros.single_instance import TOKENLESS_S  # noqa: F401 - re-exported
@@ -60,6 +64,8 @@ from cpg_gait.ros.skill_port import SkillPort
 from cpg_gait.ros.ticker import POLL_S
 from cpg_gait.ros.ticker import Ticker
 import rclpy
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
@@ -131,13 +137,24 @@ class CpgNode(Node):
         self._recoveries = 0
         self._skipped_time = 0.0
         self._ticks = 0
-        self._trip_ns = None
+        self._trip_t = None  # the gait's time [s] of the last guard trip
+        self._clock_watch = ClockWatch()  # which /clock readings the gait follows
+        self._watch_lock = threading.Lock()  # the executor feeds it, the ticker asks it
+        self._said_back_and_forth = False
+        # every new time the clock shows (each /clock message) goes to the watch: a tick only
+        # samples the clock, and may see the earlier of two interleaved clocks for a while
+        self._clock_readings = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(nanoseconds=1),
+                          min_backward=Duration(nanoseconds=-1), on_clock_change=False),
+            post_callback=self._on_clock_reading)
         self._guard_resets = 0
         self._throttled = Throttle()
         self._ros_time = self.get_clock().ros_time_is_active
         #: Why the node must stop (another node of its name was there first), or None.
         self.failure = None
-        self._refusals, self._refusal_ns = 0, None  # changes refused, when the last was
+        # changes refused, and the gait's time [s] of the last: the gait's time never goes
+        # back (a /clock that does is re-based), so 'recent' stays recent for RECENT_S
+        self._refusals, self._refusal_t = 0, None
         # First of all, so that another node of this name sees it with the name.
         self._single_instance = SingleInstance(self)
         # Before the declarations (its callbacks check start-up values as later changes).
@@ -214,6 +231,9 @@ class CpgNode(Node):
         self._ticker.start()
         for port in self.ports:
             port.start()
+        # every service made by now (the ports', rclpy's parameter services): no answer to a
+        # client that went away, which would stall the whole process (cpg_gait.ros.services)
+        self.responses = guard_responses(self)
 
     @property
     def ticker_error(self):
@@ -224,12 +244,15 @@ class CpgNode(Node):
         """Stop the publishing thread, then destroy the node as rclpy does."""
         if getattr(self, '_ticker', None) is not None:
             self._ticker.stop()
+        if getattr(self, '_clock_readings', None) is not None:
+            self._clock_readings.unregister()
+            self._clock_readings = None
         return super().destroy_node()
 
     def _note_refusal(self):
         """Count a refused change and note when (a recent one makes the diagnostics WARN)."""
         self._refusals += 1
-        self._refusal_ns = self.get_clock().now().nanoseconds
+        self._refusal_t = self._gen.t
 
     # -- parameters ------------------------------------------------------------------------
 
@@ -277,6 +300,8 @@ class CpgNode(Node):
             self._ros_time = clock.ros_time_is_active
             now_ns = clock.now().nanoseconds
             self._stale_ns = now_ns if self._ros_time else None
+            with self._watch_lock:
+                self._clock_watch = ClockWatch()
             self._t0_ns = None if self._ros_time else now_ns - round(self._gen.t * 1e9)
             self._last_tick_ns = None
             self._info('use_sim_time', f'use_sim_time {self._ros_time}: the gait goes on on '
@@ -319,6 +344,8 @@ class CpgNode(Node):
             return None  # simulated time before the first (new) /clock message
         self._stale_ns = None
         gen = self._gen
+        if self._ros_time and not self._follow_clock(now_ns):
+            return None
         if self._t0_ns is None:
             self._t0_ns = now_ns - round(gen.t * 1e9)
         elapsed = (now_ns - self._t0_ns) * 1e-9
@@ -331,17 +358,54 @@ class CpgNode(Node):
             elapsed = gen.t
         self._skill.advance_to(elapsed)   # the feedback sets the rate first
         if gen.skipped_time != self._skipped_time:
-            self.get_logger().warning(
-                f'stalled: {gen.skipped_time - self._skipped_time:.3f} s of the gait skipped '
-                f'(a gap longer than {gen.max_gap:g} s is not caught up)')
-            self._skipped_time = gen.skipped_time
+            suffix = self._throttled('stalled')
+            if suffix is not None:
+                self.get_logger().warning(
+                    f'stalled: {gen.skipped_time - self._skipped_time:.3f} s of the gait '
+                    f'skipped (a gap longer than {gen.max_gap:g} s is not caught up){suffix}')
+                self._skipped_time = gen.skipped_time
         if gen.recoveries != self._recoveries:
             self._recoveries = gen.recoveries
-            self._trip_ns = now_ns
+            self._trip_t = gen.t
             self.get_logger().error(
                 'the pattern generator left its bounds and was put back on the limit cycle '
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
         return now
+
+    def _on_clock_reading(self, _jump):
+        """Feed a new time of the clock to the watch (the executor's thread, every /clock)."""
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            now_ns = clock.now().nanoseconds
+            with self._watch_lock:
+                self._clock_watch.reading(now_ns)
+
+    def _follow_clock(self, now_ns):
+        """
+        Return False to hold on a /clock reading the gait must not follow (ClockWatch).
+
+        A rewind (an earlier timeline that runs on alone) re-bases the gait: it goes on from
+        where it was. A clock that goes back and forth (two /clock sources) is said once, at
+        ERROR; the gait follows the later time and holds on the earlier readings.
+        """
+        with self._watch_lock:
+            watch = self._clock_watch
+            decision, back_ns = watch.tick(now_ns)
+        if watch.back_and_forth >= 2 and not self._said_back_and_forth:
+            self._said_back_and_forth = True
+            self.get_logger().error(
+                '/clock goes back and forth (two /clock sources?): the gait follows the '
+                'latest time and holds on the earlier readings; its output does not jump')
+        if decision == HOLD:
+            return False
+        if decision == REWIND:
+            self._t0_ns = now_ns - round(self._gen.t * 1e9)
+            suffix = self._throttled('clock back')
+            if suffix is not None:
+                self.get_logger().warning(
+                    f'clock jumped back by {back_ns * 1e-9:.6g} s: re-based, the gait '
+                    f'continues from where it was{suffix}')
+        return True
 
     def _tick(self):
         """Advance the core to the clock's now and publish the references."""
@@ -358,7 +422,7 @@ class CpgNode(Node):
                 f'non-finite joint references {position} {velocity}: the pattern generator '
                 'is reset to the limit cycle')
             gen.reset('limit-cycle')
-            self._trip_ns = now_ns
+            self._trip_t = gen.t
             self._guard_resets += 1
             position, velocity = self._skill.output_in('rad')
         # serialized once, refilled in place (cpg_gait.ros.message_layout)

@@ -51,8 +51,9 @@ class SkillPort(Port):
             raise StartupError(f'the standing posture cannot be used: {err}') from None
         #: True while the speed comes from cmd_vel (the parameter cmd_vel_enabled).
         self.cmd_vel_enabled = value['cmd_vel_enabled']
-        self._cmd_vel_timeout_ns = round(value['cmd_vel_timeout'] * 1e9)
-        self._cmd_vel_ns = node.get_clock().now().nanoseconds
+        self._cmd_vel_timeout = value['cmd_vel_timeout']
+        # the gait's time [s] of the last cmd_vel: it never goes back, as a /clock may
+        self._cmd_vel_t = node._gen.t
         self._phase_layout = float64_layout()
         self._phase_publisher = node.create_publisher(Float64, PHASE_TOPIC, QUEUE_DEPTH)
         self._walk_service = node.create_service(SetBool, '~/walk', self._on_walk)
@@ -71,12 +72,17 @@ class SkillPort(Port):
     # -- each tick (the ticker thread, with the lock) --------------------------------------
 
     def watch_speed(self, now_ns):
-        """Stand the speed command down if cmd_vel has been silent for cmd_vel_timeout."""
-        if self.cmd_vel_enabled and now_ns - self._cmd_vel_ns > self._cmd_vel_timeout_ns \
+        """
+        Stand the speed command down if cmd_vel has been silent for cmd_vel_timeout.
+
+        Silent on the gait's own time, which a /clock jump back does not rewind (the
+        stamp of the last cmd_vel on such a clock would lie ahead of now for as long).
+        """
+        if self.cmd_vel_enabled and self.skill.t - self._cmd_vel_t > self._cmd_vel_timeout \
                 and not self.skill.speed_stands:
             words = self.skill.speed_timeout()
-            self._node.get_logger().info(
-                f'no cmd_vel for {self._cmd_vel_timeout_ns * 1e-9:g} s: {words}')
+            self._info('cmd_vel timeout',
+                       f'no cmd_vel for {self._cmd_vel_timeout:g} s: {words}')
 
     def publish_phase(self, phase):
         """Publish the hip phase [rad] (message_layout bytes)."""
@@ -87,33 +93,36 @@ class SkillPort(Port):
     def apply_parameters(self, changed):
         """Apply accepted changes of the skill's parameters (post-set callback)."""
         node = self._node
-        log = node.get_logger()
         if 'walk_ratio' in changed:
             self.skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'],
                                                   model=node._leg_model)
-            log.info(f'walk_ratio {changed["walk_ratio"]:g}')
+            self.info_change('walk_ratio', f'walk_ratio {changed["walk_ratio"]:g}')
         if 'phase_reset_gain' in changed:
             self.skill.phase_reset.gain = changed['phase_reset_gain']
-            log.info(f'phase_reset_gain {changed["phase_reset_gain"]:g}')
+            self.info_change('phase_reset_gain',
+                             f'phase_reset_gain {changed["phase_reset_gain"]:g}')
         if 'max_phase_reset' in changed:
             self.skill.phase_reset.max_step = changed['max_phase_reset']
-            log.info(f'max_phase_reset {changed["max_phase_reset"]:g} rad')
+            self.info_change('max_phase_reset',
+                             f'max_phase_reset {changed["max_phase_reset"]:g} rad')
         if 'cmd_vel_timeout' in changed:
-            self._cmd_vel_timeout_ns = round(changed['cmd_vel_timeout'] * 1e9)
-            log.info(f'cmd_vel_timeout {changed["cmd_vel_timeout"]:g} s')
+            self._cmd_vel_timeout = changed['cmd_vel_timeout']
+            self.info_change('cmd_vel_timeout',
+                             f'cmd_vel_timeout {changed["cmd_vel_timeout"]:g} s')
         if 'cmd_vel_enabled' in changed and changed['cmd_vel_enabled'] != self.cmd_vel_enabled:
             self.cmd_vel_enabled = changed['cmd_vel_enabled']
             if self.cmd_vel_enabled:
-                self._cmd_vel_ns = node.get_clock().now().nanoseconds
-                log.info('cmd_vel_enabled true: the speed comes from cmd_vel (stands without '
-                         'one for cmd_vel_timeout s)')
+                self._cmd_vel_t = node._gen.t
+                self.info_change('cmd_vel_enabled', 'cmd_vel_enabled true: the speed comes '
+                                 'from cmd_vel (stands without one for cmd_vel_timeout s)')
             else:
                 words = self.skill.speed_commands_off()
                 omega = node.get_parameter('omega').value
                 amplitude = node.get_parameter('hip_amplitude').value
                 node._gen.set_target(omega=omega, hip_amplitude=amplitude, unit='rad')
-                log.info(f'cmd_vel_enabled false: back to omega {omega:.4g} rad/s, '
-                         f'{node._gait_words(amplitude)} ({words})')
+                self.info_change('cmd_vel_enabled',
+                                 f'cmd_vel_enabled false: back to omega {omega:.4g} rad/s, '
+                                 f'{node._gait_words(amplitude)} ({words})')
 
     # -- executor callbacks ----------------------------------------------------------------
 
@@ -123,7 +132,7 @@ class SkillPort(Port):
         words = self.skill.walk(request.data)
         response.success = True
         response.message = words
-        self._node.get_logger().info(f'~/walk {str(request.data).lower()}: {words}')
+        self._info('walk', f'~/walk {str(request.data).lower()}: {words}')
         return response
 
     @locked
@@ -146,7 +155,7 @@ class SkillPort(Port):
             if suffix is not None:
                 log.warning(f'cmd_vel refused: {err}{suffix}')
             return
-        self._cmd_vel_ns = node.get_clock().now().nanoseconds
+        self._cmd_vel_t = node._gen.t
         if used != v:
             suffix = node._throttled('cmd_vel clamped')
             if suffix is not None:
@@ -155,7 +164,7 @@ class SkillPort(Port):
                     f'cmd_vel {v:g} m/s is beyond the reachable {low:.4g} .. {high:.4g} m/s: '
                     f'clamped to {used:.4g} m/s{suffix}')
         if used != before and not words.startswith('already'):
-            log.info(f'cmd_vel {used:.4g} m/s: {words}')
+            self._info('cmd_vel walk/stand', f'cmd_vel {used:.4g} m/s: {words}')
         elif used != before:
             suffix = node._throttled('cmd_vel speed')
             if suffix is not None:
@@ -163,6 +172,12 @@ class SkillPort(Port):
                 log.info(
                     f'cmd_vel {used:.4g} m/s: omega {target.omega:.4g} rad/s, '
                     f'{node._gait_words(target.hip_amplitude * node._to_rad)}{suffix}')
+
+    def _info(self, kind, text):
+        """Log ``text`` at INFO, at most once per THROTTLE_S for ``kind`` (with a count)."""
+        suffix = self._node._throttled(kind)
+        if suffix is not None:
+            self._node.get_logger().info(text + suffix)
 
     def _touchdown_callback(self, leg):
         def callback(msg):
