@@ -17,6 +17,7 @@ import time
 from conftest import TIMEOUT, wait_until
 import numpy as np
 import pytest
+from test_lifecycle import Manager
 from test_node_skill import call_walk
 
 pytestmark = pytest.mark.ros
@@ -60,12 +61,21 @@ def stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def start_on_sim_time(ros, launch_node, namespace, *args):
+#: The node kinds that share the clock handling: the plain node and the managed one.
+KINDS = ['plain', 'lifecycle']
+
+
+def start_on_sim_time(ros, launch_node, namespace, *args, kind='plain'):
     clock = SimClock(ros, 100.0)
     recorder = ros.recorder(f'{namespace}/joint_references')
-    process = launch_node('--ros-args', '-r', f'__ns:={namespace}', '-p', 'use_sim_time:=true',
-                          *args, label=namespace.strip('/'))
+    managed = ['--lifecycle'] if kind == 'lifecycle' else []
+    process = launch_node(*managed, '--ros-args', '-r', f'__ns:={namespace}', '-p',
+                          'use_sim_time:=true', *args, label=namespace.strip('/'))
     wait_until(lambda: clock._pub.get_subscription_count() > 0, TIMEOUT, 'cpg_node on /clock')
+    if managed:
+        manager = Manager(ros, f'{namespace}/cpg_node')
+        assert manager.change('configure') and manager.change('activate')
+        manager.close()
     recorder.wait_for_publisher()
     return clock, process, recorder
 
@@ -133,12 +143,13 @@ def test_a_refusal_stays_recent_for_its_10_s_of_gait_time_across_a_jump_back(
     process.check_clean_exit(process.stop())
 
 
+@pytest.mark.parametrize('kind', KINDS)
 def test_two_clock_sources_never_make_the_output_jump_or_its_stamps_go_back(
-        ros, launch_node):
+        ros, launch_node, kind):
     # issue 22 item 9: two /clock sources: stamps went backwards 450 times in 8 s, with steps
     # of 1.63 rad between consecutive messages
-    clock, process, recorder = start_on_sim_time(ros, launch_node, '/two_clocks',
-                                                 '-p', 'omega:=4.0')
+    clock, process, recorder = start_on_sim_time(ros, launch_node, f'/two_clocks_{kind}',
+                                                 '-p', 'omega:=4.0', kind=kind)
     clock.run(0.5)
     recorder.wait_for(1)
     other = {'ns': 50 * 10**9}
@@ -164,10 +175,12 @@ def test_two_clock_sources_never_make_the_output_jump_or_its_stamps_go_back(
     process.check_clean_exit(process.stop())
 
 
-def test_diagnostics_go_on_and_warn_when_the_clock_stops(ros, launch_node):
+@pytest.mark.parametrize('kind', KINDS)
+def test_diagnostics_go_on_and_warn_when_the_clock_stops(ros, launch_node, kind):
     # issue 22 item 16: /diagnostics went silent when /clock stopped (its timer was on it)
-    clock, process, recorder = start_on_sim_time(ros, launch_node, '/stalled')
-    diagnostics, mine = diagnostics_of(ros, '/stalled')
+    namespace = f'/stalled_{kind}'
+    diagnostics, mine = diagnostics_of(ros, namespace)
+    clock, process, recorder = start_on_sim_time(ros, launch_node, namespace, kind=kind)
     clock.run(1.5)
     recorder.wait_for(1)
     count = len(mine())
@@ -195,6 +208,10 @@ node = rclpy.create_node('hostile_client')
 if sys.argv[1] == 'walk':
     client = node.create_client(SetBool, sys.argv[2] + '/cpg_node/walk')
     request = SetBool.Request(data=True)
+elif sys.argv[1] == 'state':
+    from lifecycle_msgs.srv import GetState
+    client = node.create_client(GetState, sys.argv[2] + '/cpg_node/get_state')
+    request = GetState.Request()
 else:
     client = node.create_client(GetParameters, sys.argv[2] + '/cpg_node/get_parameters')
     request = GetParameters.Request(names=['omega'])
@@ -226,6 +243,33 @@ def test_clients_that_go_away_get_no_answer_and_do_not_stall_the_node(
     # a client that waits still gets its answer
     _, response = call_walk(ros, namespace, True)
     assert response.success
+    process.check_clean_exit(process.stop())
+
+
+def test_a_managed_node_drops_answers_to_vanished_clients_in_every_state(
+        ros, launch_node):
+    # the lifecycle services, and those made by configure, are guarded before activate
+    namespace = '/gone_managed'
+    process = launch_node('--lifecycle', '--ros-args', '-r', f'__ns:={namespace}',
+                          label='gone_managed')
+    manager = None
+    # get_state first, before the manager's own client of it (with a client left in the
+    # graph, the answers are sent: see cpg_gait.ros.services)
+    for kind, transition in (('state', 'configure'), ('walk', 'activate'), ('params', None)):
+        before = process.stderr.count('went away before its answer')
+
+        def dropped():
+            # once more until a line says so: the WARN is throttled to one a second
+            subprocess.run([sys.executable, '-c', HOSTILE_CLIENT, kind, namespace],
+                           check=True, timeout=120)
+            return process.stderr.count('went away before its answer') > before
+        wait_until(dropped, 4 * TIMEOUT, f'the answers to the vanished {kind} clients dropped')
+        manager = manager or Manager(ros, f'{namespace}/cpg_node')
+        if transition is not None:
+            assert manager.change(transition)
+    assert 'failed to send response' not in process.stderr
+    assert manager.state() == 'active'
+    manager.close()
     process.check_clean_exit(process.stop())
 
 

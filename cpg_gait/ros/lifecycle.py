@@ -57,6 +57,7 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
         self._unconfigured_entities = _entities(self)
         LifecycleNodeMixin.__init__(self, callback_group=MutuallyExclusiveCallbackGroup())
         self._unconfigured_entities |= _entities(self)
+        self.responses.wrap_all()  # the lifecycle services too (cpg_gait.ros.services)
         self.get_logger().info('unconfigured: configure loads the network and the robot map')
 
     def _setup(self):

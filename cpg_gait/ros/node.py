@@ -157,6 +157,10 @@ class CpgNode(Node):
         self._refusals, self._refusal_t = 0, None
         # First of all, so that another node of this name sees it with the name.
         self._single_instance = SingleInstance(self)
+        # every service made by now (rclpy's parameter services), and again once configured
+        # (the ports'): no answer to a client that went away, which would stall the whole
+        # process (cpg_gait.ros.services)
+        self.responses = guard_responses(self)
         # Before the declarations (its callbacks check start-up values as later changes).
         self._parameter_port = ParameterPort(self)
         self.ports = [self._single_instance, self._parameter_port]
@@ -184,6 +188,7 @@ class CpgNode(Node):
         self.ports = [port for port in (
             self._single_instance, self._parameter_port, self._skill_port, self._perturbation,
             self._robot, self._diagnostics) if port is not None]
+        self.responses.wrap_all()
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
             f'{2.0 * math.pi / self._gen.omega:.3f} s), {self._gait_words()}, '
@@ -231,9 +236,7 @@ class CpgNode(Node):
         self._ticker.start()
         for port in self.ports:
             port.start()
-        # every service made by now (the ports', rclpy's parameter services): no answer to a
-        # client that went away, which would stall the whole process (cpg_gait.ros.services)
-        self.responses = guard_responses(self)
+        self.responses.wrap_all()
 
     @property
     def ticker_error(self):

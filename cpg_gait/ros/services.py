@@ -9,7 +9,9 @@ with ``get_parameters``), with one "failed to send response (timeout)" from rclp
 
 :func:`guard_responses` wraps ``send_response`` of every service of a node (its own and
 rclpy's parameter services): an answer is sent only while the graph shows a client of the
-service; otherwise it is dropped and counted, and a throttled WARN says so.
+service; otherwise it is dropped and counted, and a throttled WARN says so. The graph names no client
+of a request (rclpy's request header has only its sequence number): while another client of
+the same service stays, an answer to one that went away is still sent, and still stalls.
 """
 
 import math
@@ -27,13 +29,14 @@ class ResponseGuard:
         self.dropped = 0
         self._last_warning = -math.inf
         self._held = 0
-        self._wrapped = set()
 
     def wrap_all(self):
         """Wrap every service the node has now (call again after creating more)."""
         for service in list(self._node.services):
-            if id(service) not in self._wrapped:
-                self._wrapped.add(id(service))
+            # marked on the service itself: a managed node destroys and makes services again
+            # (an id may come back), and a second wrap would ask the graph twice
+            if not getattr(service, '_cpg_guarded', False):
+                service._cpg_guarded = True
                 service.send_response = self._guarded(service, service.send_response)
 
     def _guarded(self, service, send):
