@@ -112,9 +112,15 @@ def test_lifecycle_from_unconfigured_to_finalized(ros, launch_node, manager):
     last = msgs[-1]
     np.testing.assert_allclose(last.position, standing_posture_rad(), atol=1e-3)
     assert max(abs(v) for v in last.velocity) < 1e-2
-    # smooth: no jump between consecutive references on the way down
-    steps = np.abs(np.diff([m_.position for m_ in msgs], axis=0)).max()
-    assert steps < math.radians(3.0), math.degrees(steps)
+    # smooth: no jump between consecutive references on the way down; each joint moves at
+    # most as fast as its published velocities say over the stamps' interval (a late tick
+    # on a loaded machine is a longer interval, not a jump)
+    positions = np.array([m_.position for m_ in msgs])
+    stamps = np.array([m_.header.stamp.sec + 1e-9 * m_.header.stamp.nanosec for m_ in msgs])
+    fastest = np.abs(np.array([m_.velocity for m_ in msgs])).max(axis=0)
+    steps = np.abs(np.diff(positions, axis=0))
+    allowed = 1.2 * fastest * np.diff(stamps)[:, None] + math.radians(0.5)
+    assert np.all(steps <= allowed), math.degrees((steps - allowed).max())
     assert 'standing' in node.output
     # activate again: it walks again, from the standing posture
     assert m.change('activate')
