@@ -155,12 +155,20 @@ class GaitSkill:
         ``unit`` (default the network's).
         """
         theta, dtheta = self.gen.predict(offsets, unit=unit)
+        return self.blend_future(theta, dtheta, self.gen.t, offsets, unit)
+
+    def blend_future(self, theta, dtheta, t0, offsets, unit=None):
+        """
+        Blend the generator's future (θ, θ̇ at ``t0 + offsets``) as the output will be.
+
+        The second half of :meth:`predict`, apart so that the generator's look-ahead (the
+        costly half) can run on a copy of it, away from the lock that the ticks take.
+        """
         posture = self.posture
         if not posture.in_transition and posture.weight == 1.0:
             return theta, dtheta
         factor = 1.0 if unit is None else unit_factor(self.unit, unit)
         stand = np.asarray(posture.stand) * factor
-        t0 = self.gen.t
         for k, offset in enumerate(offsets):
             s, rate = posture.weight_at(t0 + offset)
             away = theta[k] - stand

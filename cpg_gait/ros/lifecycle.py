@@ -148,6 +148,8 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
         if self._ticker is not None:
             self._ticker.stop()
             self._ticker = None
+        for port in self.ports:
+            port.stop()  # the look-ahead's thread, before its publisher may go
         self._single_instance._stop_looking()
         if self._configured:
             self._diagnostics.pause()

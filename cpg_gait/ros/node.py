@@ -247,6 +247,8 @@ class CpgNode(Node):
         """Stop the publishing thread, then destroy the node as rclpy does."""
         if getattr(self, '_ticker', None) is not None:
             self._ticker.stop()
+        for port in getattr(self, 'ports', ()):
+            port.stop()
         if getattr(self, '_clock_readings', None) is not None:
             self._clock_readings.unregister()
             self._clock_readings = None

@@ -157,6 +157,12 @@ class ParameterPort(Port):
                 own.get('omega'), own.get('hip_amplitude'))
             if why:
                 return SetParametersResult(successful=False, reason=why)
+        if 'publish_rate' in own and node._robot is not None:
+            # a faster tick may allow more look-aheads than the ticks can afford
+            why = node._robot.look_ahead_refusal(own['publish_rate'])
+            if why:
+                self._refusal = why
+                return SetParametersResult(successful=False, reason=why)
         sim = next((p.value for p in parameters if p.name == 'use_sim_time'), None)
         if node._gen is not None and isinstance(sim, bool) and sim != node._ros_time:
             node._advance()  # on the clock still in use

@@ -80,6 +80,9 @@ class Port:
     def start(self):
         """Begin (called by ``CpgNode.start``, once the node is in its executor)."""
 
+    def stop(self):
+        """End what :meth:`start` began (the node stops publishing or is destroyed)."""
+
     def info_change(self, kind, text):
         """Log the change of ``kind`` at INFO, throttled per kind (THROTTLE_S)."""
         suffix = self._node._throttled(f'set {kind}')

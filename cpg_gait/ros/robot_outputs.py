@@ -7,9 +7,13 @@ Float64MultiArray) and the gait's own future on ``trajectory_topic`` (joint_traj
 JointTrajectory).
 """
 
+import copy
+
 from builtin_interfaces.msg import Duration
 from cpg_gait.core.network import ConfigError
 from cpg_gait.robot.robot_map import load_robot_map
+from cpg_gait.ros.look_ahead import look_ahead_words
+from cpg_gait.ros.look_ahead import LookAhead
 from cpg_gait.ros.message_layout import float64_array_layout
 from cpg_gait.ros.message_layout import joint_state_layout
 from cpg_gait.ros.port import Port
@@ -65,6 +69,9 @@ class RobotOutputs(Port):
             else:
                 self._forward = publisher
         points = value['trajectory_points']
+        self._look_ahead = LookAhead(self._publish_trajectory)
+        if self._trajectory is not None:
+            self._check_look_ahead(value['publish_rate'], value)
         horizon_ns = round(value['trajectory_horizon'] * 1e9)
         offsets_ns = [round(k * horizon_ns / (points - 1)) for k in range(points)]
         self._offsets = [ns * 1e-9 for ns in offsets_ns]
@@ -85,6 +92,37 @@ class RobotOutputs(Port):
             words.append(f'{points}-point trajectories over {horizon_ns * 1e-9:g} s at '
                          f'{value["trajectory_rate"]:g} Hz on {self._trajectory.topic_name}')
         node.get_logger().info(f'robot map {self.robot.name}: ' + ', '.join(words))
+
+    def _check_look_ahead(self, publish_rate, value):
+        """Refuse (StartupError) or warn of look-aheads the ticks cannot afford."""
+        # one trajectory a tick at most: the rate that counts is the lower of the two
+        self._trajectory_settings = (value['trajectory_points'], value['trajectory_horizon'],
+                                     value['trajectory_rate'])
+        why = self.look_ahead_refusal(publish_rate)
+        if why:
+            raise StartupError(f'the trajectory settings cannot be afforded: {why}')
+        _, _, warning = self._look_ahead_words(publish_rate)
+        if warning:
+            self._node.get_logger().warning(f'trajectory settings: {warning}')
+
+    def _look_ahead_words(self, publish_rate):
+        points, horizon, rate = self._trajectory_settings
+        return look_ahead_words(points, horizon, min(rate, publish_rate))
+
+    def look_ahead_refusal(self, publish_rate):
+        """Return why ``publish_rate`` makes the look-ahead unaffordable, or None."""
+        if self._trajectory is None:
+            return None
+        return self._look_ahead_words(publish_rate)[1]
+
+    def start(self):
+        """Start the look-ahead's thread (with trajectories)."""
+        if self._trajectory is not None:
+            self._look_ahead.start()
+
+    def stop(self):
+        """Stop the look-ahead's thread."""
+        self._look_ahead.stop()
 
     @classmethod
     def from_parameters(cls, node, value):
@@ -130,13 +168,23 @@ class RobotOutputs(Port):
             slot = now_ns // self._period_ns
             if slot != self._slot:
                 self._slot = slot
-                self._publish_trajectory(stamp)
+                if self._look_ahead.error is not None:
+                    raise self._look_ahead.error
+                # a copy of the state (cpg_gait.ros.look_ahead): the tick goes on at once
+                self._look_ahead.request((stamp, copy.copy(skill.gen)))
 
-    def _publish_trajectory(self, stamp):
-        theta, dtheta = self._node._skill.predict(self._offsets, unit='rad')
-        msg = self._trajectory_msg
-        msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
-        for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
-            point.positions, point.velocities, _ = self._node._skill.joint_references(
-                self.robot, th, dth)
-        self._trajectory.publish(msg)
+    def _publish_trajectory(self, request):
+        """Integrate the gait ahead on its copy (no lock), then map and publish (lock)."""
+        stamp, gen = request
+        theta, dtheta = gen.predict(self._offsets, unit='rad')
+        with self._lock:
+            if self._look_ahead.stopped:
+                return  # stopped meanwhile: the publisher may be gone (a managed node)
+            skill = self._node._skill
+            theta, dtheta = skill.blend_future(theta, dtheta, gen.t, self._offsets, 'rad')
+            msg = self._trajectory_msg
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+            for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
+                point.positions, point.velocities, _ = skill.joint_references(
+                    self.robot, th, dth)
+            self._trajectory.publish(msg)

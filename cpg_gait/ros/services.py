@@ -9,9 +9,9 @@ with ``get_parameters``), with one "failed to send response (timeout)" from rclp
 
 :func:`guard_responses` wraps ``send_response`` of every service of a node (its own and
 rclpy's parameter services): an answer is sent only while the graph shows a client of the
-service; otherwise it is dropped and counted, and a throttled WARN says so. The graph names no client
-of a request (rclpy's request header has only its sequence number): while another client of
-the same service stays, an answer to one that went away is still sent, and still stalls.
+service; otherwise it is dropped and counted, and a throttled WARN says so. The graph names
+no client of a request (rclpy's request header has only its sequence number): while another
+client of the same service stays, an answer to one that went away is still sent, and stalls.
 """
 
 import math
