@@ -18,8 +18,9 @@ rclpy); decided on simulated time only, never on the wall clock.
 """
 
 #: How long [s of its own time] an earlier timeline must run alone to count as a rewind
-#: (rclpy keeps one /clock message: a lagging executor drops readings of either clock).
-SETTLE_S = 0.5
+#: (rclpy keeps one /clock message: a lagging executor drops readings of either clock, but
+#: two interleaved sources lose theirs alike); short, since a reset holds the output as long.
+SETTLE_S = 0.1
 
 FOLLOW = 'follow'
 HOLD = 'hold'
