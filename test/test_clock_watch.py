@@ -1,6 +1,7 @@
 """ClockWatch: a rewind is taken, a clock that goes back and forth is not (issue 22 item 9)."""
 
 from cpg_gait.ros.clock_watch import ClockWatch, FOLLOW, HOLD, REWIND, SETTLE_S
+from cpg_gait.ros.clock_watch import TWO_SOURCES_SETTLE_S
 
 MS = 1_000_000
 
@@ -58,6 +59,19 @@ def test_when_the_later_clock_stops_the_earlier_one_is_taken():
     k = 500
     while watch.reading(50_000 * MS + k * MS) == HOLD:
         k += 1
-    assert k - 500 <= round(SETTLE_S * 1e3) + 1
+    # two sources were seen: the earlier one must run alone for longer
+    assert round(SETTLE_S * 1e3) < k - 500 <= round(TWO_SOURCES_SETTLE_S * 1e3) + 1
     assert watch.tick(50_000 * MS + k * MS)[0] == REWIND
     assert watch.reading(50_000 * MS + (k + 1) * MS) == FOLLOW
+
+
+def test_a_tick_that_read_the_clock_just_before_a_newer_reading_follows():
+    # the ticker reads the clock, a newer /clock arrives and is fed, then the tick asks:
+    # one timeline, so the tick is followed (it was held: ticks were lost on a fast /clock)
+    watch = ClockWatch()
+    watch.reading(MS)
+    assert watch.tick(MS) == (FOLLOW, 0)
+    watch.reading(2 * MS)
+    watch.reading(3 * MS)
+    assert watch.tick(2 * MS) == (FOLLOW, 0)
+    assert watch.tick(MS) == (HOLD, 0)   # earlier than a time a tick followed

@@ -9,18 +9,23 @@ tens of seconds, so the output jumped (1.63 rad between consecutive messages) an
 went backwards 450 times in 8 s.
 
 :class:`ClockWatch` follows the latest time only. A reading earlier than the latest is held
-(nothing is published for it) until the earlier timeline has run on for :data:`SETTLE_S` of its
-own time without a reading beyond the latest one: then it is a rewind (the node re-bases on
-it). A reading beyond the latest one while an earlier timeline is running is the clock going
-back and forth: the watch counts it (:attr:`back_and_forth`) and follows the later timeline,
-so the output never jumps and its stamps never go back. Pure: readings in, decisions out (no
+(nothing is published for it) until the earlier timeline has run on for :data:`SETTLE_S` of
+its own time (:data:`TWO_SOURCES_SETTLE_S` once two sources were seen) without a reading
+beyond the latest one: then it is a rewind (the node re-bases on it). A reading beyond the
+latest one while an earlier timeline is running is the clock going back and forth: the watch
+counts it (:attr:`back_and_forth`) and follows the later timeline, so the output never jumps
+and its stamps never go back. Pure: readings in, decisions out (no
 rclpy); decided on simulated time only, never on the wall clock.
 """
 
 #: How long [s of its own time] an earlier timeline must run alone to count as a rewind
 #: (rclpy keeps one /clock message: a lagging executor drops readings of either clock, but
 #: two interleaved sources lose theirs alike); short, since a reset holds the output as long.
-SETTLE_S = 0.1
+SETTLE_S = 0.2
+#: The same once the clock has gone back and forth: with two sources known, an earlier
+#: timeline is a rewind only when the later one has really stopped (a loaded executor can
+#: drop a run of one source's readings).
+TWO_SOURCES_SETTLE_S = 2.0
 
 FOLLOW = 'follow'
 HOLD = 'hold'
@@ -35,21 +40,26 @@ class ClockWatch:
     ``FOLLOW`` (a new latest time, or the latest repeated), ``HOLD`` (an earlier reading) or
     ``REWIND`` (the earlier timeline has run alone for SETTLE_S: it is followed from now on).
     :meth:`tick` returns ``(decision, back_ns)`` for the time a tick sees: ``HOLD`` when it is
-    earlier than the latest time followed (publish nothing for it), ``REWIND`` once after a
+    earlier than the last time a tick followed (publish nothing for it; before the first
+    tick, than the latest reading), ``REWIND`` once after a
     rewind was taken, with ``back_ns`` the size of the step back (re-base on this reading),
     ``FOLLOW`` otherwise. Readings must all be fed: a tick samples the clock, and a tick that
     happens to see only the earlier of two interleaved clocks for a while must not take it for
     a rewind.
     """
 
-    def __init__(self, settle_s=SETTLE_S):
+    def __init__(self, settle_s=SETTLE_S, two_sources_settle_s=TWO_SOURCES_SETTLE_S):
         self._settle_ns = round(settle_s * 1e9)
+        self._two_sources_settle_ns = round(two_sources_settle_s * 1e9)
         #: The latest reading followed [ns], None before the first.
         self.latest = None
         #: Readings beyond the latest while an earlier timeline ran (two clocks).
         self.back_and_forth = 0
         self._earlier = None  # first reading of an earlier timeline not yet decided [ns]
         self._rewound = 0  # size [ns] of a rewind taken and not yet told to a tick
+        # the last time a tick followed [ns]: a tick may read the clock just before a newer
+        # /clock and ask after the watch got it; such a reading is not another timeline
+        self._ticked = None
 
     def reading(self, now_ns):
         """Take one new reading of the clock; return FOLLOW, HOLD or REWIND for it."""
@@ -65,7 +75,8 @@ class ClockWatch:
         if self._earlier is None or now_ns < self._earlier:
             self._earlier = now_ns
             return HOLD
-        if now_ns - self._earlier >= self._settle_ns:
+        settle = self._two_sources_settle_ns if self.back_and_forth else self._settle_ns
+        if now_ns - self._earlier >= settle:
             self._earlier = None
             self.latest = now_ns
             self._rewound += latest - now_ns
@@ -76,9 +87,11 @@ class ClockWatch:
         """Return ``(decision, back_ns)`` for a tick at the clock's ``now_ns``."""
         if self.latest is None:
             self.reading(now_ns)
-        if now_ns < self.latest:
-            return HOLD, 0
-        if self._rewound:
+        if self._rewound and now_ns >= self.latest:
             back, self._rewound = self._rewound, 0
+            self._ticked = now_ns
             return REWIND, back
+        if now_ns < (self.latest if self._ticked is None or self._rewound else self._ticked):
+            return HOLD, 0
+        self._ticked = now_ns
         return FOLLOW, 0
