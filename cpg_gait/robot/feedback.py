@@ -55,6 +55,8 @@ TWO_PI = 2.0 * math.pi
 HOLD_RELEASE = 0.03
 #: Largest accepted magnitudes of the inputs (beyond: refused).
 LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
+#: Hip phase [rad] past a lift-off at which a walk from standing starts.
+WALK_START = 0.1
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
 SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
 OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
@@ -244,6 +246,12 @@ class SensoryFeedback:
         """Take the time of a contact state (either leg's): the gate needs them fresh."""
         self._contacts = (float(t),)
 
+    def sample_time(self, kind):
+        """Return the time [s] of the last ``kind`` sample (as in :meth:`fresh`), or None."""
+        sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom,
+                  'contacts': self._contacts}[kind]
+        return None if sample is None else sample[0]
+
     def fresh(self, kind, t):
         """Return True when the last ``kind`` sample (joints, imu, odom, contacts) is fresh."""
         sample = {'joints': self._joints, 'imu': self._imu, 'odom': self._odom,
@@ -254,8 +262,8 @@ class SensoryFeedback:
         """Return the inputs that an active term needs and that are missing or stale."""
         g = self.gains
         needs = {'contacts': g.hold,
-                 'joints': g.entrainment or g.placement_offset,
-                 'imu': g.gravity or g.placement_offset,
+                 'joints': g.entrainment or g.placement_offset or g.liftoff_blend,
+                 'imu': g.gravity or g.placement_offset or g.liftoff_blend,
                  'odom': g.placement_speed}
         return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
 
@@ -281,6 +289,10 @@ class SensoryFeedback:
         """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
         self.swing = self._swing_of(phase)
         self.gate, self.held_since, self._latch = 1.0, None, None
+
+    def walk_start_phase(self):
+        """Return the hip phase a walk from standing starts at: leg B's lift-off, + WALK_START."""
+        return (SWING_START['leg_b'] + self.lag + WALK_START) % TWO_PI
 
     def _swing_of(self, phase):
         return 'leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi else 'leg_b'

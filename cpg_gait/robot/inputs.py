@@ -224,6 +224,11 @@ PARAMETERS = (
         low=0.001, high=10.0, positive=True),
 )
 
+#: The feedback parameters: ``FeedbackGains`` field by parameter name (the node builds the
+#: gains from them).
+FEEDBACK_PARAMETERS = {spec.name: spec.name[len('feedback_'):] for spec in PARAMETERS
+                       if spec.name.startswith('feedback_')}
+
 #: The specs by name.
 SPECS = {spec.name: spec for spec in PARAMETERS}
 

@@ -16,6 +16,7 @@ in are in :mod:`cpg_gait.robot.inputs`.
 :class:`CpgNode` is a composition of ports (:class:`~cpg_gait.ros.port.Port`), one module
 each: :mod:`~cpg_gait.ros.parameters`, :mod:`~cpg_gait.ros.perturbation_port`,
 :mod:`~cpg_gait.ros.robot_outputs`, :mod:`~cpg_gait.ros.skill_port`,
+:mod:`~cpg_gait.ros.feedback_port` (with a robot map: ``joint_states``, ``imu``, ``odom``),
 :mod:`~cpg_gait.ros.diagnostics_port` and :mod:`~cpg_gait.ros.single_instance`. The node itself
 holds the core (generator, skill), the one lock and the ticking: it advances the core to the
 clock and publishes ``joint_references``.
@@ -47,6 +48,7 @@ from cpg_gait.ros.clock_watch import ClockWatch
 from cpg_gait.ros.clock_watch import HOLD
 from cpg_gait.ros.clock_watch import REWIND
 from cpg_gait.ros.diagnostics_port import DiagnosticsPort
+from cpg_gait.ros.feedback_port import FeedbackPort
 from cpg_gait.ros.message_layout import joint_state_layout
 from cpg_gait.ros.parameters import ParameterPort
 from cpg_gait.ros.parameters import reason
@@ -180,6 +182,8 @@ class CpgNode(Node):
         self._rate = value['publish_rate']
         self._perturbation = PerturbationPort(self, value)
         self._robot = RobotOutputs.from_parameters(self, value)
+        # before the skill, which takes its SensoryFeedback (None without a robot map)
+        self._feedback_port = FeedbackPort.from_parameters(self, value)
         self._publisher = self.create_publisher(JointState, OUTPUT_TOPIC, QUEUE_DEPTH)
         self._skill_port = SkillPort(self, value)
         self._skill = self._skill_port.skill
@@ -187,7 +191,7 @@ class CpgNode(Node):
         #: The node's ports, in the order they apply parameter changes and start.
         self.ports = [port for port in (
             self._single_instance, self._parameter_port, self._skill_port, self._perturbation,
-            self._robot, self._diagnostics) if port is not None]
+            self._robot, self._feedback_port, self._diagnostics) if port is not None]
         self.responses.wrap_all()
         self.get_logger().info(
             f'gait: omega {self._gen.omega:.4g} rad/s (hip period about '
@@ -379,19 +383,17 @@ class CpgNode(Node):
 
     def _on_clock_reading(self, _jump):
         """Feed a new time of the clock to the watch (the executor's thread, every /clock)."""
-        clock = self.get_clock()
-        if clock.ros_time_is_active:
-            now_ns = clock.now().nanoseconds
+        if self.get_clock().ros_time_is_active:
             with self._watch_lock:
-                self._clock_watch.reading(now_ns)
+                self._clock_watch.reading(self.get_clock().now().nanoseconds)
 
     def _follow_clock(self, now_ns):
         """
         Return False to hold on a /clock reading the gait must not follow (ClockWatch).
 
-        A rewind (an earlier timeline that runs on alone) re-bases the gait: it goes on from
-        where it was. A clock that goes back and forth (two /clock sources) is said once, at
-        ERROR; the gait follows the later time and holds on the earlier readings.
+        A rewind (an earlier timeline that runs on alone) re-bases the gait on it. A clock that
+        goes back and forth (two /clock sources) is said once, at ERROR; the gait follows the
+        later time and holds on the earlier readings.
         """
         with self._watch_lock:
             watch = self._clock_watch

@@ -83,6 +83,10 @@ class Port:
     def stop(self):
         """End what :meth:`start` began (the node stops publishing or is destroyed)."""
 
+    def status(self):
+        """Return (WARN reasons, ``(key, value)`` pairs) this port adds to /diagnostics."""
+        return (), ()
+
     def info_change(self, kind, text):
         """Log the change of ``kind`` at INFO, throttled per kind (THROTTLE_S)."""
         suffix = self._node._throttled(f'set {kind}')
