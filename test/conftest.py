@@ -339,6 +339,25 @@ def ros():
     harness.close()
 
 
+@pytest.fixture(autouse=True)
+def _no_clock_left_behind(request):
+    """
+    Destroy the /clock publishers a test made on the probe node, at its end.
+
+    Left behind, the probe stays a /clock source for the rest of the session: walker_sim
+    then reports it as a second clock, and a later test's node sees two.
+    """
+    if 'ros' not in request.fixturenames:
+        yield
+        return
+    ros = request.getfixturevalue('ros')
+    before = {id(pub) for pub in ros.node.publishers}
+    yield
+    for pub in list(ros.node.publishers):
+        if id(pub) not in before and pub.topic_name == '/clock':
+            ros.node.destroy_publisher(pub)
+
+
 @pytest.fixture
 def launch_node(tmp_path):
     """Return a :class:`NodeLauncher` whose processes end with the test."""
