@@ -27,6 +27,8 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 
 #: The robot's joints (with a robot map), published in the same tick as joint_references.
 COMMANDS_TOPIC = 'joint_commands'
+#: Trajectory points mapped per hold of the node's lock (cpg_gait.ros.look_ahead).
+MAP_CHUNK = 50
 
 
 class RobotOutputs(Port):
@@ -182,9 +184,18 @@ class RobotOutputs(Port):
                 return  # stopped meanwhile: the publisher may be gone (a managed node)
             skill = self._node._skill
             theta, dtheta = skill.blend_future(theta, dtheta, gen.t, self._offsets, 'rad')
-            msg = self._trajectory_msg
-            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
-            for point, th, dth in zip(msg.points, theta.tolist(), dtheta.tolist()):
-                point.positions, point.velocities, _ = skill.joint_references(
-                    self.robot, th, dth)
-            self._trajectory.publish(msg)
+        msg = self._trajectory_msg  # only this thread fills it
+        points = list(zip(msg.points, theta.tolist(), dtheta.tolist()))
+        for first in range(0, len(points), MAP_CHUNK):
+            # the map reads the skill's feedback, under the lock: a chunk at a time, so that
+            # a tick waits for one chunk at most (1000 points held it for about 5 ms)
+            with self._lock:
+                if self._look_ahead.stopped:
+                    return
+                for point, th, dth in points[first:first + MAP_CHUNK]:
+                    point.positions, point.velocities, _ = skill.joint_references(
+                        self.robot, th, dth)
+        with self._lock:
+            if not self._look_ahead.stopped:
+                msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+                self._trajectory.publish(msg)
