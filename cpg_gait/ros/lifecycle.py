@@ -57,6 +57,7 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
         self._unconfigured_entities = _entities(self)
         LifecycleNodeMixin.__init__(self, callback_group=MutuallyExclusiveCallbackGroup())
         self._unconfigured_entities |= _entities(self)
+        self.responses.wrap_all()  # the lifecycle services too (cpg_gait.ros.services)
         self.get_logger().info('unconfigured: configure loads the network and the robot map')
 
     def _setup(self):
@@ -147,6 +148,8 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
         if self._ticker is not None:
             self._ticker.stop()
             self._ticker = None
+        for port in self.ports:
+            port.stop()  # the look-ahead's thread, before its publisher may go
         self._single_instance._stop_looking()
         if self._configured:
             self._diagnostics.pause()

@@ -80,6 +80,9 @@ class Port:
     def start(self):
         """Begin (called by ``CpgNode.start``, once the node is in its executor)."""
 
+    def stop(self):
+        """End what :meth:`start` began (the node stops publishing or is destroyed)."""
+
     def status(self):
         """Return (WARN reasons, ``(key, value)`` pairs) this port adds to /diagnostics."""
         return (), ()
