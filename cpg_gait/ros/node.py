@@ -154,14 +154,12 @@ class CpgNode(Node):
         self._ros_time = self.get_clock().ros_time_is_active
         #: Why the node must stop (another node of its name was there first), or None.
         self.failure = None
-        # changes refused, and the gait's time [s] of the last: the gait's time never goes
-        # back (a /clock that does is re-based), so 'recent' stays recent for RECENT_S
+        # changes refused, and the gait's time [s] of the last (it never goes back, as /clock)
         self._refusals, self._refusal_t = 0, None
         # First of all, so that another node of this name sees it with the name.
         self._single_instance = SingleInstance(self)
-        # every service made by now (rclpy's parameter services), and again once configured
-        # (the ports'): no answer to a client that went away, which would stall the whole
-        # process (cpg_gait.ros.services)
+        # the services made by now, and again once configured: no answer to a client that
+        # went away, which would stall the whole process (cpg_gait.ros.services)
         self.responses = guard_responses(self)
         # Before the declarations (its callbacks check start-up values as later changes).
         self._parameter_port = ParameterPort(self)
