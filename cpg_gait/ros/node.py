@@ -421,8 +421,7 @@ class CpgNode(Node):
             return
         self._last_tick_ns = now_ns = now.nanoseconds
         self._ticks += 1
-        self._skill_port.watch_speed(now_ns)
-        self._skill_port.watch_start(self._gen.t)
+        self._skill_port.watch(now_ns)
         gen = self._gen
         position, velocity = self._skill.output_in('rad')
         if not all(math.isfinite(v) for v in position + velocity):

@@ -82,6 +82,11 @@ class SkillPort(Port):
         elif not self.skill.walking:
             node.get_logger().info('standing (start_walking false): call ~/walk true to walk')
 
+    def watch(self, now_ns):
+        """Each tick: the cmd_vel timeout, and a start on sensing."""
+        self.watch_speed(now_ns)
+        self.watch_start(self._node._gen.t)
+
     def watch_start(self, t):
         """With a start on sensing: walk once every input is fresh (and SENSED_WALK_S on)."""
         if not self._start_on_sensing:

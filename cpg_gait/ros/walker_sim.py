@@ -71,8 +71,6 @@ except ImportError:  # pragma: no cover - depends on the installation
 
 NODE_NAME = 'walker_sim'
 MAX_STEPS_PER_TICK = 100  # a stalled process skips simulated time rather than spiral
-#: Longest gap [s] between two commands whose velocities give the references' acceleration.
-MAX_ACCELERATION_GAP_S = 0.02
 MAX_REAL_TIME_FACTOR = 100.0
 THROTTLE_S = 1.0
 #: Interval [s, steady] of the look for other publishers of /clock.
@@ -119,8 +117,7 @@ class WalkerSimNode(Node):
         self.rtf = float(rtf)
         self._state_every = max(1, int(round(1.0 / (rate * TIMESTEP))))
         self._names = list(self.robot.joint_names)
-        self._command = None        # (positions, velocities, accelerations or None)
-        self._command_stamp = 0.0
+        self._command = None
         self._steps = 0
         self._t = 0.0  # simulated time [s]
         self._t0 = 0.0  # simulated time at the body's reset
@@ -209,26 +206,20 @@ class WalkerSimNode(Node):
                        'beyond their limits)')
             q = np.clip(q, self.robot.lower, self.robot.upper)
             dq = np.clip(dq, -self.robot.velocity_limit, self.robot.velocity_limit)
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        ddq = None
         if self._command is None:
             self.sim.reset(self.sim.command_for(q))
             self._t0 = self._t - self.sim.t  # the body's clock starts at 0 on reset
             self.get_logger().info(f'first command at {self._t:.3f} s: the walker starts '
                                    f'({self.sim.mode})')
-        elif 0.0 < stamp - self._command_stamp <= MAX_ACCELERATION_GAP_S:
-            # the references' acceleration, for the swing leg's inverse dynamics: as the
-            # in-process walk computes it, from consecutive commands over their stamps
-            ddq = (dq - self._command[1]) / (stamp - self._command_stamp)
-        self._command, self._command_stamp = (q, dq, ddq), stamp
+        self._command = (q, dq)
 
     def _tick(self):
         target = self.rtf * (time.monotonic() - self._start)
         steps = 0
         while self._t + 0.5 * TIMESTEP < target and steps < MAX_STEPS_PER_TICK:
             if self._command is not None:
-                q, dq, ddq = self._command
-                self.sim.step(self.sim.command_for(q), dq, ddq)
+                q, dq = self._command
+                self.sim.step(self.sim.command_for(q), dq)
                 self._t = self._t0 + self.sim.t
             else:
                 self._t += TIMESTEP
