@@ -17,7 +17,7 @@ TRAJECTORY = 'joint_trajectory_controller/joint_trajectory'
 
 
 def robot_args(points, horizon, rate, *more):
-    return ['-p', 'robot_file:=walker', '-p', f'trajectory_topic:={TRAJECTORY}',
+    return ['-p', 'robot_file:=walker_boom', '-p', f'trajectory_topic:={TRAJECTORY}',
             '-p', f'trajectory_points:={points}', '-p', f'trajectory_horizon:={horizon}',
             '-p', f'trajectory_rate:={rate}', *more]
 
@@ -70,7 +70,7 @@ def test_the_tick_hands_the_look_ahead_over_and_does_not_wait_for_it(ros):
     from cpg_gait.ros.node import CpgNode
     from rclpy.parameter import Parameter
     node = CpgNode(context=ros.context, namespace='/by_hand', parameter_overrides=[
-        Parameter('robot_file', value='walker'),
+        Parameter('robot_file', value='walker_boom'),
         Parameter('trajectory_topic', value=TRAJECTORY),
         Parameter('trajectory_points', value=100)])
     try:

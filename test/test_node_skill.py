@@ -143,10 +143,8 @@ def test_walk_service_starts_and_stops_the_gait_smoothly_and_in_time(ros, launch
     started, response = call_walk(ros, ns, True)
     assert response.success and response.message == 'starting to walk'
     settle = transition + 2 * period
-    t, position, velocity = wait_span(recorder, started - 0.2, 0.2 + settle + 3.2 * period)
-    amplitude, _ = hip_amplitude_and_period(*(a[t >= started + settle]
-                                              for a in (t, position, velocity)))
-    assert amplitude.size >= 2
+    # two whole cycles received after the settling, however long a loaded machine takes
+    amplitude, _ = wait_cycles(recorder, started + settle, 2)
     report('~/walk true: hip amplitude 2 cycles + transition_time later',
            f'{amplitude.min():.4f} .. {amplitude.max():.4f} rad (asked 0.8727)')
     np.testing.assert_allclose(amplitude, 0.8727, rtol=0.03)

@@ -319,9 +319,11 @@ def test_out_of_range_commands_are_clipped_with_a_warning(ros, launch_node):
     huge[0] = 1e308
     msg = command_msg(names, huge)
     msg.velocity = [-1e308] + [0.0] * (len(q) - 1)
-    for _ in range(5):
+
+    def sent_and_clipped():   # published until walker_sim has discovered the publisher
         pub.publish(msg)
-    wait_until(lambda: 'clipped' in node.stderr, TIMEOUT, 'a WARN that the command was clipped')
+        return 'clipped' in node.stderr
+    wait_until(sent_and_clipped, TIMEOUT, 'a WARN that the command was clipped')
     states.wait_for(2)
     warnings = [line for line in node.stderr.splitlines() if 'clipped' in line]
     assert 'WARN' in warnings[0] and names[0] in warnings[0] and '1e+308' in warnings[0]
