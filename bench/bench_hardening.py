@@ -7,7 +7,7 @@ process, in these configurations:
 * ``plain``: nothing else;
 * ``vanishing clients``: during the window, five times over, a process sends 20
   ``get_parameters`` requests and exits without reading the answers (10-12 Hz before);
-* ``robot, no trajectories`` and ``robot, 1000-point look-aheads``: ``robot_file:=walker``,
+* ``robot, no trajectories`` and ``robot, 1000-point look-aheads``: ``robot_file:=walker_boom``,
   then with 1000-point trajectories over 0.1 s at 20 Hz (warned of at start-up; the
   look-ahead runs in its own thread).
 
@@ -42,7 +42,7 @@ for _ in range(20):
 node.destroy_node()
 rclpy.shutdown()
 """
-ROBOT = ['-p', 'robot_file:=walker']
+ROBOT = ['-p', 'robot_file:=walker_boom']  # walker is the free walker, with its feedback
 LOOK_AHEAD = ROBOT + ['-p', 'trajectory_topic:=joint_trajectory', '-p',
                       'trajectory_points:=1000', '-p', 'trajectory_horizon:=0.1', '-p',
                       'trajectory_rate:=20.0']
@@ -78,6 +78,8 @@ def run(config, domain, tmp, warmup, duration):
         if hostile is not None:
             hostile.join(60)
         node.stop()
+    if not out.exists():
+        return {'error': 'no subscriber output', 'node_log': node.tail()}
     record = json.loads(out.read_text())
     figures = bench_node.analyse(record, RATE, node.pid)
     log = Path(node.log_path).read_text()
@@ -96,7 +98,7 @@ def look_ahead_costs():
     network = load_network(None)
     gen = PatternGenerator(network, omega=4.0, hip_amplitude=0.3, unit='rad',
                            start='limit-cycle')
-    robot = load_robot_map('walker', network.names)
+    robot = load_robot_map('walker_boom', network.names)
     skill = GaitSkill(gen)
     rows = []
     for points, horizon in ((10, 0.1), (10, 2.0), (100, 0.5), (1000, 0.1), (1000, 2.0)):
@@ -126,6 +128,9 @@ def main(argv=None):
         for k, config in enumerate(CONFIGS):
             figures = run(config, options.domain + k, tmp, options.warmup, options.duration)
             results['runs'][config] = figures
+            if 'error' in figures:
+                print(f'{config:32s} {figures["error"]}: {figures["node_log"]}', flush=True)
+                continue
             print(f'{config:32s} {figures["rate_hz"]:7.1f} Hz, stamp interval max '
                   f'{figures["stamp_interval_ms"]["max"]:.1f} ms, skipped ticks '
                   f'{figures["skipped_ticks"]}, node CPU {100 * figures["cpu_share"]:.0f} %, '
