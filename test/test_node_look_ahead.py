@@ -50,8 +50,6 @@ def test_a_costly_look_ahead_is_warned_of_once_and_published(ros, launch_node):
     process.check_clean_exit(process.stop())
 
 
-@pytest.mark.skip(reason='known defect, open in issue 22: a runtime publish_rate that makes '
-                  'the look-ahead unaffordable leaves the set_parameters call unanswered')
 def test_a_publish_rate_that_makes_the_look_ahead_unaffordable_is_refused(ros, launch_node):
     # trajectory_rate 2000 is fine at publish_rate 100 (one trajectory a tick at most)
     process = launch_node('--ros-args', '-r', '__ns:=/fast_rate', *robot_args(10, 0.1, 2000.0))
