@@ -135,7 +135,7 @@ def test_gravity_tilts_the_hips_by_the_pitch_and_placement_moves_the_swing_thigh
     fb.imu(0.0, 0.1, 0.2)
     fb.odom(0.0, 0.8)
     fb.progress = math.pi   # late in the swing: the placement fully in
-    shift, tilt, rate = fb.shifts(0.0, 0.6, [0.0] * len(NAMES))
+    shift, tilt, rate = fb.shifts(0.0, 0.6, lambda: [0.0] * len(NAMES))
     assert (tilt, rate) == (pytest.approx(0.1), pytest.approx(0.2))
     swing_hip = fb._hips[fb.swing][0]
     assert shift[swing_hip] == pytest.approx(0.5 * (0.8 - 0.6))
@@ -159,9 +159,9 @@ def test_bad_samples_are_refused_and_never_used(bad):
 def test_a_stale_input_switches_its_terms_off():
     fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0, timeout=0.1))
     fb.imu(1.0, 0.2, 0.0)
-    assert fb.shifts(1.05, None, [0.0] * len(NAMES))[1] == pytest.approx(0.2)
+    assert fb.shifts(1.05, None, lambda: [0.0] * len(NAMES))[1] == pytest.approx(0.2)
     assert fb.stale(1.05) == []
-    assert fb.shifts(1.2, None, [0.0] * len(NAMES))[1] == 0.0
+    assert fb.shifts(1.2, None, lambda: [0.0] * len(NAMES))[1] == 0.0
     assert fb.stale(1.2) == ['imu']
 
 

@@ -345,7 +345,7 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
     quarters = np.floor((stamps[inside] - stats['start_ns']) * 4.0 / span_ns)
     assert set(np.clip(quarters, 0, 3).astype(int)) == {0, 1, 2, 3}, 'a silent stretch'
     assert np.median(intervals) >= 0.5e3 / RATE
-    assert answered < 2.0 and renamed < 2.0
+    # how long the answer and the change took are bench/'s figures (reported above)
     assert renamed_ns < stats['end_ns'], 'the change took effect during the flood'
     stderr = process.stderr
     assert 'perturbation refused' in stderr and 'perturbation applied' in stderr

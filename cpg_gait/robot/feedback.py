@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import math
 
 from cpg_gait.core.network import unit_factor
-from cpg_gait.robot.inputs import SPECS
+from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS, SPECS
 
 TWO_PI = 2.0 * math.pi
 #: Time constant [s] of the gate's opening after a touchdown.
@@ -61,10 +61,8 @@ WALK_START = 0.1
 SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
 OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
 
-#: The node's parameter of each gain is ``feedback_<field>`` (cpg_gait.robot.inputs).
-PARAMETER_PREFIX = 'feedback_'
-_DEFAULT = {name[len(PARAMETER_PREFIX):]: spec.default for name, spec in SPECS.items()
-            if name.startswith(PARAMETER_PREFIX)}
+#: Each gain's default: its node parameter's (cpg_gait.robot.inputs.FEEDBACK_PARAMETERS).
+_DEFAULT = {field: SPECS[name].default for name, field in FEEDBACK_PARAMETERS.items()}
 
 
 class FeedbackRefused(ValueError):
@@ -93,17 +91,14 @@ class FeedbackGains:
     @classmethod
     def from_parameters(cls, values):
         """Return the gains of the node's ``feedback_*`` parameters (a name: value mapping)."""
-        return cls(**{field: float(values[PARAMETER_PREFIX + field]) for field in FIELDS
-                      if PARAMETER_PREFIX + field in values})
+        return cls(**{field: float(values[name]) for name, field in FEEDBACK_PARAMETERS.items()
+                      if name in values})
 
     @property
     def active(self):
         """Return True when at least one term is on."""
         return any((self.entrainment, self.hold, self.gravity, self.placement_offset,
                     self.placement_speed, self.liftoff_blend))
-
-
-FIELDS = tuple(FeedbackGains.__dataclass_fields__)
 
 
 def _finite(value, what, limit):
@@ -374,7 +369,8 @@ class SensoryFeedback:
         Return (per-joint shifts [rad], tilt [rad], tilt rate [rad/s]) for the map.
 
         ``speed_reference`` [m/s] is v_ref of the placement term (None: its speed part off);
-        ``plain`` the map's positions without feedback (the lift-off blend's reference).
+        ``plain`` returns the map's positions without feedback (the lift-off blend's
+        reference), called once a swing.
         The shifts act before the foot rule, the tilt on the hips after it.
         """
         g = self.gains
@@ -396,7 +392,7 @@ class SensoryFeedback:
         if g.liftoff_blend and imu and self.fresh('joints', t):
             if self._latch is None:
                 measured = self._joints[1][self.robot.joint_names[hip]][0] - self._imu[1]
-                self._latch = measured - plain[hip]
+                self._latch = measured - plain()[hip]
             shift[hip] += self._latch * (1.0 - smoothstep(progress
                                                           / (math.pi * g.liftoff_blend)))
         return shift, tilt, tilt_rate

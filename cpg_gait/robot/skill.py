@@ -141,8 +141,10 @@ class GaitSkill:
             tilt, tilt_rate = feedback.tilt(self.gen.t)
             return robot.map_lists(theta, dtheta, None, tilt, tilt_rate)
         reference = self.speed_command if self.speed_command is not None else 0.0
-        plain = robot.map_lists(theta, dtheta)
-        shift, tilt, tilt_rate = feedback.shifts(self.gen.t, reference, plain[0])
+        # the plain map only at a swing's first tick (the lift-off blend's reference), not
+        # in every tick
+        shift, tilt, tilt_rate = feedback.shifts(
+            self.gen.t, reference, lambda: robot.map_lists(theta, dtheta)[0])
         return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
 
     def output_in(self, unit):

@@ -106,8 +106,8 @@ class FeedbackPort(Port):
 
     def _gains(self):
         get = self._node.get_parameter
-        return FeedbackGains(**{field: get(name).value
-                                for name, field in FEEDBACK_PARAMETERS.items()})
+        return FeedbackGains.from_parameters({name: get(name).value
+                                              for name in FEEDBACK_PARAMETERS})
 
     def _terms_words(self):
         gains = self.feedback.gains
