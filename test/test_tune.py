@@ -44,7 +44,7 @@ def test_values_put_in_change_exactly_their_place():
     assert hips == [pytest.approx(math.radians(12.0))] * 2
     d, swing, stance = tune._knee_shape(files['network'])
     assert swing == pytest.approx(50.0, abs=0.01)   # the knee sets carry 3 decimals
-    assert (d, stance) == pytest.approx(tune._knee_shape(base['network'])[::2])
+    assert (d, stance) == pytest.approx(tune._knee_shape(base['network'])[::2], abs=0.01)
     assert base['map']['parameters']['omega'] != 5.0   # the base is left as it was
     with pytest.raises(ConfigError, match='not a tuned value'):
         tune.apply({'gravity': 1.0}, base)

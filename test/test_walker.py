@@ -206,3 +206,49 @@ def test_the_free_walker_falls_without_its_feedback():
     from cpg_gait.robot.feedback import FeedbackGains
     result = free_walk(8.0, feedback=FeedbackGains())
     assert result.fell or result.distance_m < 0.5
+
+
+def test_the_ideal_link_is_the_lockstep_walk():
+    """``link=IDEAL`` is the default; a DDS link changes what the body gets (it can fail)."""
+    from cpg_gait.walker.body import DDS, IDEAL
+    ideal = free_walk(2.0, record=True)
+    same = free_walk(2.0, record=True, link=IDEAL)
+    dds = free_walk(2.0, record=True, link=DDS)
+    assert np.array_equal(ideal.record['q'], same.record['q'])
+    assert not np.array_equal(ideal.record['q_ref'], dds.record['q_ref'])
+
+
+def test_a_dds_link_sends_references_at_its_period_and_late():
+    """The generator's side sends its references on its ticks only (every 10 ms here)."""
+    from cpg_gait.walker.body import Link
+    seen = []
+    free_walk(0.2, link=Link(0.01, 0.005, 0.003),
+              observer=lambda k, t, sim, q, dq: seen.append((k, tuple(q))))
+    ticks = [k for (k, q), (_, before) in zip(seen[1:], seen[:-1]) if q != before]
+    assert len(ticks) >= 15 and all(k % 10 == 0 for k in ticks)   # the node's ticks only
+
+
+def test_command_hold_gives_the_acceleration_between_commands_until_they_stop():
+    from cpg_gait.walker.body import CommandHold
+    hold = CommandHold([0.0], [0.0])
+    assert hold.acceleration(0.0).tolist() == [0.0]   # none before a second command
+    hold.receive([0.1], [1.0], 0.01, 1.0)
+    assert hold.acceleration(1.005) == pytest.approx([100.0])
+    assert hold.acceleration(1.019) == pytest.approx([100.0])
+    assert hold.acceleration(1.021).tolist() == [0.0]   # two intervals late: the sender stopped
+    hold.receive([0.1], [2.0], 0.0, 1.03)   # no interval (unstamped): no acceleration
+    assert hold.acceleration(1.03).tolist() == [0.0]
+
+
+@pytest.mark.parametrize('text', ['udp', 'ideal:1', 'dds:x', 'dds:-1', 'dds:101', 'dds:1.5'])
+def test_bad_links_are_refused(text):
+    from cpg_gait.walker.body import parse_link
+    with pytest.raises(ConfigError, match='link|latency'):
+        parse_link(text)
+
+
+def test_links_parse():
+    from cpg_gait.walker.body import DDS, IDEAL, parse_link
+    assert parse_link('ideal') == IDEAL and parse_link('dds') == DDS
+    assert parse_link('dds:3').latency == pytest.approx(0.003)
+    assert parse_link('dds:3').command_period == DDS.command_period

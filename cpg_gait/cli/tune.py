@@ -33,6 +33,10 @@ def add_parser(sub):
     tune.add_argument('--start', action='append', default=[], metavar='S',
                       help='seconds stood before walking, or "cycle" to start on the limit '
                            'cycle (repeat: a trial scores its worst start; default 0.5)')
+    tune.add_argument('--link', action='append', default=[], metavar='L',
+                      help='walk each trial over this link: dds (as cpg_node and walker_sim '
+                           'over DDS), dds:MS (with MS ms of latency) or ideal (1 kHz in '
+                           'lockstep); repeat: a trial scores its worst (default dds)')
     tune.add_argument('--seed', default='0', help="the first worker's sampler seed")
     tune.add_argument('--sampler', default='tpe', help='tpe (explore the whole space) or '
                       "cmaes (refine around the study's best trial)")
@@ -60,9 +64,18 @@ def _tune(args):
     seed = int(_number(args.seed, 'seed', 0.0, 2 ** 31))
     starts = tuple(None if text == 'cycle' else _number(text, 'start [s]', 0.0, 60.0)
                    for text in args.start) or (STAND_FIRST,)
+    from cpg_gait.core.network import ConfigError
+    from cpg_gait.walker.body import parse_link
+    links = tuple(args.link) or ('dds',)
+    for text in links:
+        try:
+            parse_link(text)
+        except ConfigError as err:
+            raise UsageError(f'--link: {err}') from None
     if args.sampler not in SAMPLERS:
         raise UsageError(f'--sampler must be one of {", ".join(SAMPLERS)}, got {args.sampler!r}')
-    study = search(args.storage, args.study, trials, Budget(duration, speeds, starts), workers,
+    budget = Budget(duration, speeds, starts, links)
+    study = search(args.storage, args.study, trials, budget, workers,
                    progress=not args.no_progress, seed=seed, sampler=args.sampler)
     best = study.best_trial
     values = rounded(best.params)
@@ -71,7 +84,7 @@ def _tune(args):
             yaml.safe_dump({'study': args.study, 'storage': args.storage,
                             'trial': best.number, 'score': round(best.value, 3),
                             'duration_s': duration, 'speeds_mps': list(speeds),
-                            'starts_s': list(starts),
+                            'starts_s': list(starts), 'links': list(links),
                             'values': values}, out, sort_keys=False)
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None

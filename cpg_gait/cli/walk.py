@@ -52,6 +52,11 @@ def add_parsers(sub):
     walk.add_argument('--phase-reset-gain', default=None,
                       help="touchdown phase resetting gain in [0, 1] (default: the map's, "
                            'else 0: off)')
+    walk.add_argument('--link', default='ideal', metavar='L',
+                      help='how the generator and the body talk: ideal (one process, 1 kHz '
+                           'lockstep), dds (as cpg_node and walker_sim over DDS: references '
+                           'at 100 Hz, states at 200 Hz, 1 ms latency) or dds:MS (MS ms of '
+                           'latency)')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
     walk.add_argument('--plot-window', default=None, metavar='A:B',
@@ -103,7 +108,7 @@ def parse_window(text, duration):
 
 def _walk(args):
     from cpg_gait.robot.robot_map import load_robot_map
-    from cpg_gait.walker.body import load_controller, MODES, run_walk_with_map
+    from cpg_gait.walker.body import load_controller, MODES, parse_link, run_walk_with_map
     if args.mode not in MODES:
         raise UsageError(f'--mode must be one of {", ".join(MODES)}, got {args.mode!r}')
     robot = load_robot_map(args.robot or ROBOTS[args.mode])
@@ -118,6 +123,10 @@ def _walk(args):
             if args.phase_reset_gain is not None else named.get('phase_reset_gain', 0.0))
     speed = None if args.speed is None else _number(args.speed, 'speed [m/s]', 0.0, 5.0)
     pushes = [parse_push(p) for p in args.push]
+    try:
+        link = parse_link(args.link)
+    except ValueError as err:
+        raise UsageError(f'--link: {err}') from None
     window = None if args.plot_window is None else parse_window(args.plot_window, duration)
     network = load_network(args.network or named.get('network_file')
                            or config_dir() / DEFAULT_NETWORK)
@@ -131,7 +140,7 @@ def _walk(args):
         result = run_walk_with_map(network, robot, controller, args.mode, duration, omega=omega,
                                    hip_amplitude_deg=amplitude, pushes=pushes,
                                    phase_reset_gain=gain, record=args.plot is not None,
-                                   observer=recorder, speed=speed,
+                                   observer=recorder, speed=speed, link=link,
                                    stand_first=STAND_FIRST if args.mode == 'free' else None)
     except ValueError as err:   # a gait or a speed the map refuses
         raise UsageError(str(err)) from None

@@ -3,8 +3,10 @@ The ROS 2 node ``walker_sim``: dm_control's walker in MuJoCo as a robot on DDS.
 
 A thin shell around :class:`~cpg_gait.walker.body.WalkerSim`: it takes the robot map's joint
 commands (``sensor_msgs/JointState`` on ``joint_commands``, the map ``walker``'s order), holds
-the last one, steps the body at 1 kHz of simulated time, ``real_time_factor`` × wall time,
-and publishes
+the last one with the acceleration its velocities imply over the commands' stamps
+(:class:`~cpg_gait.walker.body.CommandHold`, for the swing leg's inverse dynamics, as
+``cpg_sim walk`` holds them), steps the body at 1 kHz of simulated time,
+``real_time_factor`` × wall time, and publishes
 
 * ``/clock`` (``rosgraph_msgs/Clock``): the simulated time, every step, so that a node with
   ``use_sim_time`` (``cpg_node -p robot_file:=walker -p use_sim_time:=true``) runs on it;
@@ -44,7 +46,8 @@ import time
 from cpg_gait.core.network import ConfigError
 from cpg_gait.robot.robot_map import load_robot_map
 from cpg_gait.ros.single_instance import SingleInstance
-from cpg_gait.walker.body import load_controller, MODES, TIMESTEP, WalkerSim
+from cpg_gait.walker.body import CommandHold, load_controller, MODES, TIMESTEP
+from cpg_gait.walker.body import WalkerSim
 from cpg_gait.walker.imu import torso_imu
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -117,7 +120,8 @@ class WalkerSimNode(Node):
         self.rtf = float(rtf)
         self._state_every = max(1, int(round(1.0 / (rate * TIMESTEP))))
         self._names = list(self.robot.joint_names)
-        self._command = None
+        self._hold = None   # the last command (CommandHold); None before the first
+        self._stamp_ns = None   # its header stamp
         self._steps = 0
         self._t = 0.0  # simulated time [s]
         self._t0 = 0.0  # simulated time at the body's reset
@@ -206,27 +210,35 @@ class WalkerSimNode(Node):
                        'beyond their limits)')
             q = np.clip(q, self.robot.lower, self.robot.upper)
             dq = np.clip(dq, -self.robot.velocity_limit, self.robot.velocity_limit)
-        if self._command is None:
-            self.sim.reset(self.sim.command_for(q))
+        q = self.sim.command_for(q)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._hold is None:
+            self.sim.reset(q)
             self._t0 = self._t - self.sim.t  # the body's clock starts at 0 on reset
+            self._hold = CommandHold(q, dq)
             self.get_logger().info(f'first command at {self._t:.3f} s: the walker starts '
                                    f'({self.sim.mode})')
-        self._command = (q, dq)
+        # the acceleration over the commands' own interval (their stamps: the sender's
+        # clock), none for unstamped ones or a stamp that does not move on
+        interval = ((stamp_ns - self._stamp_ns) * 1e-9
+                    if stamp_ns and self._stamp_ns and stamp_ns > self._stamp_ns else 0.0)
+        self._stamp_ns = stamp_ns
+        self._hold.receive(q, dq, interval, self.sim.t)
 
     def _tick(self):
         target = self.rtf * (time.monotonic() - self._start)
         steps = 0
         while self._t + 0.5 * TIMESTEP < target and steps < MAX_STEPS_PER_TICK:
-            if self._command is not None:
-                q, dq = self._command
-                self.sim.step(self.sim.command_for(q), dq)
+            hold = self._hold
+            if hold is not None:
+                self.sim.step(hold.q, hold.dq, hold.acceleration(self.sim.t))
                 self._t = self._t0 + self.sim.t
             else:
                 self._t += TIMESTEP
             self._steps += 1
             steps += 1
             self._clock_pub.publish(ClockMsg(clock=_stamp(self._t)))
-            if self._command is not None:
+            if hold is not None:
                 self._publish_touchdowns(False)
                 if self._steps % self._state_every == 0:
                     self._publish_states()

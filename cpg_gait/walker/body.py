@@ -637,10 +637,196 @@ def _body_points(sim):
     return np.array(pts)[:, [0, 2]]
 
 
+@dataclass(frozen=True)
+class Link:
+    """
+    How the generator's side and the body's side of a walk talk (:func:`run_walk`).
+
+    ``command_period`` [s] is the generator's tick (cpg_node's ``1/publish_rate``): it
+    advances, takes what has arrived and sends its references; ``state_period`` [s] is the
+    body's joints, IMU and odometry (walker_sim's ``1/state_rate``; contacts go on every
+    change and with the states); ``latency`` [s] delays every message, both ways. Each is a
+    whole number of 1 ms steps.
+    """
+
+    command_period: float = 0.01
+    state_period: float = 0.005
+    latency: float = 0.001
+
+    def steps(self, seconds):
+        """Return ``seconds`` in whole physics steps."""
+        return int(round(seconds / TIMESTEP))
+
+
+#: One process at 1 kHz in lockstep: every step the body senses, the generator advances.
+IDEAL = Link(TIMESTEP, TIMESTEP, 0.0)
+#: The DDS loop of ``cpg_node`` and ``walker_sim`` with their default rates.
+DDS = Link()
+LINKS = {'ideal': IDEAL, 'dds': DDS}
+
+
+def parse_link(text):
+    """
+    Return the Link a text names: ``ideal``, ``dds``, or ``dds:L``.
+
+    ``dds:L`` is the DDS link with L ms of latency, a whole number from 0 to 100.
+    """
+    name, _, latency = str(text).partition(':')
+    if name not in LINKS or (latency and name != 'dds'):
+        raise ConfigError(f'a link is ideal, dds or dds:L (L: latency [ms]), got {text!r}')
+    if not latency:
+        return LINKS[name]
+    try:
+        ms = int(latency)
+    except ValueError:
+        ms = -1
+    if not 0 <= ms <= 100:
+        raise ConfigError(f'the latency of {text!r} must be a whole number of ms in [0, 100]')
+    return Link(DDS.command_period, DDS.state_period, ms * TIMESTEP)
+
+
+class CommandHold:
+    """
+    The joint controller's last command and the acceleration its velocities imply.
+
+    The client's (``walker_sim``'s and :func:`run_walk`'s): a command holds until the next;
+    the change of its velocities over the time between two commands is the acceleration the
+    swing leg's inverse dynamics takes, until the command is older than two such intervals
+    (the sender has stopped: a robot then holds its last command without acceleration).
+    """
+
+    def __init__(self, q, dq):
+        self.q = q
+        self.dq = np.asarray(dq, float)
+        self._ddq = np.zeros_like(self.dq)
+        self._zero = np.zeros_like(self.dq)
+        self._t, self._interval = None, None
+
+    def receive(self, q, dq, interval, t):
+        """Take a command at time ``t`` [s], ``interval`` [s] after the one before (0: none)."""
+        dq = np.asarray(dq, float)
+        self._ddq = (dq - self.dq) / interval if interval > 0 else self._zero
+        self.q, self.dq = q, dq
+        self._t, self._interval = t, interval
+
+    def acceleration(self, t):
+        """Return the acceleration [rad/s²] to use at ``t`` [s]."""
+        if self._t is None or self._interval <= 0 or t - self._t > 2.0 * self._interval:
+            return self._zero
+        return self._ddq
+
+
+class _Wire:
+    """Messages in flight one way: each arrives ``delay`` steps after it was sent."""
+
+    def __init__(self, delay):
+        self.delay = delay
+        self._queue = []
+
+    def send(self, k, message):
+        self._queue.append((k + self.delay, message))
+
+    def receive(self, k):
+        """Return the messages due at step ``k``, oldest first."""
+        due = 0
+        while due < len(self._queue) and self._queue[due][0] <= k:
+            due += 1
+        out = [m for _, m in self._queue[:due]]
+        del self._queue[:due]
+        return out
+
+
+class _Loop:
+    """
+    One step of a walk (:func:`run_walk`): the body, the generator and the link between them.
+
+    The body's side steps 1 ms on its held command (walker_sim's), sends its states every
+    state period and its contacts on a change and with the states. The generator's side
+    (cpg_node's) takes the states as they arrive; on its tick it advances (a contact between
+    ticks advances it to the contact, as the node's touchdown callback does), takes the
+    contacts and sends references, which the body holds once they arrive.
+    """
+
+    def __init__(self, skill, robot, sim, link, ramp_at, target):
+        self.skill, self.robot, self.sim = skill, robot, sim
+        self._ramp_at, self._target = ramp_at, target
+        self._names = list(robot.joint_names)
+        self._tick = link.steps(link.command_period)
+        self._state = link.steps(link.state_period)
+        self._interval = self._tick * TIMESTEP
+        delay = link.steps(link.latency)
+        self._up, self._down = _Wire(delay), _Wire(delay)
+        self.references = _references(skill, robot)
+        self.hold = CommandHold(sim.command_for(self.references[0]), self.references[1])
+        sim.reset(self.hold.q)
+        self._sent = dict.fromkeys(LEGS)
+        self.settled_feet = 0.0
+
+    def step(self, k, t, stand_first):
+        """Run step ``k`` (time ``t`` [s] at its end); walk from standing at ``stand_first``."""
+        skill, sim, hold = self.skill, self.sim, self.hold
+        tick = k % self._tick == 0
+        if tick and stand_first is not None and t >= stand_first and not skill.requested:
+            skill.walk(True)
+        sim.step(hold.q, hold.dq, hold.acceleration(t - TIMESTEP))
+        self._send_body(k, t)
+        arrived = self._up.receive(k)
+        for message in arrived:
+            if message[0] == 'state':
+                _take_state(skill.feedback, self._names, *message[1:])
+        if tick:
+            self._advance(t)
+        for message in arrived:
+            if message[0] == 'contact':
+                self._contact(tick, t, *message[1:])
+        if tick:
+            self.references = _references(skill, self.robot)
+            self._down.send(k, self.references)
+        for q_ref, dq_ref in self._down.receive(k):
+            hold.receive(sim.command_for(q_ref), dq_ref, self._interval, t)
+
+    def _send_body(self, k, t):
+        sim = self.sim
+        states = k % self._state == 0
+        if states and self.skill.feedback is not None:
+            _, _, pitch, vx, _, rate = sim.torso()
+            self._up.send(k, ('state', t, sim.positions.tolist(), sim.velocities.tolist(),
+                              pitch, rate, vx))
+        for leg in LEGS:
+            loaded = sim.loaded(leg)
+            if states or loaded != self._sent[leg]:
+                self._sent[leg] = loaded
+                self._up.send(k, ('contact', leg, loaded))
+
+    def _advance(self, t):
+        skill = self.skill
+        skill.advance_to(t)
+        if self._ramp_at is not None and t >= self._ramp_at:
+            omega, amplitude = self._target
+            skill.gen.set_target(omega=omega, hip_amplitude=amplitude)
+            self._ramp_at = None
+
+    def _contact(self, tick, t, leg, loaded):
+        skill = self.skill
+        if not tick:
+            skill.advance_to(t)
+        if t >= self.settled_feet:
+            skill.contact(leg, loaded, t)
+        else:
+            skill.phase_reset.edge(leg, loaded)
+
+
+def _take_state(feedback, names, t, positions, velocities, pitch, rate, vx):
+    """Feed the body's joints, torso pitch and forward speed to the feedback (as the node's)."""
+    feedback.joints(t, names, positions, velocities)
+    feedback.imu(t, pitch, rate)
+    feedback.odom(t, vx)
+
+
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
-             start_phase=0.0, observer=None, stand_first=None):
+             start_phase=0.0, observer=None, stand_first=None, link=None):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -695,23 +881,25 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         every step k (t = k ms): the body after the step and the robot map's commands for
         the next one (what ``cpg_node`` would publish on ``joint_commands`` at t). E.g. a
         bag recorder (``cpg_sim walk --bag``).
+    link : Link or None
+        The link between the generator and the body: None (:data:`IDEAL`) steps both at
+        1 kHz in lockstep; :data:`DDS` runs them as ``cpg_node`` and ``walker_sim`` do over
+        DDS (references at the node's 100 Hz, states at the simulation's 200 Hz, each
+        message a millisecond late), the same code otherwise.
 
     """
     skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
                                   start_phase, phase_reset_gain, max_phase_step, feedback, speed,
                                   walking=stand_first is None)
-    gen, fb = skill.gen, skill.feedback
     sim = WalkerSim(robot, controller, mode)
-    q_ref, dq_ref = _references(skill, robot)
-    q_cmd = sim.command_for(q_ref)
-    ddq_ref = np.zeros_like(dq_ref)
-    sim.reset(q_cmd)
+    loop = _Loop(skill, robot, sim, link or IDEAL, ramp_at, (omega, hip_amplitude_deg
+                                                             * unit_factor('deg', network.unit)))
     if mode != 'hung':
         sim.data.qvel[sim._root['rootx'][1]] = float(start_speed)
     standing = sim.standing_height()
     x0 = sim.pose()[0]
     if observer is not None:
-        observer(0, 0.0, sim, q_ref, dq_ref)
+        observer(0, 0.0, sim, *loop.references)
     steps = int(round(duration / TIMESTEP))
     metrics = _WalkMetrics(len(robot.joint_names), clearance_from=0.5 * duration)
     settle = min(2.0 * math.pi / omega, 0.5 * duration)
@@ -720,44 +908,27 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     half_x, half_step = None, steps // 2
     wall = time.perf_counter()
     pushes = [(float(a), float(f), float(d)) for a, f, d in pushes]
-    settled_feet = 0.0 if fb is not None else math.pi / omega  # the body settles first
-    names = list(robot.joint_names)
+    # open loop, the body settles on its feet before touchdowns count
+    loop.settled_feet = 0.0 if skill.feedback is not None else math.pi / omega
     for k in range(1, steps + 1):
         t = k * TIMESTEP
-        if stand_first is not None and t >= stand_first and not skill.requested:
-            skill.walk(True)
         if pushes:
             sim.push_force = sum(f for a, f, d in pushes if a <= t < a + d)
-        sim.step(q_cmd, dq_ref, ddq_ref)
-        if fb is not None:
-            _sense(fb, sim, names, t)
-        skill.advance_to(t)
-        if ramp_at is not None and t >= ramp_at:
-            gen.set_target(omega=omega, hip_amplitude=hip_amplitude_deg
-                           * unit_factor('deg', network.unit))
-            ramp_at = None
-        for leg in ('leg_a', 'leg_b'):
-            if t >= settled_feet:
-                skill.contact(leg, sim.loaded(leg), t)
-            else:
-                skill.phase_reset.edge(leg, sim.loaded(leg))
-        dq_last = dq_ref
-        q_ref, dq_ref = _references(skill, robot)
-        ddq_ref = (dq_ref - dq_last) / TIMESTEP
-        q_cmd = sim.command_for(q_ref)
+        loop.step(k, t, stand_first)
         if observer is not None:
-            observer(k, t, sim, q_ref, dq_ref)
+            observer(k, t, sim, *loop.references)
         x, z, pitch = sim.pose()
         if not fell and mode != 'hung' and (z < 0.5 * standing or abs(pitch) > FALL_PITCH):
             fell, fall_time = True, t
         if k == half_step:
             half_x = x
         if t >= settle:
-            metrics.add(sim, gen.phase, q_cmd, controller.scuff_force)
-        recorder.add(k, t, sim, (x, z, pitch), q_cmd, gen.phase)
+            metrics.add(sim, skill.gen.phase, loop.hold.q, controller.scuff_force)
+        recorder.add(k, t, sim, (x, z, pitch), loop.hold.q, skill.gen.phase)
     wall = time.perf_counter() - wall
     x_end = sim.pose()[0]
     half_time = duration - half_step * TIMESTEP
+    gen = skill.gen
     return WalkResult(
         mode=mode, duration_s=float(duration), fell=bool(fell),
         fall_time_s=None if fall_time is None else round(float(fall_time), 3),
@@ -812,14 +983,6 @@ class _Recorder:
 
     def arrays(self):
         return {k: np.array(v) for k, v in self.rec.items()} if self.on else None
-
-
-def _sense(feedback, sim, names, t):
-    """Feed the body's joints, torso pitch and forward speed to the feedback (as the node's)."""
-    _, _, pitch, vx, _, rate = sim.torso()
-    feedback.joints(t, names, sim.positions.tolist(), sim.velocities.tolist())
-    feedback.imu(t, pitch, rate)
-    feedback.odom(t, vx)
 
 
 def _references(skill, robot):

@@ -64,11 +64,15 @@ class Budget:
     ``starts`` are the seconds stood before walking (``~/walk`` after them; None: on the
     gait's limit cycle from rest): a trial scores its worst start, so that the gait does not
     depend on when the walk begins (over DDS it begins when the node's clock says).
+    ``links`` are the links between generator and body (:func:`~cpg_gait.walker.body.
+    parse_link` texts) a trial is walked over, its worst counting too: ``dds`` walks as
+    ``cpg_node`` and ``walker_sim`` do over DDS.
     """
 
     duration: float = 12.0
     speeds: tuple = ()        # m/s; () walks the map's own gait
     starts: tuple = (STAND_FIRST,)
+    links: tuple = ('dds',)
 
 
 #: Fastest speed [m/s] a trial's distance is rewarded for: beyond it, only standing counts.
@@ -178,14 +182,14 @@ def build(files, map_dir):
 
 
 def walk_trial(values, budget, base=None, record=False, pushes=(), speed=None,
-               stand_first=STAND_FIRST):
+               stand_first=STAND_FIRST, link='dds'):
     """Walk the walker free with ``values`` put into the shipped files; return a WalkResult."""
-    from cpg_gait.walker.body import run_walk_with_map
+    from cpg_gait.walker.body import parse_link, run_walk_with_map
     base = base or _base_files()
     network, robot, controller = build(apply(values, base), base['map_dir'])
     return run_walk_with_map(network, robot, controller, mode='free', duration=budget.duration,
                              record=record, pushes=pushes, speed=speed,
-                             stand_first=stand_first)
+                             stand_first=stand_first, link=parse_link(link))
 
 
 #: Score of a trial whose settings are refused (a gait without a limit cycle, a joint limit).
@@ -209,13 +213,15 @@ def objective(values, budget, base=None):
 
 def _objective(values, budget, base):
     scores = []
-    for start in budget.starts:
-        if not budget.speeds:
-            result = walk_trial(values, budget, base, stand_first=start)
-            scores.append(score(result, budget.duration))
-        for speed in budget.speeds:
-            result = walk_trial(values, budget, base, speed=speed, stand_first=start)
-            scores.append(speed_score(result, budget.duration, speed))
+    for link in budget.links:
+        for start in budget.starts:
+            if not budget.speeds:
+                result = walk_trial(values, budget, base, stand_first=start, link=link)
+                scores.append(score(result, budget.duration))
+            for speed in budget.speeds:
+                result = walk_trial(values, budget, base, speed=speed, stand_first=start,
+                                    link=link)
+                scores.append(speed_score(result, budget.duration, speed))
     return min(scores)
 
 
