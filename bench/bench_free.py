@@ -7,7 +7,9 @@ in the standing posture and walks after 0.5 s (``~/walk``'s blend), through
 feedback gains, ``walker_controller_free.yaml``. Measured:
 
 - the walk with the map's own gait (30 s; --quick 10 s): distance, fall, speed over the
-  second half;
+  second half; in one process at 1 kHz (``--link ideal``) and over the in-process DDS link
+  (``--link dds``: the node's 100 Hz, the simulation's 200 Hz states, 1 ms latency; the real
+  DDS loop is bench_free_dds.py's);
 - commanded speeds (``cpg_sim walk --speed``, as cmd_vel): the second half's speed against
   the command (target within 10 %);
 - pushes of ±100 and ±150 N × 0.2 s on the torso at four onsets across one step, 10 s in;
@@ -32,13 +34,15 @@ sys.path.insert(0, str(BENCH))
 import benchlib  # noqa: E402
 from cpg_gait.core.network import load_network  # noqa: E402
 from cpg_gait.robot.robot_map import load_robot_map  # noqa: E402
-from cpg_gait.walker.body import load_controller, run_walk_with_map  # noqa: E402
+from cpg_gait.walker.body import DDS, load_controller, run_walk_with_map  # noqa: E402
 import simbicon  # noqa: E402
 
 STAND_FIRST = 0.5
 SPEEDS = (0.4, 0.6)
 PUSH_FORCES = (100.0, -100.0, 150.0, -150.0)
 PUSH_AT, PUSH_EVERY = 10.0, 40.0
+#: Simulated time [s] the moonshot may take to its 100 m.
+MOONSHOT_S = 400.0
 
 
 class Free:
@@ -49,10 +53,10 @@ class Free:
         self.network = load_network(self.robot.parameters['network_file'])
         self.controller = load_controller(mode='free')
 
-    def walk(self, duration, pushes=(), speed=None, record=False):
+    def walk(self, duration, pushes=(), speed=None, record=False, link=None):
         return run_walk_with_map(self.network, self.robot, self.controller, 'free', duration,
                                  pushes=pushes, speed=speed, record=record,
-                                 stand_first=STAND_FIRST)
+                                 stand_first=STAND_FIRST, link=link)
 
 
 def _row(result):
@@ -93,6 +97,7 @@ def main(argv=None):
 
     out = {'duration_s': duration, 'stand_first_s': STAND_FIRST}
     out['walk'] = _row(free.walk(duration))
+    out['walk_dds_link'] = _row(free.walk(duration, link=DDS))
     out['speeds'] = [{'command_mps': v, **_row(free.walk(duration, speed=v))} for v in SPEEDS]
     for row in out['speeds']:
         row['error'] = round(abs(row['speed_mps'] - row['command_mps']) / row['command_mps'], 3)
@@ -102,7 +107,7 @@ def main(argv=None):
         out['pushes'] = [{'force_n': f, 'cpg': pushes_survived(cpg, f, 0.5),
                           'simbicon': pushes_survived(simbicon.walk, f, 0.4)}
                          for f in PUSH_FORCES]
-        out['moonshot'] = {'cpg': moonshot(cpg, 200.0)}
+        out['moonshot'] = {'cpg': moonshot(cpg, MOONSHOT_S)}
     for key, value in out.items():
         print(f'{key}: {value}')
     target = (BENCH / 'scratch' if args.quick else BENCH) / 'free_results.json'
@@ -124,6 +129,12 @@ def summary(out):
          f'{walk["distance_m"]:.1f} m in {out["duration_s"]:g} s'
          + (f' (fell at {walk["fall_time_s"]} s)' if walk['fell'] else ''), '>= 10 m',
          benchlib.verdict(not walk['fell'] and walk['distance_m'] >= 10.0)],
+        ['the same over the in-process DDS link (cpg_sim walk --link dds)',
+         f'{out["walk_dds_link"]["distance_m"]:.1f} m in {out["duration_s"]:g} s'
+         + (f' (fell at {out["walk_dds_link"]["fall_time_s"]} s)'
+            if out['walk_dds_link']['fell'] else ''), '>= 10 m',
+         benchlib.verdict(not out['walk_dds_link']['fell']
+                          and out['walk_dds_link']['distance_m'] >= 10.0)],
         ['free walker at commanded speeds: error of the second half',
          ', '.join(f'{r["command_mps"]:g} m/s: {100 * r["error"]:.0f} %' for r in speeds),
          '<= 10 %', benchlib.verdict(all(r['error'] <= 0.1 and not r['fell']
@@ -131,8 +142,10 @@ def summary(out):
 
 
 def tables(out):
-    rows = [["CPG, the map's gait", f'{out["walk"]["distance_m"]:.2f}',
-             out['walk']['fall_time_s'] or '-', f'{out["walk"]["speed_mps"]:.3f}']]
+    rows = [[name, f'{out[key]["distance_m"]:.2f}', out[key]['fall_time_s'] or '-',
+             f'{out[key]["speed_mps"]:.3f}']
+            for name, key in (("CPG, the map's gait", 'walk'),
+                              ('CPG, over the DDS link', 'walk_dds_link')) if key in out]
     rows += [[f'CPG, --speed {r["command_mps"]:g}', f'{r["distance_m"]:.2f}',
               r['fall_time_s'] or '-', f'{r["speed_mps"]:.3f}'] for r in out['speeds']]
     rows.append(['SIMBICON', f'{out["simbicon"]["distance_m"]:.2f}',

@@ -22,11 +22,11 @@ stance_feedforward: false
 # (balance) less the swing hip's clipped torque, whose reaction the torso takes as well
 # (SIMBICON's tau_stance = tau_torso - tau_swing). A robot's low-level controller would do the
 # same from its IMU and foot switches; the step's timing and placement are the CPG's.
-torso_pitch_deg: 8.9108895
+torso_pitch_deg: 8.9775362
 balance: {kp: 300.0, kd: 30.0}
 
 # The stance ankle is held at this angle [deg] (+ lifts the toe) rather than its reference.
-stance_ankle_deg: 8.4495844
+stance_ankle_deg: 10.755405
 
 # boom: a pitch servo on the root hinge (rooty), unused free.
 boom: {kp: 2000.0, kd: 200.0}

@@ -14,29 +14,29 @@ description: dm_control suite walker (planar biped), free, with sensory feedback
 # robot_description, robot_state_publisher and RViz/Foxglove draw it.
 urdf: ../urdf/walker.urdf
 unit: deg                 # offsets, angles and limits in deg; velocity limits in deg/s
-touchdown_lag: 29.866293       # deg of hip phase
+touchdown_lag: 30.636393       # deg of hip phase
 leg:                      # metres (the model: hip to knee, knee to ankle, ankle to toe tip)
   thigh: 0.45
   shank: 0.50
   foot: 0.21
 parameters:               # cpg_node's parameters that suit the free walker (a -p wins)
   network_file: ../hip_knee_free.yaml
-  omega: 7.2654572
-  hip_amplitude: 0.43676767
-  phase_reset_gain: 0.97753029
-  max_phase_reset: 0.23057381
-  feedback_earliest_touchdown: 0.49719057
-  feedback_entrainment: 0.35491366
+  omega: 7.4501195
+  hip_amplitude: 0.3984344
+  phase_reset_gain: 0.88745585
+  max_phase_reset: 0.23055058
+  feedback_earliest_touchdown: 0.4355815
+  feedback_entrainment: 0.42553607
   feedback_gravity: 1.0
-  feedback_hold: 0.45459759
-  feedback_liftoff_blend: 0.21217747
-  feedback_placement_fade: 0.61033883
-  feedback_placement_offset: -1.0458277
-  feedback_placement_speed: 0.098920383
+  feedback_hold: 0.46951999
+  feedback_liftoff_blend: 0.30718096
+  feedback_placement_fade: 0.5623985
+  feedback_placement_offset: -1.0687373
+  feedback_placement_speed: 0.070765542
 joints:
   - name: right_hip       # leg B
     oscillators: {theta9: 0.5}
-    offset: 3.7363392          # lean (the torso's own: walker_controller_free.yaml)
+    offset: 4.8636126          # lean (the torso's own: walker_controller_free.yaml)
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: right_knee
@@ -44,12 +44,12 @@ joints:
     limits: [-150.0, 0.0]
     velocity_limit: 573.0
   - name: right_ankle     # keep the foot level: ankle = -(hip + knee), clipped to +-45 deg
-    foot: {thigh: right_hip, knee: right_knee, angle: -3.9966016}
+    foot: {thigh: right_hip, knee: right_knee, angle: -3.6954884}
     limits: [-45.0, 45.0]
     velocity_limit: 573.0
   - name: left_hip        # leg A
     oscillators: {theta9: -0.5}
-    offset: 3.7363392
+    offset: 4.8636126
     limits: [-20.0, 100.0]
     velocity_limit: 573.0
   - name: left_knee
@@ -57,6 +57,6 @@ joints:
     limits: [-150.0, 0.0]
     velocity_limit: 573.0
   - name: left_ankle
-    foot: {thigh: left_hip, knee: left_knee, angle: -3.9966016}
+    foot: {thigh: left_hip, knee: left_knee, angle: -3.6954884}
     limits: [-45.0, 45.0]
     velocity_limit: 573.0
