@@ -83,7 +83,21 @@ def test_a_study_runs_in_its_storage_and_its_best_writes_files_that_load(tmp_pat
     (['--workers', 'x'], 'workers'),
     (['--duration', '-1'], 'duration'),
     (['--speed', 'nan'], 'speed'),
+    (['--link', 'udp'], 'link'),
+    (['--link', 'dds:x'], 'latency'),
+    (['--push', '1:100'], 'push'),
 ])
 def test_bad_arguments_are_refused_in_one_line(args, words, capsys):
     assert main(['tune', *args]) == 2
     assert words in capsys.readouterr().err
+
+
+def test_pushed_walks_add_their_mean_score():
+    """A push that throws the walker adds less than one it survives."""
+    values = tune.shipped_values()
+    calm = tune.objective(values, tune.Budget(3.0))
+    thrown = tune.objective(values, tune.Budget(3.0, pushes=((1.5, -600.0, 0.3),)))
+    mild = tune.objective(values, tune.Budget(3.0, pushes=((1.5, 5.0, 0.2),)))
+    assert calm > tune.NO_FALL   # stood 3 s: no fall
+    assert mild == pytest.approx(2 * calm, abs=1.0)   # survived: as much again
+    assert thrown < calm + tune.NO_FALL   # thrown over: no bonus, less time stood

@@ -195,10 +195,18 @@ def test_the_free_walker_walks_from_standing_on_its_feedback():
     """Seconds of simulated time: the shipped map's gait and feedback, no other setting."""
     result = free_walk(8.0, record=True)
     assert not result.fell
-    assert result.distance_m > 0.8   # 12.0 m in 70 s (bench/bench_free.py, README)
+    assert result.distance_m > 1.5   # 17-23 m in 60 s (bench/bench_free.py, README)
     assert result.phase_resets > 5   # its touchdowns end its swings
     torso = np.asarray(result.record['torso'])
     assert torso[:, 1].min() > 1.0   # upright throughout
+
+
+def test_the_free_walker_walks_over_the_dds_link():
+    """In process as over DDS: references at 100 Hz, states at 200 Hz, 2 ms late each way."""
+    from cpg_gait.walker.body import parse_link
+    result = free_walk(8.0, link=parse_link('dds:2'))
+    assert not result.fell
+    assert result.distance_m > 1.5
 
 
 def test_the_free_walker_falls_without_its_feedback():

@@ -225,10 +225,10 @@ def test_the_free_walker_over_dds_stands_for_its_sensors_then_steps(ros, launch_
     ``cpg_node -p robot_file:=walker -p use_sim_time:=true`` beside ``walker_sim`` free.
 
     No other parameter: the map names the gait, the network and the feedback. The node
-    stands until its feedback inputs are fresh, then walks; the body's touchdowns alternate
-    and end the swings (phase resets), and both nodes exit 0 on SIGINT. How far it goes
-    before a fall is the bench's figure (bench_free.py), not this test's: over DDS the free
-    walker falls within seconds (in process it walks 12 m), and when depends on timing.
+    stands until its feedback inputs are fresh, then walks forward; the body's touchdowns
+    alternate and end the swings (phase resets), and both nodes exit 0 on SIGINT. Distances
+    and speeds are the bench's (bench_free_dds.py: 22.5-23.4 m in 60 s at real time), not
+    this test's.
     """
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Bool
@@ -243,15 +243,16 @@ def test_the_free_walker_over_dds_stands_for_its_sensors_then_steps(ros, launch_
                'the walk on fresh feedback inputs')
     assert 'standing until the feedback inputs are fresh' in cpg.stderr
     started = odom.messages()[-1]
-    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(started) + 3.0, 8 * TIMEOUT,
-               '3 s of simulated walking')
-    walked = [m for m in odom.messages() if stamp(started) <= stamp(m) <= stamp(started) + 3.0]
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(started) + 4.0, 10 * TIMEOUT,
+               '4 s of simulated walking')
+    walked = [m for m in odom.messages() if stamp(started) <= stamp(m) <= stamp(started) + 4.0]
     advance = walked[-1].pose.pose.position.x - walked[0].pose.pose.position.x
     for leg in ('leg_a', 'leg_b'):   # each foot lifted and landed again
         states = [m.data for m in touch[leg].messages()]
         assert sum(1 for a, b in zip(states, states[1:]) if b and not a) >= 2, leg
     assert 'touchdown leg_a: phase moved' in cpg.stderr
-    report('free walker over DDS (real-time factor 0.25): first 3 s of walking',
+    assert advance > 0.5   # it walks: about 1.5 m in 4 s
+    report('free walker over DDS (real-time factor 0.25): first 4 s of walking',
            f'{advance:.2f} m')
     cpg.check_clean_exit(cpg.stop())
     walker.check_clean_exit(walker.stop())

@@ -37,6 +37,10 @@ def add_parser(sub):
                       help='walk each trial over this link: dds (as cpg_node and walker_sim '
                            'over DDS), dds:MS (with MS ms of latency) or ideal (1 kHz in '
                            'lockstep); repeat: a trial scores its worst (default dds)')
+    tune.add_argument('--push', action='append', default=[], metavar='T:FX:DUR',
+                      help='walk each trial once more with this push on the torso (FX [N] '
+                           'forward from T for DUR [s], as cpg_sim walk --push); repeat: '
+                           "each is a walk of its own, their mean score adds to the rest's")
     tune.add_argument('--seed', default='0', help="the first worker's sampler seed")
     tune.add_argument('--sampler', default='tpe', help='tpe (explore the whole space) or '
                       "cmaes (refine around the study's best trial)")
@@ -74,7 +78,9 @@ def _tune(args):
             raise UsageError(f'--link: {err}') from None
     if args.sampler not in SAMPLERS:
         raise UsageError(f'--sampler must be one of {", ".join(SAMPLERS)}, got {args.sampler!r}')
-    budget = Budget(duration, speeds, starts, links)
+    from cpg_gait.cli.walk import parse_push
+    pushes = tuple(parse_push(text) for text in args.push)
+    budget = Budget(duration, speeds, starts, links, pushes)
     study = search(args.storage, args.study, trials, budget, workers,
                    progress=not args.no_progress, seed=seed, sampler=args.sampler)
     best = study.best_trial
@@ -85,6 +91,7 @@ def _tune(args):
                             'trial': best.number, 'score': round(best.value, 3),
                             'duration_s': duration, 'speeds_mps': list(speeds),
                             'starts_s': list(starts), 'links': list(links),
+                            'pushes': [list(p) for p in pushes],
                             'values': values}, out, sort_keys=False)
     except OSError as err:
         raise UsageError(f'cannot write --output {args.output!r}: {err.strerror}') from None

@@ -4,9 +4,11 @@ The search of the free walker's settings (``cpg_sim tune``): Optuna over the shi
 A trial takes the package's free-walking files as they are (the robot map ``walker`` with its
 ``feedback`` and ``gait`` blocks, the network it names and ``walker_controller_free.yaml``),
 overrides the values in :data:`SPACE` and walks the MuJoCo walker free from standing through
-:func:`~cpg_gait.walker.body.run_walk`, the node's code path. Its score
-(:func:`score`) rewards distance walked before a fall and the time stood, and, with
-``speeds``, the speed held at each commanded speed.
+:func:`~cpg_gait.walker.body.run_walk`, the node's code path, over the in-process DDS link by
+default (cpg_node's and walker_sim's rates, messages late: :data:`~cpg_gait.walker.body.DDS`),
+so that what is found walks over DDS too. Its score (:func:`score`) rewards distance walked
+before a fall and the time stood, and, with ``speeds``, the speed held at each commanded
+speed; ``pushes`` add pushed walks.
 
 The study lives in an Optuna storage (an SQLite file by default), so that a search can be
 stopped, resumed and shared by several machines (``--storage URL``); locally ``workers``
@@ -66,13 +68,17 @@ class Budget:
     depend on when the walk begins (over DDS it begins when the node's clock says).
     ``links`` are the links between generator and body (:func:`~cpg_gait.walker.body.
     parse_link` texts) a trial is walked over, its worst counting too: ``dds`` walks as
-    ``cpg_node`` and ``walker_sim`` do over DDS.
+    ``cpg_node`` and ``walker_sim`` do over DDS. ``pushes`` are (start [s], force [N],
+    duration [s]) pushes on the torso, each walked once more on its own (the first start
+    and link): their mean score is added to the worst of the rest, so that each push
+    survived counts (the worst alone is as flat as the hardest push).
     """
 
     duration: float = 12.0
     speeds: tuple = ()        # m/s; () walks the map's own gait
     starts: tuple = (STAND_FIRST,)
     links: tuple = ('dds',)
+    pushes: tuple = ()
 
 
 #: Fastest speed [m/s] a trial's distance is rewarded for: beyond it, only standing counts.
@@ -198,7 +204,9 @@ REFUSED = -20.0
 
 def objective(values, budget, base=None):
     """
-    Return the score of one trial: its worst score over the budget's starts and speeds.
+    Return the score of one trial: its worst over the budget's links, starts and speeds.
+
+    Plus, with pushes, the mean score of the pushed walks (see :class:`Budget`).
 
     :func:`score` each, or :func:`speed_score` with speeds.
 
@@ -222,7 +230,11 @@ def _objective(values, budget, base):
                 result = walk_trial(values, budget, base, speed=speed, stand_first=start,
                                     link=link)
                 scores.append(speed_score(result, budget.duration, speed))
-    return min(scores)
+    pushed = [score(walk_trial(values, budget, base, pushes=[push],
+                               stand_first=budget.starts[0], link=budget.links[0]),
+                    budget.duration)
+              for push in budget.pushes]
+    return min(scores) + (sum(pushed) / len(pushed) if pushed else 0.0)
 
 
 def shipped_values(base=None):
