@@ -192,11 +192,12 @@ def test_deactivate_stands_on_the_simulated_clock(ros, launch_node, manager):
     clock = ros.publisher('/clock', Clock)
     stop = threading.Event()
 
+    now = [0]   # the simulated time [ns] last published
+
     def run_clock():
-        ns = 0
         while not stop.wait(0.001):
-            ns += 1_000_000
-            clock.publish(Clock(clock=Time(nanoseconds=ns).to_msg()))
+            now[0] += 1_000_000
+            clock.publish(Clock(clock=Time(nanoseconds=now[0]).to_msg()))
     thread = threading.Thread(target=run_clock, daemon=True)
     thread.start()
     try:
@@ -204,9 +205,16 @@ def test_deactivate_stands_on_the_simulated_clock(ros, launch_node, manager):
         assert m.change('activate')
         first = refs.wait_for(50)[1]
         assert m.change('deactivate', timeout=6 * TIMEOUT)
+        answered = now[0] * 1e-9   # the simulated time the transition had answered by
         assert m.state() == 'inactive'
-        done = refs.count()
-        last = refs.messages()[done - 1]
+        # the posture was published before the answer; on a busy machine it may arrive
+        # after it: wait for it, then check its stamp
+        posture = standing_posture_rad()
+        wait_until(lambda: refs.count() and np.allclose(refs.messages()[-1].position,
+                                                        posture, atol=1e-3),
+                   TIMEOUT, 'the standing posture')
+        last = refs.messages()[-1]
+        assert last.header.stamp.sec + 1e-9 * last.header.stamp.nanosec <= answered
         # the stand took simulated time: the blend's 3.5 rad of hip phase at omega 1 rad/s
         took = (last.header.stamp.sec + 1e-9 * last.header.stamp.nanosec) - \
             (first.header.stamp.sec + 1e-9 * first.header.stamp.nanosec)

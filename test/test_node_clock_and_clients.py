@@ -310,7 +310,9 @@ def test_walk_calls_and_cmd_vel_reversals_are_logged_throttled(ros, launch_node)
         pub.publish(msg)
         sent[0] += 1
         time.sleep(0.001)
-        return 'more since the last such line' in process.stderr
+        # a cmd_vel line: ~/walk's throttled lines say the same words
+        return any('cmd_vel' in line and 'more since the last such line' in line
+                   for line in process.stderr.splitlines())
     wait_until(reverse, 2 * TIMEOUT, 'a throttled line that counts what it held back', poll=0)
     reversals = _log_times(process.stderr, 'cmd_vel 0')
     assert len(reversals) <= 1 + (reversals[-1] - reversals[0]) / 1.0 + 1

@@ -205,8 +205,10 @@ class Commander:
 
 def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
     ns, transition = '/skill_cmd_vel', 0.3
+    # while the speeds are measured a sender starved by a busy machine must not time out
+    # (it would stand between the cycles); the 0.5 s timeout is set for the stop below
     process, recorder = start(ros, launch_node, ns, 'omega:=4.0', 'cmd_vel_enabled:=true',
-                              f'transition_time:={transition}', 'cmd_vel_timeout:=0.5')
+                              f'transition_time:={transition}', 'cmd_vel_timeout:=10.0')
     commander = Commander(ros, f'{ns}/cmd_vel')
     try:
         for v in (0.3, 0.6):
@@ -226,6 +228,9 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
                    f'{amplitude.mean():.4f} rad, period {periods.mean():.4f} s')
             assert measured.size >= 2
             np.testing.assert_allclose(measured, v, rtol=0.03)
+        assert 'no cmd_vel for' not in process.stderr
+        client = ros.parameter_client(f'{ns}/cpg_node')
+        assert ros.set_parameters(client, {'cmd_vel_timeout': 0.5})[0].successful
         commander.speed = None
         silent = time.time()
         words = 'no cmd_vel for 0.5 s: stopping'
