@@ -193,10 +193,14 @@ def test_deactivate_stands_on_the_simulated_clock(ros, launch_node, manager):
     stop = threading.Event()
 
     now = [0]   # the simulated time [ns] last published
+    start = time.monotonic_ns()
 
     def run_clock():
+        # simulated time keeps pace with the wall, however seldom a busy machine runs this
+        # thread: the node's deactivate gives the stand a wall-clock deadline (a clock that
+        # stalls), which a clock slowed down by the load would otherwise reach
         while not stop.wait(0.001):
-            now[0] += 1_000_000
+            now[0] = time.monotonic_ns() - start
             clock.publish(Clock(clock=Time(nanoseconds=now[0]).to_msg()))
     thread = threading.Thread(target=run_clock, daemon=True)
     thread.start()
