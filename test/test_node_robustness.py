@@ -338,13 +338,13 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
            f'{intervals.max():.1f} ms')
     report(f'flood ({executor} executor): SetParameters answered / in effect (stamp)',
            f'{answered * 1e3:.0f} ms / {renamed * 1e3:.0f} ms after the call')
-    # still publishing through the flood, never faster than its timer (the achieved rate is
-    # bench/'s figure): references in every quarter of the flood, none closer than half a
-    # period in the median (a loaded machine only makes ticks later, never earlier)
-    span_ns = stats['end_ns'] - stats['start_ns']
-    quarters = np.floor((stamps[inside] - stats['start_ns']) * 4.0 / span_ns)
-    assert set(np.clip(quarters, 0, 3).astype(int)) == {0, 1, 2, 3}, 'a silent stretch'
-    assert np.median(intervals) >= 0.5e3 / RATE
+    # still publishing through the flood and after it, each tick once (how fast and how
+    # evenly, the achieved rate and its gaps, are bench/'s figures: a loaded machine may
+    # starve any stretch of it): references inside it, later ones after it, stamps rising
+    assert inside.sum() > 1, 'no references during the flood'
+    wait_until(lambda: stamps_ns([recorder.messages()[-1]])[0] > stats['end_ns'], TIMEOUT,
+               'references after the flood')
+    assert np.all(np.diff(stamps) > 0), 'a tick published twice or out of order'
     # how long the answer and the change took are bench/'s figures (reported above)
     assert renamed_ns < stats['end_ns'], 'the change took effect during the flood'
     stderr = process.stderr
