@@ -173,7 +173,9 @@ class WalkerSimNode(Node):
         others = tuple(sorted({
             (info.node_namespace.rstrip('/') + '/' + info.node_name)
             for info in self.get_publishers_info_by_topic('/clock')
-            if (info.node_name, info.node_namespace) != me}))
+            # a publisher whose node discovery has not named yet is named on a later look
+            if (info.node_name, info.node_namespace) != me
+            and info.node_name != '_NODE_NAME_UNKNOWN_'}))
         if others and others != self._clock_sources:
             self.get_logger().warning(
                 f'/clock has other publishers besides this simulation: {list(others)}; a '
