@@ -53,6 +53,14 @@ class SimClock:
                 then(self.now_ns)
             time.sleep(0.00125)
 
+    def run_until(self, predicate, what):
+        """Step simulated time until ``predicate()`` holds (a node may start slowly)."""
+        deadline = time.monotonic() + TIMEOUT
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise AssertionError(f'{what}: not within {TIMEOUT} s of wall time')
+            self.run(0.05)
+
     def jump_to(self, start_s):
         self.now_ns = round(start_s * 1e9)
 
@@ -77,6 +85,8 @@ def start_on_sim_time(ros, launch_node, namespace, *args, kind='plain'):
         assert manager.change('configure') and manager.change('activate')
         manager.close()
     recorder.wait_for_publisher()
+    # the first tick waits for the node's ticker, not for a fixed span of /clock
+    clock.run_until(lambda: recorder.count() > 0, 'the first references')
     return clock, process, recorder
 
 

@@ -241,7 +241,8 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
         standing = wait_until(lambda: [stamp(m) for m in recorder.messages()
                                        if stamp(m) >= timed_out
                                        and np.all(np.abs(np.array(m.position) - STAND) < 1e-9)],
-                              TIMEOUT, 'the standing posture')
+                              TIMEOUT, 'the standing posture after the timeout at '
+                              f'{timed_out:.3f}; the node said:\n' + process.stderr[-3000:])
         took = standing[0] - timed_out
         report('cmd_vel silent: posture reached after', f'{took:.3f} s after the timeout '
                f'(the last cmd_vel sent {timed_out - silent:+.3f} s before it)')

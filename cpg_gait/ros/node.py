@@ -505,10 +505,13 @@ def main(args=None):
         except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
             print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
             return 2
+        # The executor is made before the window in which a signal raises: one interrupted
+        # half-way through its __init__ prints a traceback from its __del__.
+        executor = _make_executor(options)
         _Stop.starting = not _Stop.received
         try:
             if not _Stop.received:
-                executor, node = _make(options)
+                node = _make_node(options)
                 executor.add_node(node)
                 node.start()
         finally:
@@ -540,17 +543,24 @@ def main(args=None):
     return code
 
 
-def _make(options):
-    """Return (executor, node) for the command-line ``options``."""
+def _make_executor(options):
+    """Return the executor for the command-line ``options``."""
     if options.lifecycle:
-        from cpg_gait.ros.lifecycle import CpgLifecycleNode
         # two threads: /clock and the node's callbacks are served while a transition waits
         # (deactivate, for the stand); the lifecycle services have a group of their own
-        return MultiThreadedExecutor(num_threads=2), CpgLifecycleNode()
+        return MultiThreadedExecutor(num_threads=2)
     if options.executor == 'events':
         from rclpy.experimental import EventsExecutor
-        return EventsExecutor(), CpgNode()
-    return SingleThreadedExecutor(), CpgNode()
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def _make_node(options):
+    """Return the node for the command-line ``options``."""
+    if options.lifecycle:
+        from cpg_gait.ros.lifecycle import CpgLifecycleNode
+        return CpgLifecycleNode()
+    return CpgNode()
 
 
 if __name__ == '__main__':
