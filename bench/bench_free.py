@@ -10,8 +10,10 @@ feedback gains, ``walker_controller_free.yaml``. Measured:
   second half; in one process at 1 kHz (``--link ideal``) and over the in-process DDS link
   (``--link dds``: the node's 100 Hz, the simulation's 200 Hz states, 1 ms latency; the real
   DDS loop is bench_free_dds.py's);
-- commanded speeds (``cpg_sim walk --speed``, as cmd_vel): the second half's speed against
-  the command (target within 10 %);
+- commanded speeds (``cpg_sim walk --speed``, as cmd_vel: the map keeps its gait and foot
+  placement holds the speed, ``placement_speed_max`` and ``feedback_speed_integral``), 60 s
+  each (--quick 20 s) on both links: the second half's speed against the command (target
+  within 10 %);
 - pushes of ±100 and ±150 N × 0.2 s on the torso at four onsets across one step, 10 s in;
 - the moonshot: ±150 N × 0.2 s every 40 s (alternating sign, the onset moving through the
   step) until 100 m or a fall;
@@ -38,7 +40,9 @@ from cpg_gait.walker.body import DDS, load_controller, run_walk_with_map  # noqa
 import simbicon  # noqa: E402
 
 STAND_FIRST = 0.5
-SPEEDS = (0.4, 0.6)
+SPEEDS = (0.25, 0.3, 0.35, 0.4)
+#: Simulated time [s] of a commanded speed's walk: the speed hold integrates over steps.
+SPEED_S = 60.0
 PUSH_FORCES = (100.0, -100.0, 150.0, -150.0)
 PUSH_AT, PUSH_EVERY = 10.0, 40.0
 #: Simulated time [s] the moonshot may take to its 100 m.
@@ -98,7 +102,10 @@ def main(argv=None):
     out = {'duration_s': duration, 'stand_first_s': STAND_FIRST}
     out['walk'] = _row(free.walk(duration))
     out['walk_dds_link'] = _row(free.walk(duration, link=DDS))
-    out['speeds'] = [{'command_mps': v, **_row(free.walk(duration, speed=v))} for v in SPEEDS]
+    length = 20.0 if args.quick else SPEED_S
+    out['speeds'] = [{'command_mps': v, 'link': name, 'duration_s': length,
+                      **_row(free.walk(length, speed=v, link=link))}
+                     for name, link in (('ideal', None), ('dds', DDS)) for v in SPEEDS]
     for row in out['speeds']:
         row['error'] = round(abs(row['speed_mps'] - row['command_mps']) / row['command_mps'], 3)
     distance, fell, when = simbicon.walk(duration)
@@ -136,7 +143,8 @@ def summary(out):
          benchlib.verdict(not out['walk_dds_link']['fell']
                           and out['walk_dds_link']['distance_m'] >= 10.0)],
         ['free walker at commanded speeds: error of the second half',
-         ', '.join(f'{r["command_mps"]:g} m/s: {100 * r["error"]:.0f} %' for r in speeds),
+         ', '.join(f'{r["command_mps"]:g} m/s ({r["link"]}): {100 * r["error"]:.0f} %'
+                   for r in speeds),
          '<= 10 %', benchlib.verdict(all(r['error'] <= 0.1 and not r['fell']
                                          for r in speeds))]]
 
@@ -146,7 +154,8 @@ def tables(out):
              f'{out[key]["speed_mps"]:.3f}']
             for name, key in (("CPG, the map's gait", 'walk'),
                               ('CPG, over the DDS link', 'walk_dds_link')) if key in out]
-    rows += [[f'CPG, --speed {r["command_mps"]:g}', f'{r["distance_m"]:.2f}',
+    rows += [[f'CPG, --speed {r["command_mps"]:g} --link {r["link"]} '
+              f'({r["duration_s"]:g} s)', f'{r["distance_m"]:.2f}',
               r['fall_time_s'] or '-', f'{r["speed_mps"]:.3f}'] for r in out['speeds']]
     rows.append(['SIMBICON', f'{out["simbicon"]["distance_m"]:.2f}',
                  out['simbicon']['fall_time_s'] or '-', ''])

@@ -60,6 +60,9 @@
     # Dimensionless walk ratio (L/l) / (c sqrt(l/g)) of the speed policy, 0.2 ... 5: step
     # length L per cadence c at leg length l (1.43: human, 0.0065 m per step/min at 0.9 m).
     walk_ratio: 1.43
+    # > 0: cmd_vel keeps omega and hip_amplitude and foot placement holds its speed, clamped
+    # to this [m/s], 0 ... 5 (a walker on its feedback); 0: the speed policy splits it.
+    placement_speed_max: 0.0
     # Fraction of the phase error a touchdown (touchdown/leg_a, touchdown/leg_b) corrects,
     # 0 ... 1 (0: no phase resetting).
     phase_reset_gain: 0.0
@@ -81,6 +84,8 @@
     # feedback_placement_offset: 0.0
     # feedback_placement_speed: 0.0
     # feedback_placement_fade: 0.5
+    # Speed hold k_i [rad/m] (odom, a cmd_vel speed): db/dt = k_i (v - v_ref), 0 ... 2.
+    # feedback_speed_integral: 0.0
     # Lift-off blend: fraction of a swing from the measured thigh to the reference, 0 ... 1.
     # feedback_liftoff_blend: 0.0
     # An input older than this [s] switches its terms off (WARN), 0.001 ... 10.

@@ -12,6 +12,7 @@ from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.core.phase_reset import PhaseReset
 from cpg_gait.robot.feedback import entrainment_excess, FeedbackGains, FeedbackRefused
 from cpg_gait.robot.feedback import hold_target, measured_phase, SensoryFeedback
+from cpg_gait.robot.feedback import SPEED_HOLD_FADE, SPEED_HOLD_LIMIT, SPEED_HOLD_STEP
 from cpg_gait.robot.feedback import stance_offset, swing_progress
 from cpg_gait.robot.inputs import SPECS
 from cpg_gait.robot.robot_map import load_robot_map
@@ -38,7 +39,8 @@ def test_the_gains_are_the_node_parameters_with_their_defaults():
     gains = FeedbackGains()
     assert not gains.active
     for field in ('entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
-                  'liftoff_blend', 'placement_fade', 'earliest_touchdown', 'timeout'):
+                  'speed_integral', 'liftoff_blend', 'placement_fade', 'earliest_touchdown',
+                  'timeout'):
         assert getattr(gains, field) == SPECS[f'feedback_{field}'].default
     chosen = FeedbackGains.from_parameters({'feedback_hold': 0.2, 'feedback_gravity': 1.0,
                                             'omega': 3.0})
@@ -140,6 +142,41 @@ def test_gravity_tilts_the_hips_by_the_pitch_and_placement_moves_the_swing_thigh
     swing_hip = fb._hips[fb.swing][0]
     assert shift[swing_hip] == pytest.approx(0.5 * (0.8 - 0.6))
     assert sum(abs(s) for j, s in enumerate(shift) if j != swing_hip) == 0.0
+
+
+def test_the_speed_hold_integrates_the_speed_error_within_its_limit_and_fades_without_it():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(speed_integral=0.1, placement_fade=0.5,
+                                              timeout=1.0))
+    fb.start(0.5)
+    fb.progress = math.pi   # late in the swing: the placement fully in
+    swing_hip = fb._hips[fb.swing][0]
+    plain = lambda: [0.0] * len(NAMES)   # noqa: E731
+    t = 0.0
+    for _ in range(100):   # 1 s 0.2 m/s too fast: db/dt = 0.1 * 0.2
+        fb.odom(t, 0.5)
+        shift = fb.shifts(t, 0.3, plain, held=True)[0]
+        t += 0.01
+    assert fb.speed_hold == pytest.approx(0.1 * 0.2 * 0.99)
+    assert shift[swing_hip] == pytest.approx(fb.speed_hold)
+    assert sum(abs(s) for j, s in enumerate(shift) if j != swing_hip) == 0.0
+    # a gap integrates at most SPEED_HOLD_STEP; the limit holds whatever the error
+    fb.odom(t + 5.0, 1.3)
+    fb.shifts(t + 5.0, 0.3, plain, held=True)
+    assert fb.speed_hold == pytest.approx(0.0198 + 0.1 * 1.0 * SPEED_HOLD_STEP)
+    for k in range(1, 200):
+        fb.odom(t + 5.0 + 0.01 * k, 20.0)
+        fb.shifts(t + 5.0 + 0.01 * k, 0.3, plain, held=True)
+    assert fb.speed_hold == SPEED_HOLD_LIMIT
+    # no speed commanded: it fades with SPEED_HOLD_FADE, and standing forgets it
+    t = t + 5.0 + 1.99
+    fb.shifts(t + 0.5, 0.0, plain, held=False)
+    assert fb.speed_hold == pytest.approx(SPEED_HOLD_LIMIT * math.exp(-0.1 / SPEED_HOLD_FADE))
+    fb.stand_still()
+    assert fb.speed_hold == 0.0
+    # stale odom: nothing integrated
+    fb.shifts(t + 1.6, 0.3, plain, held=True)
+    fb.shifts(t + 1.7, 0.3, plain, held=True)
+    assert fb.speed_hold == 0.0 and fb.stale(t + 1.7) == ['odom']
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9, True, '0.1', None])

@@ -39,9 +39,10 @@ def test_every_default_passes_its_own_check():
         'max_perturbation_position', 'max_perturbation_velocity', 'robot_file',
         'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
         'trajectory_horizon', 'trajectory_rate', 'start_walking',
-        'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'phase_reset_gain',
-        'max_phase_reset', 'feedback_entrainment', 'feedback_hold', 'feedback_gravity',
-        'feedback_placement_offset', 'feedback_placement_speed', 'feedback_liftoff_blend',
+        'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'placement_speed_max',
+        'phase_reset_gain', 'max_phase_reset', 'feedback_entrainment', 'feedback_hold',
+        'feedback_gravity', 'feedback_placement_offset', 'feedback_placement_speed',
+        'feedback_speed_integral', 'feedback_liftoff_blend',
         'feedback_placement_fade', 'feedback_earliest_touchdown', 'feedback_timeout']
     for spec in PARAMETERS:
         check_parameter(spec.name, spec.default)

@@ -258,6 +258,33 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
     assert '[WARN]' in process.stderr.split('clamped to')[0].rsplit('\n', 1)[-1]
 
 
+def test_a_speed_held_by_placement_keeps_the_gait_and_is_clamped(ros, launch_node):
+    # placement_speed_max > 0 (the free walker's map sets it): cmd_vel is the placement's
+    # v_ref, omega and hip_amplitude stay
+    ns = '/skill_placement'
+    process, recorder = start(ros, launch_node, ns, 'omega:=4.0', 'cmd_vel_enabled:=true',
+                              'placement_speed_max:=0.4', 'cmd_vel_timeout:=10.0')
+    commander = Commander(ros, f'{ns}/cmd_vel')
+    try:
+        commander.speed = 0.3
+        words = 'cmd_vel 0.3 m/s: held by foot placement at omega 4 rad/s'
+        wait_until(lambda: words in process.stderr, TIMEOUT, 'the held speed')
+        commander.speed = 0.9
+        wait_until(lambda: 'clamped to 0.4 m/s' in process.stderr, TIMEOUT, 'the clamp')
+        assert 'beyond the reachable 0 .. 0.4 m/s' in process.stderr
+        since = log_time(process.stderr, 'clamped to 0.4 m/s')
+        amplitude, periods = wait_cycles(recorder, since, 2)
+        np.testing.assert_allclose(amplitude, 0.8727, rtol=0.01)   # the default A_h
+        np.testing.assert_allclose(periods, TWO_PI / 4.0, rtol=0.01)
+        client = ros.parameter_client(f'{ns}/cpg_node')
+        assert ros.set_parameters(client, {'placement_speed_max': 0.0})[0].successful
+        wait_until(lambda: 'placement_speed_max 0' in process.stderr, TIMEOUT,
+                   'the policy change')
+    finally:
+        commander.close()
+    assert 'Traceback' not in process.stderr
+
+
 # -- gait phase and touchdowns ---------------------------------------------------------------
 
 def own_phase(position, velocity, omega):

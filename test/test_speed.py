@@ -81,8 +81,22 @@ def test_a_bad_speed_command_changes_nothing(bad):
     assert (target.omega, target.hip_amplitude) == (4.0, 50.0) and skill.walking
 
 
+def test_a_speed_held_by_placement_keeps_the_gait_and_is_clamped():
+    policy = SpeedPolicy(placement_max=0.4)
+    assert policy.split(0.3) == (None, None, 0.3)
+    assert policy.split(2.0) == (None, None, 0.4)
+    skill = GaitSkill(PatternGenerator(NET, omega=4.0), speed_policy=policy)
+    used, _ = skill.command_speed(0.9)
+    target = skill.gen.target
+    assert used == 0.4 and skill.speed_command == 0.4 and skill.walking
+    assert (target.omega, target.hip_amplitude) == (4.0, 50.0)   # degrees: the preset's unit
+    with pytest.raises(ValueError, match='speed'):
+        policy.split(-0.1)
+
+
 @pytest.mark.parametrize('bad', [{'walk_ratio': 0.0}, {'walk_ratio': math.nan},
-                                 {'omega_range': (2.0, 1.0)}])
+                                 {'omega_range': (2.0, 1.0)}, {'placement_max': -0.1},
+                                 {'placement_max': math.inf}])
 def test_bad_policy_parameters_are_refused_by_name(bad):
     with pytest.raises(ValueError, match=list(bad)[0]):
         SpeedPolicy(**bad)

@@ -209,6 +209,23 @@ def test_the_free_walker_walks_over_the_dds_link():
     assert result.distance_m > 1.5
 
 
+def test_the_free_walker_holds_a_commanded_speed_by_its_foot_placement():
+    """
+    ``speed`` as cmd_vel: the map keeps its gait and the placement's integral holds the speed.
+
+    20 s of simulated time over the DDS link, the speed over the second half; within 3 % by
+    60 s (bench/bench_free_speed.py), still settling here.
+    """
+    from cpg_gait.walker.body import parse_link
+    slow, fast = (free_walk(20.0, speed=v, link=parse_link('dds:2')) for v in (0.25, 0.4))
+    assert not slow.fell and not fast.fell
+    assert slow.speed_mps == pytest.approx(0.25, rel=0.15)
+    assert fast.speed_mps == pytest.approx(0.4, rel=0.15)
+    assert fast.speed_mps - slow.speed_mps > 0.08
+    # the gait stayed: the kinematic prediction is the map's own gait's
+    assert slow.predicted_speed_mps == pytest.approx(fast.predicted_speed_mps)
+
+
 def test_the_free_walker_falls_without_its_feedback():
     """The same gait open loop: the feedback is what keeps it up (a test that can fail)."""
     from cpg_gait.robot.feedback import FeedbackGains

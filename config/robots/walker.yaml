@@ -33,6 +33,10 @@ parameters:               # cpg_node's parameters that suit the free walker (a -
   feedback_placement_fade: 0.5623985
   feedback_placement_offset: -1.0687373
   feedback_placement_speed: 0.070765542
+  # cmd_vel (and cpg_sim walk --speed) keeps the gait; foot placement holds the speed
+  # (the grid over k_i: bench/tune_free.md, stage 7)
+  placement_speed_max: 0.4
+  feedback_speed_integral: 0.1
 joints:
   - name: right_hip       # leg B
     oscillators: {theta9: 0.5}

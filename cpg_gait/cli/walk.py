@@ -163,10 +163,13 @@ def _walk(args):
         except OSError as err:
             raise UsageError(f'cannot write --plot {args.plot!r}: {err.strerror}') from None
     fall = f'fell at {result.fall_time_s} s' if result.fell else 'no fall'
-    ratio = (result.speed_mps / result.predicted_speed_mps
-             if result.predicted_speed_mps else math.nan)
+    # against the command when one is given (held by placement, the gait's own kinematic
+    # speed is not the aim), else against the kinematic prediction
+    aim, of = ((speed, 'the command') if speed is not None
+               else (result.predicted_speed_mps, 'the prediction'))
+    ratio = result.speed_mps / aim if aim else math.nan
     print(f'{args.mode}: {duration:g} s, {fall}, {result.distance_m:.2f} m, '
-          f'{result.speed_mps:.3f} m/s ({100 * ratio:.0f} % of {result.predicted_speed_mps:.3f}),'
+          f'{result.speed_mps:.3f} m/s ({100 * ratio:.0f} % of {of} {aim:.3f}),'
           f' tracking RMS max {max(result.tracking_rms_deg.values()):.2f} deg, scuff '
           f'{100 * result.swing_scuff_fraction:.1f} %, slip {result.stance_slip_mps:.3f} m/s, '
           f'{result.real_time_factor:.1f}x real time')

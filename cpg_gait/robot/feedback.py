@@ -35,6 +35,12 @@ stance ankle (from the stance leg's measured hip and knee, the pitch and the leg
 a smoothstep over the first ``placement_fade`` of the swing (a swing starts where the last one
 ended). The foot rule follows the moved thigh.
 
+**Speed hold** (``feedback_speed_integral`` = k_i [rad/m]; ``odom``). While a speed is
+commanded (cmd_vel), the placement's move gains b, db/dt = k_i · (v − v_ref), |b| ≤
+``SPEED_HOLD_LIMIT``: the integral of the speed error, which the placement's proportional
+term alone leaves (the body's speed answers a constant shift weakly and noisily, the mean of
+many steps does). Without a command b fades with ``SPEED_HOLD_FADE``; standing, it is 0.
+
 **Lift-off blend** (``liftoff_blend`` = fraction λ of a swing, ``joint_states``, ``imu``). A
 new swing thigh starts where it is: at the swing's first tick the offset between its measured
 world angle and the map's is taken, and shifts the reference by that offset × (1 −
@@ -55,11 +61,24 @@ TWO_PI = 2.0 * math.pi
 HOLD_RELEASE = 0.03
 #: Largest accepted magnitudes of the inputs (beyond: refused).
 LIMITS = {'angle': math.pi, 'rate': 100.0, 'speed': 20.0}
+#: Largest |b| [rad] of the speed hold: beyond it a backward placement tips the body over.
+SPEED_HOLD_LIMIT = 0.12
+#: Time constant [s] of the speed hold's fade once no speed is commanded.
+SPEED_HOLD_FADE = 1.0
+#: Longest time step [s] the speed hold integrates (a gap or a clock jump adds nothing).
+SPEED_HOLD_STEP = 0.1
 #: Hip phase [rad] past a lift-off at which a walk from standing starts.
 WALK_START = 0.1
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
 SWING_START = {'leg_a': 0.0, 'leg_b': math.pi}
 OTHER = {'leg_a': 'leg_b', 'leg_b': 'leg_a'}
+
+#: The terms (FeedbackGains fields, each off at 0) and the inputs each needs.
+INPUT_TERMS = {'joints': ('entrainment', 'placement_offset', 'liftoff_blend'),
+               'imu': ('gravity', 'placement_offset', 'liftoff_blend'),
+               'odom': ('placement_speed', 'speed_integral'), 'contacts': ('hold',)}
+TERMS = ('entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
+         'speed_integral', 'liftoff_blend')
 
 #: Each gain's default: its node parameter's (cpg_gait.robot.inputs.FEEDBACK_PARAMETERS).
 _DEFAULT = {field: SPECS[name].default for name, field in FEEDBACK_PARAMETERS.items()}
@@ -83,6 +102,7 @@ class FeedbackGains:
     gravity: float = _DEFAULT['gravity']                        # k_g [1]
     placement_offset: float = _DEFAULT['placement_offset']      # c_d [rad/m]
     placement_speed: float = _DEFAULT['placement_speed']        # c_v [rad/(m/s)]
+    speed_integral: float = _DEFAULT['speed_integral']          # k_i [rad/m]
     liftoff_blend: float = _DEFAULT['liftoff_blend']            # λ [1]
     placement_fade: float = _DEFAULT['placement_fade']          # fraction of a swing
     earliest_touchdown: float = _DEFAULT['earliest_touchdown']  # fraction of a swing
@@ -97,8 +117,7 @@ class FeedbackGains:
     @property
     def active(self):
         """Return True when at least one term is on."""
-        return any((self.entrainment, self.hold, self.gravity, self.placement_offset,
-                    self.placement_speed, self.liftoff_blend))
+        return any(getattr(self, term) for term in TERMS)
 
 
 def _finite(value, what, limit):
@@ -181,6 +200,8 @@ class SensoryFeedback:
         self.measured = None     # φᵐ of the last update, or None
         self.excess = 0.0
         self._latch = None       # the lift-off blend's offset [rad], None before it is taken
+        self.speed_hold = 0.0    # b [rad] of the speed hold
+        self._held_at = None     # time [s] of its last update
 
     # -- the map's legs ----------------------------------------------------------------------
 
@@ -255,12 +276,8 @@ class SensoryFeedback:
 
     def stale(self, t):
         """Return the inputs that an active term needs and that are missing or stale."""
-        g = self.gains
-        needs = {'contacts': g.hold,
-                 'joints': g.entrainment or g.placement_offset or g.liftoff_blend,
-                 'imu': g.gravity or g.placement_offset or g.liftoff_blend,
-                 'odom': g.placement_speed}
-        return [kind for kind, needed in needs.items() if needed and not self.fresh(kind, t)]
+        return [kind for kind, terms in INPUT_TERMS.items()
+                if any(getattr(self.gains, term) for term in terms) and not self.fresh(kind, t)]
 
     # -- contacts ------------------------------------------------------------------------------
 
@@ -364,11 +381,33 @@ class SensoryFeedback:
             return self.gains.gravity * self._imu[1], self.gains.gravity * self._imu[2]
         return 0.0, 0.0
 
-    def shifts(self, t, speed_reference, plain):
+    def hold_speed(self, t, speed_reference, held):
+        """
+        Update the speed hold's b [rad] to ``t``; return it.
+
+        ``held``: a speed is commanded, ``speed_reference`` [m/s]; else b fades (see the
+        module's text). Standing callers :meth:`stand_still` instead.
+        """
+        dt = 0.0 if self._held_at is None else min(max(t - self._held_at, 0.0), SPEED_HOLD_STEP)
+        self._held_at = t
+        if held and self.gains.speed_integral and self.fresh('odom', t):
+            error = self._odom[1] - speed_reference
+            b = self.speed_hold + self.gains.speed_integral * error * dt
+            self.speed_hold = min(max(b, -SPEED_HOLD_LIMIT), SPEED_HOLD_LIMIT)
+        elif not held:
+            self.speed_hold *= math.exp(-dt / SPEED_HOLD_FADE)
+        return self.speed_hold
+
+    def stand_still(self):
+        """Forget the speed hold (standing: the next walk starts without it)."""
+        self.speed_hold, self._held_at = 0.0, None
+
+    def shifts(self, t, speed_reference, plain, held=False):
         """
         Return (per-joint shifts [rad], tilt [rad], tilt rate [rad/s]) for the map.
 
         ``speed_reference`` [m/s] is v_ref of the placement term (None: its speed part off);
+        ``held``: that speed is commanded (the speed hold integrates);
         ``plain`` returns the map's positions without feedback (the lift-off blend's
         reference), called once a swing.
         The shifts act before the foot rule, the tilt on the hips after it.
@@ -377,12 +416,13 @@ class SensoryFeedback:
         shift = [0.0] * self.robot.size
         imu = self.fresh('imu', t)
         tilt, tilt_rate = self.tilt(t)
+        hold = self.hold_speed(t, speed_reference, held)
         if self.swing not in self._hips:
             return shift, tilt, tilt_rate
         hip = self._hips[self.swing][0]
         progress = max(self.progress, 0.0)
-        if g.placement_offset or g.placement_speed:
-            move = 0.0
+        if g.placement_offset or g.placement_speed or hold:
+            move = hold
             if g.placement_offset and imu and self.fresh('joints', t):
                 d = self.stance_distance()
                 move += g.placement_offset * d if d is not None else 0.0

@@ -168,6 +168,12 @@ PARAMETERS = (
         'cadence c at leg length l (human 1.43: 0.0065 m per step/min at l = 0.9 m).',
         low=0.2, high=5.0, positive=True),
     ParameterSpec(
+        'placement_speed_max', 'double', 0.0, 'm/s',
+        'Speed held by foot placement: > 0 keeps omega and hip_amplitude when cmd_vel '
+        "commands a speed, which becomes v_ref of the feedback's placement terms (clamped to "
+        'this [m/s]); 0 = the speed policy sets omega and hip_amplitude (walk_ratio).',
+        low=0.0, high=5.0),
+    ParameterSpec(
         'phase_reset_gain', 'double', 0.0, '1',
         'Fraction of the phase error a touchdown (touchdown/leg_a, touchdown/leg_b) corrects '
         '(0 = no phase resetting, 1 = all of it).',
@@ -203,6 +209,11 @@ PARAMETERS = (
         'Foot placement gain c_v [rad/(m/s)] (odom): the swing thigh moves by c_v (v - v_ref), '
         "v the measured forward speed, v_ref cmd_vel's (0 without one); 0 = off.",
         low=-2.0, high=2.0),
+    ParameterSpec(
+        'feedback_speed_integral', 'double', 0.0, 'rad/m',
+        'Speed-holding gain k_i [rad/m] (odom): while cmd_vel commands a speed, the swing '
+        'thigh moves by b, db/dt = k_i (v - v_ref), |b| <= 0.12 rad; 0 = off.',
+        low=0.0, high=2.0),
     ParameterSpec(
         'feedback_liftoff_blend', 'double', 0.0, '1',
         'Lift-off blend (joint_states, imu): a new swing thigh starts from its measured '

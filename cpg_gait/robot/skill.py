@@ -138,13 +138,15 @@ class GaitSkill:
         if feedback is None or not feedback.gains.active:
             return robot.map_lists(theta, dtheta)
         if not self.walking or self.in_transition:   # standing too needs gravity's frame
+            feedback.stand_still()
             tilt, tilt_rate = feedback.tilt(self.gen.t)
             return robot.map_lists(theta, dtheta, None, tilt, tilt_rate)
         reference = self.speed_command if self.speed_command is not None else 0.0
         # the plain map only at a swing's first tick (the lift-off blend's reference), not
         # in every tick
         shift, tilt, tilt_rate = feedback.shifts(
-            self.gen.t, reference, lambda: robot.map_lists(theta, dtheta)[0])
+            self.gen.t, reference, lambda: robot.map_lists(theta, dtheta)[0],
+            held=reference > 0.0)
         return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
 
     def output_in(self, unit):
@@ -240,8 +242,11 @@ class GaitSkill:
             self.speed_command = 0.0
             return 0.0, self._apply()
         omega, hip_amplitude, used = self.speed_policy.split(float(v))
-        amplitude = hip_amplitude * unit_factor('rad', self.unit)
         target = self.gen.target
+        if omega is None:   # held by foot placement: the gait stays
+            omega, amplitude = target.omega, target.hip_amplitude
+            hip_amplitude = amplitude * unit_factor(self.unit, 'rad')
+        amplitude = hip_amplitude * unit_factor('rad', self.unit)
         if not (math.isclose(omega, target.omega, rel_tol=1e-9)
                 and math.isclose(amplitude, target.hip_amplitude, rel_tol=1e-9)):
             gait = self._checked_gait(omega, hip_amplitude, amplitude)

@@ -15,6 +15,11 @@ r = (L/ℓ) / (c·sqrt(ℓ/g)), 1.43 for a human (0.39 m·s at ℓ = 0.9 m). So:
 
 and where L or c would leave the allowed ranges of A_h or ω the one at its bound stays there
 and the other takes the rest of the speed. Speeds beyond what the ranges reach are clamped.
+
+A walker whose speed does not follow the kinematic model (one that walks free on its
+feedback: docs/feedback.md) holds its gait instead and lets foot placement hold the speed:
+with ``placement_max`` > 0, :meth:`SpeedPolicy.split` keeps ω and A_h and the speed, clamped
+to ``placement_max``, is the placement terms' v_ref.
 """
 
 import math
@@ -49,11 +54,18 @@ class SpeedPolicy:
     model: the legs (:class:`~cpg_gait.core.kinematics.LegModel`); ℓ = femur + tibia.
     omega_range: allowed (lowest, highest) ω [rad/s].
     hip_amplitude_range: allowed (lowest, highest) A_h [rad], e.g. within the joint limits.
+    placement_max: > 0: the gait stays and foot placement holds speeds up to this [m/s]
+        (the node's ``placement_speed_max``); 0: the walk ratio splits them.
 
     """
 
     def __init__(self, walk_ratio=WALK_RATIO, model=DEFAULT_MODEL, omega_range=OMEGA_RANGE,
-                 hip_amplitude_range=HIP_AMPLITUDE_RANGE):
+                 hip_amplitude_range=HIP_AMPLITUDE_RANGE, placement_max=0.0):
+        if isinstance(placement_max, bool) or not isinstance(placement_max, (int, float)) \
+                or not (math.isfinite(placement_max) and placement_max >= 0):
+            raise ValueError(f'placement_max must be a finite number >= 0, got '
+                             f'{placement_max!r}')
+        self.placement_max = float(placement_max)
         if isinstance(walk_ratio, bool) or not isinstance(walk_ratio, (int, float)) \
                 or not (math.isfinite(walk_ratio) and walk_ratio > 0):
             raise ValueError(f'walk_ratio must be a finite number > 0, got {walk_ratio!r}')
@@ -86,12 +98,15 @@ class SpeedPolicy:
         Return (ω [rad/s], A_h [rad], v_used [m/s]) for the speed ``v`` > 0 [m/s].
 
         ``v_used`` is ``v`` clamped to :attr:`reachable`; a caller warns when it differs.
-        Raises ValueError for a non-finite, zero or negative speed.
+        Held by placement (``placement_max`` > 0): (None, None, v clamped to it), the gait
+        unchanged. Raises ValueError for a non-finite, zero or negative speed.
         """
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise ValueError(f'speed must be a finite number, got {v!r}')
         if v <= 0:
             raise ValueError(f'speed must be > 0 m/s to walk, got {v!r}')
+        if self.placement_max:
+            return None, None, min(float(v), self.placement_max)
         v = min(max(float(v), self.reachable[0]), self.reachable[1])
         (w_low, w_high), (l_low, l_high) = self.omega_range, self._lengths[[0, -1]]
         length = math.sqrt(v * self.step_per_cadence)

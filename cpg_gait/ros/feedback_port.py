@@ -21,7 +21,9 @@ import math
 from cpg_gait.robot.diagnostics import RECENT_S
 from cpg_gait.robot.feedback import FeedbackGains
 from cpg_gait.robot.feedback import FeedbackRefused
+from cpg_gait.robot.feedback import INPUT_TERMS
 from cpg_gait.robot.feedback import SensoryFeedback
+from cpg_gait.robot.feedback import TERMS
 from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
 from cpg_gait.ros.port import locked
 from cpg_gait.ros.port import Port
@@ -35,12 +37,6 @@ from sensor_msgs.msg import JointState
 #: The topic of each input of SensoryFeedback (the contacts: the skill port's touchdowns).
 TOPICS = {'joints': 'joint_states', 'imu': 'imu', 'odom': 'odom',
           'contacts': 'touchdown/leg_a|leg_b'}
-#: The terms (FeedbackGains fields, each off at 0) that each input feeds.
-INPUT_TERMS = {'joints': ('entrainment', 'placement_offset', 'liftoff_blend'),
-               'imu': ('gravity', 'placement_offset', 'liftoff_blend'),
-               'odom': ('placement_speed',), 'contacts': ('hold',)}
-TERMS = ('entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
-         'liftoff_blend')
 #: Interval [s, steady clock] of the look for stale inputs.
 STALE_CHECK_S = 0.05
 #: How far [relative] an orientation's norm may be from 1 (beyond: refused, not normalised).

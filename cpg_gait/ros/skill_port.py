@@ -51,7 +51,8 @@ class SkillPort(Port):
         try:
             self.skill = GaitSkill(
                 node._gen, walking=value['start_walking'] and not self._start_on_sensing,
-                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=node._leg_model),
+                speed_policy=SpeedPolicy(walk_ratio=value['walk_ratio'], model=node._leg_model,
+                                         placement_max=value['placement_speed_max']),
                 phase_reset=PhaseReset(
                     value['phase_reset_gain'], value['max_phase_reset'],
                     touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag),
@@ -128,10 +129,14 @@ class SkillPort(Port):
     def apply_parameters(self, changed):
         """Apply accepted changes of the skill's parameters (post-set callback)."""
         node = self._node
-        if 'walk_ratio' in changed:
-            self.skill.speed_policy = SpeedPolicy(walk_ratio=changed['walk_ratio'],
-                                                  model=node._leg_model)
-            self.info_change('walk_ratio', f'walk_ratio {changed["walk_ratio"]:g}')
+        for name in ('walk_ratio', 'placement_speed_max'):
+            if name in changed:
+                policy = self.skill.speed_policy
+                self.skill.speed_policy = SpeedPolicy(
+                    walk_ratio=changed.get('walk_ratio', policy.walk_ratio),
+                    model=node._leg_model,
+                    placement_max=changed.get('placement_speed_max', policy.placement_max))
+                self.info_change(name, f'{name} {changed[name]:g}')
         if 'phase_reset_gain' in changed:
             self.skill.phase_reset.gain = changed['phase_reset_gain']
             self.info_change('phase_reset_gain',
@@ -195,7 +200,9 @@ class SkillPort(Port):
         if used != v:
             suffix = node._throttled('cmd_vel clamped')
             if suffix is not None:
-                low, high = self.skill.speed_policy.reachable
+                policy = self.skill.speed_policy
+                low, high = ((0.0, policy.placement_max) if policy.placement_max
+                             else policy.reachable)
                 log.warning(
                     f'cmd_vel {v:g} m/s is beyond the reachable {low:.4g} .. {high:.4g} m/s: '
                     f'clamped to {used:.4g} m/s{suffix}')
@@ -205,8 +212,10 @@ class SkillPort(Port):
             suffix = node._throttled('cmd_vel speed')
             if suffix is not None:
                 target = node._gen.target
+                held = ' held by foot placement at' if self.skill.speed_policy.placement_max \
+                    else ''
                 log.info(
-                    f'cmd_vel {used:.4g} m/s: omega {target.omega:.4g} rad/s, '
+                    f'cmd_vel {used:.4g} m/s:{held} omega {target.omega:.4g} rad/s, '
                     f'{node._gait_words(target.hip_amplitude * node._to_rad)}{suffix}')
 
     def _info(self, kind, text):

@@ -826,7 +826,8 @@ def _take_state(feedback, names, t, positions, velocities, pitch, rate, vx):
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
-             start_phase=0.0, observer=None, stand_first=None, link=None):
+             start_phase=0.0, observer=None, stand_first=None, link=None,
+             placement_speed_max=0.0):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -870,6 +871,9 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
     speed : float or None
         A commanded speed [m/s] through the skill's speed policy (as ``cmd_vel``): it sets ω
         and A_h (ramped from ``omega``, ``hip_amplitude_deg``) and the placement's v_ref.
+    placement_speed_max : float
+        The node's ``placement_speed_max``: > 0 keeps the gait under a ``speed`` and holds
+        it by foot placement (:class:`~cpg_gait.robot.speed.SpeedPolicy`).
     start_phase : float
         Hip phase [rad] of the start on the limit cycle.
     stand_first : float or None
@@ -889,8 +893,8 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
 
     """
     skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
-                                  start_phase, phase_reset_gain, max_phase_step, feedback, speed,
-                                  walking=stand_first is None)
+                                  start_phase, phase_reset_gain, max_phase_step, feedback,
+                                  (speed, placement_speed_max), walking=stand_first is None)
     sim = WalkerSim(robot, controller, mode)
     loop = _Loop(skill, robot, sim, link or IDEAL, ramp_at, (omega, hip_amplitude_deg
                                                              * unit_factor('deg', network.unit)))
@@ -959,7 +963,8 @@ def run_walk_with_map(network, robot, controller, mode='free', duration=10.0, **
                 'hip_amplitude_deg': math.degrees(values['hip_amplitude']),
                 'phase_reset_gain': values['phase_reset_gain'],
                 'max_phase_step': values['max_phase_reset'],
-                'feedback': FeedbackGains.from_parameters(values)}
+                'feedback': FeedbackGains.from_parameters(values),
+                'placement_speed_max': values['placement_speed_max']}
     settings.update(kwargs)
     return run_walk(network, robot, controller, mode=mode, duration=duration, **settings)
 
@@ -999,7 +1004,12 @@ def _references(skill, robot):
 
 def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_phase,
                  phase_reset_gain, max_phase_step, feedback, speed, walking=True):
-    """Return the walk's GaitSkill and when to ramp it to the gait (None: no ramp)."""
+    """
+    Return the walk's GaitSkill and when to ramp it to the gait (None: no ramp).
+
+    ``speed`` is (the commanded speed or None, ``placement_speed_max``).
+    """
+    speed, placement_max = speed
     from cpg_gait.core.phase_reset import PhaseReset
     from cpg_gait.robot.feedback import SensoryFeedback
     from cpg_gait.robot.skill import GaitSkill
@@ -1013,7 +1023,8 @@ def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_pha
     skill = GaitSkill(gen, walking=walking,
                       phase_reset=PhaseReset(phase_reset_gain, max_phase_step,
                                              touchdown_lag=robot.touchdown_lag),
-                      feedback=fb, speed_policy=SpeedPolicy(model=robot.leg_model),
+                      feedback=fb, speed_policy=SpeedPolicy(model=robot.leg_model,
+                                                            placement_max=placement_max),
                       gait_check=robot.check_gait)
     if speed is not None:
         skill.command_speed(float(speed))
