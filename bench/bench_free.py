@@ -6,14 +6,13 @@ in the standing posture and walks after 0.5 s (``~/walk``'s blend), through
 :func:`cpg_gait.walker.body.run_walk_with_map`: the robot map ``walker``'s network, gait and
 feedback gains, ``walker_controller_free.yaml``. Measured:
 
-- the walk with the map's own gait (30 s; --quick 10 s): distance, fall, speed over the
+- the walk with the map's own gait (60 s; --quick 20 s): distance, fall, speed over the
   second half; in one process at 1 kHz (``--link ideal``) and over the in-process DDS link
   (``--link dds``: the node's 100 Hz, the simulation's 200 Hz states, 1 ms latency; the real
   DDS loop is bench_free_dds.py's);
 - commanded speeds (``cpg_sim walk --speed``, as cmd_vel: the map keeps its gait and foot
-  placement holds the speed, ``placement_speed_max`` and ``feedback_speed_integral``), 60 s
-  each (--quick 20 s) on both links: the second half's speed against the command (target
-  within 10 %);
+  placement holds the speed, ``placement_speed_max`` and ``feedback_speed_integral``), as
+  long, on both links: the second half's speed against the command (target within 10 %);
 - pushes of ±100 and ±150 N × 0.2 s on the torso at four onsets across one step, 10 s in;
 - the moonshot: ±150 N × 0.2 s every 40 s (alternating sign, the onset moving through the
   step) until 100 m or a fall;
@@ -41,8 +40,6 @@ import simbicon  # noqa: E402
 
 STAND_FIRST = 0.5
 SPEEDS = (0.25, 0.3, 0.35, 0.4)
-#: Simulated time [s] of a commanded speed's walk: the speed hold integrates over steps.
-SPEED_S = 60.0
 PUSH_FORCES = (100.0, -100.0, 150.0, -150.0)
 PUSH_AT, PUSH_EVERY = 10.0, 40.0
 #: Simulated time [s] the moonshot may take to its 100 m.
@@ -92,7 +89,8 @@ def main(argv=None):
     benchlib.add_common_options(parser)
     args = parser.parse_args(argv)
     started = time.time()
-    duration = 10.0 if args.quick else 30.0
+    # the speed hold integrates over many steps: a minute of walking
+    duration = 20.0 if args.quick else 60.0
     free = Free()
 
     def cpg(length, pushes=()):
@@ -102,9 +100,8 @@ def main(argv=None):
     out = {'duration_s': duration, 'stand_first_s': STAND_FIRST}
     out['walk'] = _row(free.walk(duration))
     out['walk_dds_link'] = _row(free.walk(duration, link=DDS))
-    length = 20.0 if args.quick else SPEED_S
-    out['speeds'] = [{'command_mps': v, 'link': name, 'duration_s': length,
-                      **_row(free.walk(length, speed=v, link=link))}
+    out['speeds'] = [{'command_mps': v, 'link': name,
+                      **_row(free.walk(duration, speed=v, link=link))}
                      for name, link in (('ideal', None), ('dds', DDS)) for v in SPEEDS]
     for row in out['speeds']:
         row['error'] = round(abs(row['speed_mps'] - row['command_mps']) / row['command_mps'], 3)
@@ -154,8 +151,7 @@ def tables(out):
              f'{out[key]["speed_mps"]:.3f}']
             for name, key in (("CPG, the map's gait", 'walk'),
                               ('CPG, over the DDS link', 'walk_dds_link')) if key in out]
-    rows += [[f'CPG, --speed {r["command_mps"]:g} --link {r["link"]} '
-              f'({r["duration_s"]:g} s)', f'{r["distance_m"]:.2f}',
+    rows += [[f'CPG, --speed {r["command_mps"]:g} --link {r["link"]}', f'{r["distance_m"]:.2f}',
               r['fall_time_s'] or '-', f'{r["speed_mps"]:.3f}'] for r in out['speeds']]
     rows.append(['SIMBICON', f'{out["simbicon"]["distance_m"]:.2f}',
                  out['simbicon']['fall_time_s'] or '-', ''])

@@ -11,7 +11,8 @@ from cpg_gait.core.network import load_network
 from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.core.phase_reset import PhaseReset
 from cpg_gait.robot.feedback import entrainment_excess, FeedbackGains, FeedbackRefused
-from cpg_gait.robot.feedback import hold_target, measured_phase, SensoryFeedback
+from cpg_gait.robot.feedback import HANDOVER_S, hold_target, measured_phase, OTHER
+from cpg_gait.robot.feedback import PRE_LATCH, SensoryFeedback, smoothstep, SWING_START
 from cpg_gait.robot.feedback import SPEED_HOLD_FADE, SPEED_HOLD_LIMIT, SPEED_HOLD_STEP
 from cpg_gait.robot.feedback import stance_offset, swing_progress
 from cpg_gait.robot.inputs import SPECS
@@ -177,6 +178,36 @@ def test_the_speed_hold_integrates_the_speed_error_within_its_limit_and_fades_wi
     fb.shifts(t + 1.6, 0.3, plain, held=True)
     fb.shifts(t + 1.7, 0.3, plain, held=True)
     assert fb.speed_hold == 0.0 and fb.stale(t + 1.7) == ['odom']
+
+
+def test_the_hips_hand_over_at_a_touchdown_without_a_jump():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(liftoff_blend=0.3, placement_speed=0.5,
+                                              timeout=10.0))
+    fb.start(0.5)
+    swing, stance = fb.swing, OTHER[fb.swing]
+    swing_hip, stance_hip = fb._hips[swing][0], fb._hips[stance][0]
+    positions = [0.0] * len(NAMES)
+    positions[swing_hip], positions[stance_hip] = 0.3, -0.2
+    joints(fb, 0.0, positions)
+    fb.imu(0.0, 0.1, 0.0)
+    fb.odom(0.0, 0.8)
+    plain = lambda: [0.0] * len(NAMES)   # noqa: E731
+    fb.shifts(0.0, 0.6, plain)   # the swing's first tick: its lift-off latch
+    # late in the swing the stance hip's reference is its measured angle (from the vertical)
+    fb.progress = PRE_LATCH[1] * math.pi
+    shift = fb.shifts(0.01, 0.6, plain)[0]
+    assert shift[stance_hip] == pytest.approx(-0.2 - 0.1)
+    placed = shift[swing_hip]
+    assert placed == pytest.approx(0.5 * (0.8 - 0.6) * smoothstep(PRE_LATCH[1] / 0.5)
+                                   + (0.3 - 0.1) * (1 - smoothstep(PRE_LATCH[1] / 0.3)))
+    # the swing lands: the new swing's latch is what its reference already was, and the old
+    # swing's shift fades out over HANDOVER_S
+    assert fb.touchdown(swing, SWING_START[swing] + fb.lag + 0.6 * math.pi)
+    assert fb.swing == stance
+    for dt, left in ((0.0, 1.0), (0.5 * HANDOVER_S, 0.5), (HANDOVER_S, 0.0)):
+        shift = fb.shifts(0.02 + dt, 0.6, plain)[0]
+        assert shift[stance_hip] == pytest.approx(-0.2 - 0.1)
+        assert shift[swing_hip] == pytest.approx(left * placed)
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9, True, '0.1', None])

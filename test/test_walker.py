@@ -199,6 +199,14 @@ def test_the_free_walker_walks_from_standing_on_its_feedback():
     assert result.phase_resets > 5   # its touchdowns end its swings
     torso = np.asarray(result.record['torso'])
     assert torso[:, 1].min() > 1.0   # upright throughout
+    # the hips' references never jump, not even where the legs swap roles (they moved at up
+    # to 49 rad/s there without the hand-over): within the map's velocity limit, 10 ms apart
+    t, q_ref = np.asarray(result.record['t']), np.asarray(result.record['q_ref'])
+    rate = np.abs(np.diff(q_ref, axis=0)) / np.diff(t)[:, None]
+    robot = load_robot_map('walker')
+    for name in ('right_hip', 'left_hip'):
+        j = robot.joint_names.index(name)
+        assert rate[:, j].max() < robot.velocity_limit[j], name
 
 
 def test_the_free_walker_walks_over_the_dds_link():
@@ -213,11 +221,12 @@ def test_the_free_walker_holds_a_commanded_speed_by_its_foot_placement():
     """
     ``speed`` as cmd_vel: the map keeps its gait and the placement's integral holds the speed.
 
-    20 s of simulated time over the DDS link, the speed over the second half; within 3 % by
-    60 s (bench/bench_free_speed.py), still settling here.
+    30 s of simulated time over the DDS link, the speed over the second half (measured: within
+    1 %; over 60 s: bench/bench_free.py); the hold settles over many steps (at 20 s, 0.25 m/s
+    was still 0.32).
     """
     from cpg_gait.walker.body import parse_link
-    slow, fast = (free_walk(20.0, speed=v, link=parse_link('dds:2')) for v in (0.25, 0.4))
+    slow, fast = (free_walk(30.0, speed=v, link=parse_link('dds:2')) for v in (0.25, 0.4))
     assert not slow.fell and not fast.fell
     assert slow.speed_mps == pytest.approx(0.25, rel=0.15)
     assert fast.speed_mps == pytest.approx(0.4, rel=0.15)

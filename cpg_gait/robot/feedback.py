@@ -46,6 +46,14 @@ new swing thigh starts where it is: at the swing's first tick the offset between
 world angle and the map's is taken, and shifts the reference by that offset × (1 −
 smoothstep(ψ/(λπ))), gone by λ of the swing.
 
+**Hand-over** (with the lift-off blend). The legs swap roles at a touchdown, and neither hip's
+reference jumps there: the old swing hip's shift fades out over ``HANDOVER_S`` (a stance hip),
+and the stance hip's reference joins its measured angle over ``PRE_LATCH`` of the other leg's
+swing, so that its lift-off offset is what it already publishes. A client that holds the
+torso through the stance hip (SIMBICON's τ_stance = τ_torso − τ_swing, the walker's) does not
+track a loaded stance hip's reference, but it does track it in double support: the walk
+feels the fade (the walker's hips moved at up to 49 rad/s without these, 7.6 with them).
+
 An input older than ``feedback_timeout`` switches its terms off (the gate opens, the excess and
 the shifts fade to zero); a non-finite or out-of-range sample is refused and never used.
 """
@@ -67,6 +75,13 @@ SPEED_HOLD_LIMIT = 0.12
 SPEED_HOLD_FADE = 1.0
 #: Longest time step [s] the speed hold integrates (a gap or a clock jump adds nothing).
 SPEED_HOLD_STEP = 0.1
+#: Time [s] over which the old swing hip's shift fades out after a touchdown (a smoothstep:
+#: the walker's 17 deg at most 4.5 rad/s). Longer fades cost the free walker its push into
+#: the new stance (0.2 s: two falls in six starts), bench/tune_free.md.
+HANDOVER_S = 0.06
+#: Span of the swing's progress [fraction of π] over which the stance hip's reference joins
+#: its measured angle (done before the earliest touchdown the walker's map allows, 0.44).
+PRE_LATCH = (0.05, 0.4)
 #: Hip phase [rad] past a lift-off at which a walk from standing starts.
 WALK_START = 0.1
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
@@ -200,6 +215,8 @@ class SensoryFeedback:
         self.measured = None     # φᵐ of the last update, or None
         self.excess = 0.0
         self._latch = None       # the lift-off blend's offset [rad], None before it is taken
+        self._swing_shift = None   # (joint, shift [rad]) of the swing hip at the last tick
+        self._handover = None      # [joint, shift, start time or None] fading out
         self.speed_hold = 0.0    # b [rad] of the speed hold
         self._held_at = None     # time [s] of its last update
 
@@ -293,14 +310,19 @@ class SensoryFeedback:
         if swing_progress(phase, leg, self.lag) < self.gains.earliest_touchdown * math.pi:
             return False
         self.swing = OTHER[leg]
+        # the new swing's progress now, not the old one's until the next update
+        self.progress = swing_progress(phase, self.swing, self.lag)
         self.held_since = None
         self._latch = None
+        if self._swing_shift is not None:
+            self._handover = [*self._swing_shift, None]
         return True
 
     def start(self, phase):
         """Set the swing leg from the hip phase (at a start, or when walking resumes)."""
         self.swing = self._swing_of(phase)
         self.gate, self.held_since, self._latch = 1.0, None, None
+        self._swing_shift = self._handover = None
 
     def walk_start_phase(self):
         """Return the hip phase a walk from standing starts at: leg B's lift-off, + WALK_START."""
@@ -429,10 +451,42 @@ class SensoryFeedback:
             if g.placement_speed and speed_reference is not None and self.fresh('odom', t):
                 move += g.placement_speed * (self._odom[1] - speed_reference)
             shift[hip] += smoothstep(progress / (math.pi * g.placement_fade)) * move
-        if g.liftoff_blend and imu and self.fresh('joints', t):
+        blend = g.liftoff_blend and imu and self.fresh('joints', t)
+        positions = None   # the plain map's, at most once a tick
+        if blend:
             if self._latch is None:
-                measured = self._joints[1][self.robot.joint_names[hip]][0] - self._imu[1]
-                self._latch = measured - plain()[hip]
+                positions = plain()
+                self._latch = self._world_angle(hip) - positions[hip]
             shift[hip] += self._latch * (1.0 - smoothstep(progress
                                                           / (math.pi * g.liftoff_blend)))
+        self._swing_shift = (hip, shift[hip])
+        self._hand_over(t, shift, progress, blend, positions, plain)
         return shift, tilt, tilt_rate
+
+    def _world_angle(self, joint):
+        """Return the measured angle [rad] of hip ``joint`` from the vertical."""
+        return self._joints[1][self.robot.joint_names[joint]][0] - self._imu[1]
+
+    def _hand_over(self, t, shift, progress, blend, positions, plain):
+        """Add the stance hip's shift: the old swing's fading out, the pre-latch fading in."""
+        stance = self._hips[OTHER[self.swing]][0]
+        fading = 0.0
+        if self._handover is not None:
+            joint, value, start = self._handover
+            if start is None:
+                start = self._handover[2] = t
+            x = (t - start) / HANDOVER_S
+            if x >= 1.0 or joint != stance:
+                self._handover = None
+            else:
+                fading = value * (1.0 - smoothstep(x))
+        weight = 0.0
+        if blend:
+            low, high = PRE_LATCH
+            weight = smoothstep((progress / math.pi - low) / (high - low))
+        if weight > 0.0:
+            positions = positions or plain()
+            target = self._world_angle(stance) - positions[stance]
+            shift[stance] += (1.0 - weight) * fading + weight * target
+        else:
+            shift[stance] += fading

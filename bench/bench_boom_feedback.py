@@ -1,0 +1,97 @@
+"""
+The boom walker with the sensory feedback on, pushed up to 200 N.
+
+Run: ``nice -n 10 .venv/bin/python bench/bench_boom_feedback.py [--quick]``. The walker on its
+boom (``walker_boom`` map, the walking preset, ``config/walker_controller.yaml``) at ω 3, A_h
+40° from rest, 30 s (--quick 10 s), a push of the torso × 0.2 s at mid-run; distance against
+the same settings' unpushed run (target: ≥ 90 % at every force up to 200 N). Settings:
+
+- open loop (no phase resetting, no feedback);
+- the touchdown phase reset (gain 0.5, at most 0.1 rad a touchdown);
+- the reset with entrainment to the measured hips (``feedback_entrainment`` K_e 0.5, 1 and
+  2 rad/s, ``joint_states``): the feedback that applies on a boom (the boom holds the pitch,
+  so the gravity and placement terms have nothing to do).
+
+Prints the table, writes ``bench/boom_feedback_results.json`` and merges the
+``boom_feedback`` entry into results.json / RESULTS.md.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import sys
+import time
+
+BENCH = Path(__file__).resolve().parent
+sys.path.insert(0, str(BENCH.parent))
+sys.path.insert(0, str(BENCH))
+
+import benchlib  # noqa: E402
+from cpg_gait.core.network import config_dir, load_network  # noqa: E402
+from cpg_gait.robot.feedback import FeedbackGains  # noqa: E402
+from cpg_gait.robot.robot_map import load_robot_map  # noqa: E402
+from cpg_gait.walker.body import load_controller, run_walk  # noqa: E402
+
+GAIT = (3.0, 40.0)
+FORCES = (100.0, -100.0, 150.0, -150.0, 200.0, -200.0)
+#: (name, phase reset gain, entrainment K_e [rad/s])
+SETTINGS = (('open loop', 0.0, 0.0), ('phase reset 0.5', 0.5, 0.0),
+            ('reset 0.5 + entrainment 0.5', 0.5, 0.5), ('reset 0.5 + entrainment 1', 0.5, 1.0),
+            ('reset 0.5 + entrainment 2', 0.5, 2.0))
+MAX_STEP = 0.1
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    benchlib.add_common_options(parser)
+    args = parser.parse_args(argv)
+    started = time.time()
+    duration = 10.0 if args.quick else 30.0
+    network = load_network(config_dir() / 'hip_knee_walk.yaml')
+    robot = load_robot_map('walker_boom')
+    controller = load_controller()
+
+    def walk(gain, entrainment, pushes=()):
+        feedback = FeedbackGains(entrainment=entrainment) if entrainment else None
+        return run_walk(network, robot, controller, 'boom', *GAIT, duration, pushes=pushes,
+                        phase_reset_gain=gain, max_phase_step=MAX_STEP, feedback=feedback,
+                        record=False)
+
+    rows = []
+    for name, gain, entrainment in SETTINGS:
+        base = walk(gain, entrainment)
+        print(f'{name}: unpushed {base.distance_m:.2f} m' + (' FELL' if base.fell else ''),
+              flush=True)
+        for force in FORCES:
+            r = walk(gain, entrainment, [(duration / 2, force, 0.2)])
+            ratio = r.distance_m / base.distance_m if base.distance_m > 0 else 0.0
+            rows.append({'setting': name, 'phase_reset_gain': gain, 'entrainment': entrainment,
+                         'force_n': force, 'fell': r.fell, 'distance_m': round(r.distance_m, 2),
+                         'unpushed_m': round(base.distance_m, 2), 'ratio': round(ratio, 3),
+                         'verdict': benchlib.verdict(not r.fell and ratio >= 0.9)})
+            print(f'  {force:+g} N: {r.distance_m:.2f} m = {ratio:.2f}  {rows[-1]["verdict"]}',
+                  flush=True)
+    out = {'duration_s': duration, 'gait': list(GAIT), 'push_s': 0.2, 'rows': rows}
+    target = (BENCH / 'scratch' if args.quick else BENCH) / 'boom_feedback_results.json'
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(out, indent=1) + '\n')
+    table = {'title': f'Boom, ω {GAIT[0]:g}, A_h {GAIT[1]:g}°, {duration:g} s, a push × 0.2 s '
+                      'at mid-run: distance / unpushed (target 0.9)',
+             'columns': ['setting'] + [f'{f:+g} N' for f in FORCES],
+             'rows': [[name] + [f'{r["ratio"]:.2f}' + (' (fell)' if r['fell'] else '')
+                                for r in rows if r['setting'] == name]
+                      for name, _, _ in SETTINGS]}
+    feedback_rows = [r for r in rows if r['entrainment']]
+    benchlib.update_results('boom_feedback', {
+        'title': 'The boom walker pushed, with the feedback on (bench_boom_feedback.py)',
+        'summary': [['boom pushes up to ±200 N with reset + entrainment: distance / unpushed',
+                     f'{min(r["ratio"] for r in feedback_rows):.2f} … '
+                     f'{max(r["ratio"] for r in feedback_rows):.2f}', '>= 0.9',
+                     benchlib.verdict(all(r['verdict'] == 'PASS' for r in feedback_rows))]],
+        'tables': [table],
+        'notes': ['Full figures: bench/boom_feedback_results.json.']}, args, started)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
