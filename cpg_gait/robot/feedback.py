@@ -475,7 +475,7 @@ class SensoryFeedback:
             joint, value, start = self._handover
             if start is None:
                 start = self._handover[2] = t
-            x = (t - start) / HANDOVER_S
+            x = (t - start) / HANDOVER_S if HANDOVER_S > 0.0 else math.inf
             if x >= 1.0 or joint != stance:
                 self._handover = None
             else:
