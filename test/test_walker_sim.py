@@ -268,7 +268,7 @@ def test_cpg_node_takes_walker_sims_imu_odom_and_joint_states_as_feedback(ros, l
     cpg = launch_node('--ros-args', '-p', 'robot_file:=walker', '-p', 'use_sim_time:=true',
                       '-p', 'feedback_timeout:=0.5', label='cpg_node')
     terms = {'entrainment', 'hold', 'gravity', 'placement_offset', 'placement_speed',
-             'liftoff_blend'}
+             'speed_integral', 'liftoff_blend'}
     status = diagnostics.wait_for(
         lambda s: set(values(s).get('feedback_terms', '').split(',')) == terms
         and values(s)['feedback_stale'] == '', 'a status with every input fresh',
