@@ -364,10 +364,16 @@ def test_a_second_node_of_the_same_name_exits_and_the_first_goes_on(ros, launch_
     assert len(errors) == 1 and 'another node named /twin/cpg_node' in errors[0], \
         second.stderr
     assert 'Traceback' not in second.stderr
-    # The first goes on, undisturbed: still publishing the core's trajectory, no ERROR.
-    since = time.monotonic()
-    wait_until(lambda: len(recorder.messages(since=since)) >= 50, TIMEOUT, 'references')
-    window = recorder.messages(since=since)
+    # The first goes on, undisturbed: still publishing the core's trajectory, no ERROR. The
+    # window is taken by stamp: what the second published before it exited may still be on
+    # its way on a busy machine (the same topic), and is stamped before its exit.
+    exited = time.time()
+
+    def after():
+        return [m for m in recorder.messages()
+                if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec > exited]
+    wait_until(lambda: len(after()) >= 50, TIMEOUT, 'references')
+    window = after()
     check_messages(window)
     assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
     assert first.popen.poll() is None

@@ -205,7 +205,9 @@ def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     wait_until(lambda: stamp(odom.messages()[-1]) > stamp(start) + 4.0, 4 * TIMEOUT,
                '3 s of start-up')
     first = odom.messages()[-1]
-    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(first) + 6.0, 4 * TIMEOUT,
+    # simulated time: four busy loops beside the two nodes slowed the loop to about a tenth
+    # of real time, so the wall-clock bound is only there to end a dead loop
+    wait_until(lambda: stamp(odom.messages()[-1]) > stamp(first) + 6.0, 10 * TIMEOUT,
                '6 s of simulated walking')
     last = odom.messages()[-1]
     advance = last.pose.pose.position.x - first.pose.pose.position.x
