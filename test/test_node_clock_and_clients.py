@@ -244,11 +244,22 @@ def test_clients_that_go_away_get_no_answer_and_do_not_stall_the_node(
     process = launch_node('--ros-args', '-r', f'__ns:={namespace}', label=namespace[1:])
     recorder.wait_for(1)
     kind = 'walk' if service == 'walk' else 'params'
-    for _ in range(3):
+
+    def hostile():
         subprocess.run([sys.executable, '-c', HOSTILE_CLIENT, kind, namespace], check=True,
                        timeout=120)
-    wait_until(lambda: 'went away before its answer' in process.stderr, TIMEOUT,
-               'the answers to the vanished clients dropped')
+
+    def dropped():
+        if 'went away before its answer' in process.stderr:
+            return True
+        # a starved client may still be there when the node answers (the answer is then
+        # sent): another one, until one is gone first
+        hostile()
+        return False
+
+    for _ in range(3):
+        hostile()
+    wait_until(dropped, 4 * TIMEOUT, 'the answers to the vanished clients dropped')
     assert 'failed to send response' not in process.stderr
     # a client that waits still gets its answer
     _, response = call_walk(ros, namespace, True)

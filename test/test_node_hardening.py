@@ -151,11 +151,13 @@ def test_use_sim_time_changes_keep_the_time_since_the_last_tick(ros, launch_node
     offset_ns = 1000 * 10**9  # simulated time = system time - 1000 s, running at its speed
     clock = ros.publisher('/clock', Clock, wait=False)
     stop = threading.Event()
+    published = []   # monotonic times of the /clock messages
 
     def run_clock():
         while not stop.is_set():
             ns = time.time_ns() - offset_ns
             clock.publish(Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9)))
+            published.append(time.monotonic())
             time.sleep(0.002)
 
     def simulated(msg):
@@ -177,7 +179,9 @@ def test_use_sim_time_changes_keep_the_time_since_the_last_tick(ros, launch_node
                    'references on simulated time')
         # Back to the system clock 0.3 s after a tick (of 0.5 s): that time must not be lost.
         tick_then(0.3)
+        asked = time.monotonic()
         set_ok(ros, client, {'use_sim_time': False})
+        answered = time.monotonic()
         back = recorder.count()
         # Simulated time again 1 s later: the clock shows its stale /clock of 1 s ago until
         # a new one comes; that second must not count twice.
@@ -207,12 +211,22 @@ def test_use_sim_time_changes_keep_the_time_since_the_last_tick(ros, launch_node
     # node can integrate only the simulated time it has received: when this process, which
     # publishes /clock, was starved (a loaded machine), the last sim tick arrived late and
     # the node's clock lagged by as much; the tolerance grows by what that lag moves the gait.
+    # The same at the switch: the node switches somewhere between the request and its answer,
+    # on the last /clock it has taken, which is older by the gap in this process's /clock
+    # stream before the request (its thread starved) and by the node's own delay (the time
+    # the answer took).
     wall_minus_mono = time.time_ns() - time.monotonic_ns()
     received, last_sim = recorder.items()[to_system - 1]
     lag_s = max(0.0, (received * 1e9 + wall_minus_mono - system_ns[to_system - 1]) * 1e-9)
+    before = [t for t in published if t <= answered]
+    stream_gap = max([b - a for a, b in zip(before, before[1:]) if b >= asked - 0.5]
+                     + [asked - before[-1]])
+    stale_s = stream_gap + (answered - asked)
     speed = float(np.abs(np.array(last_sim.velocity)).max())
-    report('use_sim_time true -> false: delivery lag of the last sim tick', f'{lag_s:.3f} s')
-    assert np.abs(res[:3]).max() < 0.15 + 2.0 * speed * lag_s
+    report('use_sim_time true -> false: delivery lag of the last sim tick; /clock gap and '
+           'answer time at the switch', f'{lag_s:.3f} s; {stream_gap:.3f} s, '
+           f'{answered - asked:.3f} s')
+    assert np.abs(res[:3]).max() < 0.15 + 2.0 * speed * max(lag_s, stale_s)
 
     # false -> true: on from the first new /clock, the time until it is lost (the simulated
     # clock did not show it), but the stale second is not integrated again.
