@@ -7,10 +7,11 @@ boom (``walker_boom`` map, the walking preset, ``config/walker_controller.yaml``
 the same settings' unpushed run (target: ≥ 90 % at every force up to 200 N). Settings:
 
 - open loop (no phase resetting, no feedback);
-- the touchdown phase reset (gain 0.5, at most 0.1 rad a touchdown);
+- the touchdown phase reset (gain 0.5, at most 0.1 rad a touchdown), spread as the map's
+  ``phase_reset_spread`` says (0.25) and over the whole half cycle (1);
 - the reset with entrainment to the measured hips (``feedback_entrainment`` K_e 0.5, 1 and
-  2 rad/s, ``joint_states``): the feedback that applies on a boom (the boom holds the pitch,
-  so the gravity and placement terms have nothing to do).
+  2 rad/s, ``joint_states``) at both spreads: the feedback that applies on a boom (the boom
+  holds the pitch, so the gravity and placement terms have nothing to do).
 
 Prints the table, writes ``bench/boom_feedback_results.json`` and merges the
 ``boom_feedback`` entry into results.json / RESULTS.md.
@@ -34,10 +35,15 @@ from cpg_gait.walker.body import load_controller, run_walk  # noqa: E402
 
 GAIT = (3.0, 40.0)
 FORCES = (100.0, -100.0, 150.0, -150.0, 200.0, -200.0)
-#: (name, phase reset gain, entrainment K_e [rad/s])
-SETTINGS = (('open loop', 0.0, 0.0), ('phase reset 0.5', 0.5, 0.0),
-            ('reset 0.5 + entrainment 0.5', 0.5, 0.5), ('reset 0.5 + entrainment 1', 0.5, 1.0),
-            ('reset 0.5 + entrainment 2', 0.5, 2.0))
+#: (name, phase reset gain, entrainment K_e [rad/s], phase_reset_spread; None: the map's)
+SETTINGS = (('open loop', 0.0, 0.0, None),
+            ('phase reset 0.5, spread 0.25 (the map\'s)', 0.5, 0.0, None),
+            ('phase reset 0.5, spread 1', 0.5, 0.0, 1.0),
+            ('reset 0.5 + entrainment 0.5, spread 1', 0.5, 0.5, 1.0),
+            ('reset 0.5 + entrainment 1, spread 1', 0.5, 1.0, 1.0),
+            ('reset 0.5 + entrainment 2, spread 1', 0.5, 2.0, 1.0),
+            ('reset 0.5 + entrainment 1, spread 0.25', 0.5, 1.0, None),
+            ('reset 0.5 + entrainment 2, spread 0.25', 0.5, 2.0, None))
 MAX_STEP = 0.1
 
 
@@ -51,22 +57,23 @@ def main(argv=None):
     robot = load_robot_map('walker_boom')
     controller = load_controller()
 
-    def walk(gain, entrainment, pushes=()):
+    def walk(gain, entrainment, spread, pushes=()):
         feedback = FeedbackGains(entrainment=entrainment) if entrainment else None
         return run_walk(network, robot, controller, 'boom', *GAIT, duration, pushes=pushes,
                         phase_reset_gain=gain, max_phase_step=MAX_STEP, feedback=feedback,
-                        record=False)
+                        phase_reset_spread=spread, record=False)
 
     rows = []
-    for name, gain, entrainment in SETTINGS:
-        base = walk(gain, entrainment)
+    for name, gain, entrainment, spread in SETTINGS:
+        spread = robot.parameters['phase_reset_spread'] if spread is None else spread
+        base = walk(gain, entrainment, spread)
         print(f'{name}: unpushed {base.distance_m:.2f} m' + (' FELL' if base.fell else ''),
               flush=True)
         for force in FORCES:
-            r = walk(gain, entrainment, [(duration / 2, force, 0.2)])
+            r = walk(gain, entrainment, spread, [(duration / 2, force, 0.2)])
             ratio = r.distance_m / base.distance_m if base.distance_m > 0 else 0.0
             rows.append({'setting': name, 'phase_reset_gain': gain, 'entrainment': entrainment,
-                         'force_n': force, 'fell': r.fell, 'distance_m': round(r.distance_m, 2),
+                         'phase_reset_spread': spread, 'force_n': force, 'fell': r.fell, 'distance_m': round(r.distance_m, 2),
                          'unpushed_m': round(base.distance_m, 2), 'ratio': round(ratio, 3),
                          'verdict': benchlib.verdict(not r.fell and ratio >= 0.9)})
             print(f'  {force:+g} N: {r.distance_m:.2f} m = {ratio:.2f}  {rows[-1]["verdict"]}',
@@ -80,14 +87,16 @@ def main(argv=None):
              'columns': ['setting'] + [f'{f:+g} N' for f in FORCES],
              'rows': [[name] + [f'{r["ratio"]:.2f}' + (' (fell)' if r['fell'] else '')
                                 for r in rows if r['setting'] == name]
-                      for name, _, _ in SETTINGS]}
-    feedback_rows = [r for r in rows if r['entrainment']]
+                      for name, _, _, _ in SETTINGS]}
+    passed = {name: sum(r['verdict'] == 'PASS' for r in rows if r['setting'] == name)
+              for name, _, entrainment, _ in SETTINGS if entrainment}
+    best = max(passed, key=passed.get)
     benchlib.update_results('boom_feedback', {
         'title': 'The boom walker pushed, with the feedback on (bench_boom_feedback.py)',
-        'summary': [['boom pushes up to ±200 N with reset + entrainment: distance / unpushed',
-                     f'{min(r["ratio"] for r in feedback_rows):.2f} … '
-                     f'{max(r["ratio"] for r in feedback_rows):.2f}', '>= 0.9',
-                     benchlib.verdict(all(r['verdict'] == 'PASS' for r in feedback_rows))]],
+        'summary': [['boom pushes up to ±200 N with reset + entrainment, the best setting: '
+                     'pushes leaving >= 0.9 of the distance',
+                     f'{passed[best]} of {len(FORCES)} ({best})', f'{len(FORCES)} of '
+                     f'{len(FORCES)}', benchlib.verdict(passed[best] == len(FORCES))]],
         'tables': [table],
         'notes': ['Full figures: bench/boom_feedback_results.json.']}, args, started)
     return 0

@@ -110,6 +110,7 @@ class Bench:
 
     def walk(self, mode, omega, amplitude, duration=None, controller=None, **kw):
         """Run one walk; keep its real-time factor."""
+        kw.setdefault('phase_reset_spread', self.robot.parameters['phase_reset_spread'])
         r = run_walk(self.network, self.robot, controller or self.controller, mode, omega,
                      amplitude, duration or self.duration, max_phase_step=MAX_STEP, **kw)
         self.rtf.append(r.real_time_factor)

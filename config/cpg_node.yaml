@@ -68,6 +68,9 @@
     phase_reset_gain: 0.0
     # Largest phase shift [rad] of one touchdown, 0.01 ... 3.14159.
     max_phase_reset: 1.0
+    # Shortest spread of a touchdown's phase shift, a share of half a hip cycle, 0.05 ... 1:
+    # 1 = over the whole half cycle; less = as fast as the joints may (1.45x their speed).
+    phase_reset_spread: 1.0
     # Sensory feedback (docs/feedback.md), with a robot map: each term off at 0. Commented
     # out on purpose: a value given here is explicit and wins over the robot map's
     # parameters block, which is where a robot's own gains belong.

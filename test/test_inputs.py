@@ -40,8 +40,9 @@ def test_every_default_passes_its_own_check():
         'forward_commands_topic', 'trajectory_topic', 'trajectory_points',
         'trajectory_horizon', 'trajectory_rate', 'start_walking',
         'cmd_vel_enabled', 'cmd_vel_timeout', 'walk_ratio', 'placement_speed_max',
-        'phase_reset_gain', 'max_phase_reset', 'feedback_entrainment', 'feedback_hold',
-        'feedback_gravity', 'feedback_placement_offset', 'feedback_placement_speed',
+        'phase_reset_gain', 'max_phase_reset', 'phase_reset_spread', 'feedback_entrainment',
+        'feedback_hold', 'feedback_gravity', 'feedback_placement_offset',
+        'feedback_placement_speed',
         'feedback_speed_integral', 'feedback_liftoff_blend',
         'feedback_placement_fade', 'feedback_earliest_touchdown', 'feedback_timeout']
     for spec in PARAMETERS:
@@ -66,6 +67,8 @@ def test_defaults_and_ranges_are_the_documented_ones():
     assert (SPECS['phase_reset_gain'].default, SPECS['phase_reset_gain'].low,
             SPECS['phase_reset_gain'].high) == (0.0, 0.0, 1.0)
     assert SPECS['max_phase_reset'].default == 1.0
+    spread = SPECS['phase_reset_spread']
+    assert (spread.default, spread.low, spread.high) == (1.0, 0.05, 1.0)
     for spec in PARAMETERS:
         assert spec.description, spec.name
         if spec.kind == 'double':

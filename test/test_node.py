@@ -346,6 +346,8 @@ BAD_VALUES = [
     ('transition_time', -1.0, 'range'),
     ('max_perturbation_velocity', math.inf, 'inf'),
     ('perturbation_enabled', 'yes', 'type'),
+    ('phase_reset_spread', 0.0, 'range'),
+    ('phase_reset_spread', math.nan, 'nan'),
 ]
 
 
@@ -406,6 +408,13 @@ class TestParameters:
         check_messages(window)
         assert np.abs(residuals(window, before['omega'], before['hip_amplitude'])).max() < EXACT
         assert 'parameter change refused' in param_node['process'].stderr
+
+    def test_phase_reset_spread_is_taken_at_runtime(self, ros, param_node):
+        client = param_node['client']
+        set_ok(ros, client, {'phase_reset_spread': 0.25})
+        wait_until(lambda: 'phase_reset_spread 0.25' in param_node['process'].stderr, TIMEOUT,
+                   'the INFO of the change')
+        set_ok(ros, client, {'phase_reset_spread': 1.0})
 
     def test_joint_names_change(self, ros, param_node):
         client, recorder = param_node['client'], param_node['recorder']

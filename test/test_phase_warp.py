@@ -13,7 +13,8 @@ import math
 from cpg_gait.core.network import load_network
 from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.core.phase_reset import PhaseReset, touchdown_phase
-from cpg_gait.core.phase_warp import excess_rate, MAX_EXCESS, moved, PhaseWarp, warp_limits
+from cpg_gait.core.phase_warp import (check_spread, excess_rate, MAX_EXCESS, MIN_EXCESS, moved,
+                                      PhaseWarp, warp_duration, warp_limits)
 import numpy as np
 import pytest
 
@@ -73,6 +74,63 @@ def test_a_touchdown_at_any_error_keeps_every_joint_within_the_rule(omega, error
     # time (δ/F), and at low ω the hip's phase runs unevenly along its orbit (7 % at ω 0.5)
     assert abs(wrap(gen.phase - twin.phase - shift)) < 0.02 + 0.1 * abs(shift)
     assert not gen.warp and gen.recoveries == 0
+
+
+@pytest.mark.parametrize('omega', [0.6, 4.0])
+@pytest.mark.parametrize('error', [-2.0, -0.4, 0.1, 0.6])
+def test_a_short_spread_arrives_sooner_and_keeps_the_rule(omega, error):
+    leg, spread = 'leg_b', 0.05
+    gen = settled(omega, touchdown_phase(leg) - error)
+    twin = settled(omega, touchdown_phase(leg) - error)
+    limit = RULE * largest_speeds(omega)
+    shift = PhaseReset(gain=1.0, max_step=math.pi, spread=spread).touchdown(gen, leg)
+    duration = warp_duration(shift, omega, spread)
+    half_cycle = math.pi / omega
+    # the band's shortest warp, or spread × half a cycle, never more than half a cycle
+    peak = MAX_EXCESS if shift > 0 else -MIN_EXCESS
+    assert duration == pytest.approx(min(half_cycle, max(spread * half_cycle,
+                                                         2 * abs(shift) / (omega * peak))))
+    if abs(shift) < 0.5:
+        assert duration < 0.8 * half_cycle
+    previous = np.array(gen.positions)
+    worst = 0.0
+    for _ in range(int(duration / DT) + 2):
+        gen.advance_to(gen.t + DT)
+        twin.advance_to(twin.t + DT)
+        now = np.array(gen.positions)
+        worst = max(worst, float(np.max(np.abs(now - previous) / DT / limit)))
+        previous = now
+    assert worst <= 1.0, f'a joint reached {worst * RULE:.2f}× its walking speed'
+    # the warp is over by its own end, and the phase leads its twin by the shift
+    assert not gen.warp
+    assert abs(wrap(gen.phase - twin.phase - shift)) < 0.02 + 0.1 * abs(shift)
+
+
+def test_the_duration_of_a_warp():
+    half = math.pi / 4.0
+    assert warp_duration(0.1, 4.0) == pytest.approx(half)           # spread 1: the half cycle
+    assert warp_duration(0.1, 4.0, 0.25) == pytest.approx(0.25 * half)   # the floor
+    # the band: an advance of 0.5 rad needs 2·0.5 / (4·0.45) s at the largest excess
+    assert warp_duration(0.5, 4.0, 0.05) == pytest.approx(1.0 / (4.0 * MAX_EXCESS))
+    assert warp_duration(-0.5, 4.0, 0.05) == pytest.approx(1.0 / (4.0 * -MIN_EXCESS))
+    high = warp_limits()[1]
+    assert warp_duration(high, 4.0, 0.05) == pytest.approx(half)   # never beyond half a cycle
+    warp = PhaseWarp()
+    warp.add(0.0, 0.5, 4.0, spread=0.05)
+    peak = warp.rate(0.5 * warp_duration(0.5, 4.0, 0.05))
+    assert peak == pytest.approx(1.0 + MAX_EXCESS)
+
+
+@pytest.mark.parametrize('bad', [0.0, -0.5, 1.5, math.nan, '0.5', None])
+def test_a_spread_outside_0_1_is_refused(bad):
+    for make in (check_spread, lambda s: PhaseReset(gain=0.5, spread=s),
+                 lambda s: PhaseWarp().add(0.0, 0.1, 4.0, s)):
+        with pytest.raises(ValueError, match='phase_reset_spread'):
+            make(bad)
+    # a bool is no share; PhaseReset takes True (the half cycle) and False (at once)
+    with pytest.raises(ValueError, match='phase_reset_spread'):
+        check_spread(True)
+    assert PhaseReset(spread=True).spread is True and PhaseReset(spread=False).spread is False
 
 
 def test_a_second_touchdown_counts_the_shift_still_under_way():

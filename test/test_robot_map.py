@@ -386,7 +386,7 @@ def test_the_free_walker_names_its_network_gait_and_feedback():
     assert {'omega', 'hip_amplitude', 'phase_reset_gain', 'feedback_hold',
             'feedback_gravity'} <= set(named)
     assert all(isinstance(v, float) for k, v in named.items() if k != 'network_file')
-    assert WALKER.parameters == {}
+    assert WALKER.parameters == {'phase_reset_spread': 0.25}
 
 
 def test_map_parameters_are_checked_as_the_node_checks_them(tmp_path):

@@ -28,6 +28,12 @@
 # within 0.01 rad from step to step). Expecting them at 0 and pi instead made every touchdown
 # pull the phase back by the full 0.1 rad a touchdown.
 description: dm_control suite walker (planar biped) on the boom, level feet
+# cpg_node's parameters that suit this body (a -p wins): phase resetting is off by default,
+# and when it is on, a short spread gives the boom walker what a reset at once gave it
+# (bench/bench_walker.py: with the whole half cycle, omega 2 / A_h 40 stalls at 13 % and a
+# +150 N push leaves 0.74 of the distance; docs/walker.md).
+parameters:
+  phase_reset_spread: 0.25
 # The URDF generated from the same MJCF (cpg_sim urdf): walker_sim publishes it on
 # robot_description, robot_state_publisher and RViz/Foxglove draw it.
 urdf: ../urdf/walker.urdf

@@ -31,7 +31,7 @@ from cpg_gait.core.dynamics import oscillator_rates
 from cpg_gait.core.harmonic_balance import oscillator_parameters
 from cpg_gait.core.network import ConfigError, unit_factor
 from cpg_gait.core.phase_reset import check_gain, check_max_step
-from cpg_gait.core.phase_warp import PhaseWarp
+from cpg_gait.core.phase_warp import check_spread, PhaseWarp
 from cpg_gait.core.transition import map_state, Ramp
 import numpy as np
 
@@ -482,23 +482,26 @@ class PatternGenerator:
 
         The error target − φ9 is wrapped to [−π, π); the shift is gain × error clipped to
         ±``max_step`` rad (phase resetting at a touchdown: leg B's at 0, leg A's at π). With
-        ``spread`` False it is applied at once by :meth:`shift_phase`; with ``spread`` True it
-        is spread over the next half hip cycle by :attr:`warp`
-        (:mod:`cpg_gait.core.phase_warp`: no joint faster than 1.45× its own speed), the error
-        counting the shift still under way, and clipped to what one warp can make.
+        ``spread`` False it is applied at once by :meth:`shift_phase`; with ``spread`` True (or
+        a number s in (0, 1]) it is spread by :attr:`warp` over at most the next half hip
+        cycle, at least s of it (True: s = 1; :mod:`cpg_gait.core.phase_warp`: no joint faster
+        than 1.45× its own speed), the error counting the shift still under way, and clipped
+        to what one warp can make.
         """
         gain, max_step = check_gain(gain), check_max_step(max_step)
         if isinstance(target_phase, bool) or not isinstance(target_phase, (int, float)) \
                 or not math.isfinite(target_phase):
             raise ValueError(f'target_phase must be a finite number, got {target_phase!r}')
-        ahead = self.warp.remaining(self.t) if spread else 0.0
+        fraction = None if spread is False else 1.0 if spread is True else check_spread(spread)
+        ahead = self.warp.remaining(self.t) if fraction is not None else 0.0
         step = gain * _wrap(target_phase - self.phase - ahead)
         step = min(max(step, -max_step), max_step)
-        if not spread:
+        if fraction is None:
             return self.shift_phase(step)
         if self._hip is None:
             return 0.0
-        return self.warp.add(self.t, step, float(self.network.multiple[self._hip]) * self.omega)
+        return self.warp.add(self.t, step, float(self.network.multiple[self._hip]) * self.omega,
+                             fraction)
 
     def _phase_of(self, y, half):
         hip = self._hip

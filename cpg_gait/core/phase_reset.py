@@ -9,11 +9,14 @@ contact signals into calls of
 :meth:`~cpg_gait.core.pattern_generator.PatternGenerator.reset_phase`: a false → true edge of a
 leg's contact is a touchdown; an edge closer than a quarter hip cycle to the last used one
 (either leg) is contact bounce and ignored; each used touchdown moves the whole network by
-``gain`` × the wrapped phase error, at most ``max_step`` rad, spread over the next half hip
-cycle (:mod:`cpg_gait.core.phase_warp`) so that no joint jumps or outruns its walking speed.
+``gain`` × the wrapped phase error, at most ``max_step`` rad, spread over (at most) the next
+half hip cycle (:mod:`cpg_gait.core.phase_warp`) so that no joint jumps or outruns its walking
+speed.
 """
 
 import math
+
+from cpg_gait.core.phase_warp import check_spread
 
 # hip phase φ9 [rad] at which each leg's touchdown is expected
 TOUCHDOWN_PHASE = {'leg_a': math.pi, 'leg_b': 0.0}
@@ -64,8 +67,10 @@ class PhaseReset:
     touchdown_lag: hip phase [rad] by which the robot's touchdowns follow
         :data:`TOUCHDOWN_PHASE`, in [−π/2, π/2] (a robot map's ``touchdown_lag``; 0: at the
         network's double support).
-    spread: spread each shift over half a hip cycle (True, what a robot needs) or apply it at
-        once (False: the bare law, for analysis).
+    spread: spread each shift over time (True, what a robot needs: over half a hip cycle;
+        a number s in (0, 1]: over at least s of it, as fast as
+        :func:`~cpg_gait.core.phase_warp.warp_duration` allows) or apply it at once (False:
+        the bare law, for analysis). A robot map's ``phase_reset_spread``.
 
     Attributes ``used`` and ``ignored`` count touchdowns applied and dropped as bounce;
     ``last_shift`` is the last applied shift [rad].
@@ -74,7 +79,7 @@ class PhaseReset:
 
     def __init__(self, gain=0.0, max_step=1.0, touchdown_lag=0.0, spread=True):
         self.gain = check_gain(gain)
-        self.spread = bool(spread)
+        self.spread = spread if isinstance(spread, bool) else check_spread(spread)
         self.max_step = check_max_step(max_step)
         self.touchdown_lag = check_touchdown_lag(touchdown_lag)
         self.used = 0

@@ -182,6 +182,12 @@ PARAMETERS = (
         'max_phase_reset', 'double', 1.0, 'rad',
         'Largest phase shift [rad] of one touchdown.',
         low=0.01, high=3.14159),
+    ParameterSpec(
+        'phase_reset_spread', 'double', 1.0, '1',
+        "Shortest spread of a touchdown's phase shift, as a share of half a hip cycle: 1 = "
+        'over the whole half cycle; less = as fast as the joints may (1.45x their walking '
+        'speed), never over more than half a cycle.',
+        low=0.05, high=1.0),
     # The sensory feedback (cpg_gait.robot.feedback: each law in its module text and in
     # docs/feedback.md); each term is off at 0, its inputs subscribed whenever a map is loaded.
     ParameterSpec(

@@ -55,7 +55,8 @@ class SkillPort(Port):
                                          placement_max=value['placement_speed_max']),
                 phase_reset=PhaseReset(
                     value['phase_reset_gain'], value['max_phase_reset'],
-                    touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag),
+                    touchdown_lag=0.0 if robot is None else robot.robot.touchdown_lag,
+                    spread=value['phase_reset_spread']),
                 gait_check=None if robot is None else robot.robot.check_gait,
                 feedback=feedback)
         except ConfigError as err:
@@ -145,6 +146,10 @@ class SkillPort(Port):
             self.skill.phase_reset.max_step = changed['max_phase_reset']
             self.info_change('max_phase_reset',
                              f'max_phase_reset {changed["max_phase_reset"]:g} rad')
+        if 'phase_reset_spread' in changed:
+            self.skill.phase_reset.spread = changed['phase_reset_spread']
+            self.info_change('phase_reset_spread',
+                             f'phase_reset_spread {changed["phase_reset_spread"]:g}')
         if 'cmd_vel_timeout' in changed:
             self._cmd_vel_timeout = changed['cmd_vel_timeout']
             self.info_change('cmd_vel_timeout',

@@ -827,7 +827,7 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
              duration=10.0, pushes=(), phase_reset_gain=0.0, max_phase_step=MAX_PHASE_STEP,
              record=True, start_speed=0.0, start_gait=None, feedback=None, speed=None,
              start_phase=0.0, observer=None, stand_first=None, link=None,
-             placement_speed_max=0.0):
+             placement_speed_max=0.0, phase_reset_spread=1.0):
     """
     Step the CPG, the robot map and the walker together at 1 kHz; return a WalkResult.
 
@@ -855,10 +855,13 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         (start [s], force [N] forward on the torso, duration [s]) triples.
     phase_reset_gain : float
         Touchdown phase resetting (0: off): a loaded edge of leg B moves the phase toward 0,
-        of leg A toward π, each plus the robot map's ``touchdown_lag``, spread over half a
-        hip cycle.
+        of leg A toward π, each plus the robot map's ``touchdown_lag``, spread over at most
+        half a hip cycle.
     max_phase_step : float
         Largest phase shift per touchdown [rad].
+    phase_reset_spread : float
+        Shortest spread of a touchdown's shift, a share of half a hip cycle (node parameter
+        ``phase_reset_spread``).
     record : bool
         Keep samples every 10 ms (for the plot).
     start_speed : float
@@ -892,8 +895,11 @@ def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_d
         message a millisecond late), the same code otherwise.
 
     """
+    from cpg_gait.core.phase_reset import PhaseReset
+    reset = PhaseReset(phase_reset_gain, max_phase_step, touchdown_lag=robot.touchdown_lag,
+                       spread=phase_reset_spread)
     skill, ramp_at = _start_skill(network, robot, omega, hip_amplitude_deg, start_gait,
-                                  start_phase, phase_reset_gain, max_phase_step, feedback,
+                                  start_phase, reset, feedback,
                                   (speed, placement_speed_max), walking=stand_first is None)
     sim = WalkerSim(robot, controller, mode)
     loop = _Loop(skill, robot, sim, link or IDEAL, ramp_at, (omega, hip_amplitude_deg
@@ -963,6 +969,7 @@ def run_walk_with_map(network, robot, controller, mode='free', duration=10.0, **
                 'hip_amplitude_deg': math.degrees(values['hip_amplitude']),
                 'phase_reset_gain': values['phase_reset_gain'],
                 'max_phase_step': values['max_phase_reset'],
+                'phase_reset_spread': values['phase_reset_spread'],
                 'feedback': FeedbackGains.from_parameters(values),
                 'placement_speed_max': values['placement_speed_max']}
     settings.update(kwargs)
@@ -1003,14 +1010,14 @@ def _references(skill, robot):
 
 
 def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_phase,
-                 phase_reset_gain, max_phase_step, feedback, speed, walking=True):
+                 phase_reset, feedback, speed, walking=True):
     """
     Return the walk's GaitSkill and when to ramp it to the gait (None: no ramp).
 
-    ``speed`` is (the commanded speed or None, ``placement_speed_max``).
+    ``phase_reset`` is its PhaseReset; ``speed`` is (the commanded speed or None,
+    ``placement_speed_max``).
     """
     speed, placement_max = speed
-    from cpg_gait.core.phase_reset import PhaseReset
     from cpg_gait.robot.feedback import SensoryFeedback
     from cpg_gait.robot.skill import GaitSkill
     from cpg_gait.robot.speed import SpeedPolicy
@@ -1021,8 +1028,7 @@ def _start_skill(network, robot, omega, hip_amplitude_deg, start_gait, start_pha
         gen.reset('limit-cycle', phase=float(start_phase))
     fb = SensoryFeedback(robot, feedback) if feedback is not None and feedback.active else None
     skill = GaitSkill(gen, walking=walking,
-                      phase_reset=PhaseReset(phase_reset_gain, max_phase_step,
-                                             touchdown_lag=robot.touchdown_lag),
+                      phase_reset=phase_reset,
                       feedback=fb, speed_policy=SpeedPolicy(model=robot.leg_model,
                                                             placement_max=placement_max),
                       gait_check=robot.check_gait)
