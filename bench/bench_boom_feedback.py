@@ -37,7 +37,7 @@ GAIT = (3.0, 40.0)
 FORCES = (100.0, -100.0, 150.0, -150.0, 200.0, -200.0)
 #: (name, phase reset gain, entrainment K_e [rad/s], phase_reset_spread; None: the map's)
 SETTINGS = (('open loop', 0.0, 0.0, None),
-            ('phase reset 0.5, spread 0.25 (the map\'s)', 0.5, 0.0, None),
+            ("phase reset 0.5, spread 0.25 (the map's)", 0.5, 0.0, None),
             ('phase reset 0.5, spread 1', 0.5, 0.0, 1.0),
             ('reset 0.5 + entrainment 0.5, spread 1', 0.5, 0.5, 1.0),
             ('reset 0.5 + entrainment 1, spread 1', 0.5, 1.0, 1.0),
@@ -73,7 +73,8 @@ def main(argv=None):
             r = walk(gain, entrainment, spread, [(duration / 2, force, 0.2)])
             ratio = r.distance_m / base.distance_m if base.distance_m > 0 else 0.0
             rows.append({'setting': name, 'phase_reset_gain': gain, 'entrainment': entrainment,
-                         'phase_reset_spread': spread, 'force_n': force, 'fell': r.fell, 'distance_m': round(r.distance_m, 2),
+                         'phase_reset_spread': spread, 'force_n': force, 'fell': r.fell,
+                         'distance_m': round(r.distance_m, 2),
                          'unpushed_m': round(base.distance_m, 2), 'ratio': round(ratio, 3),
                          'verdict': benchlib.verdict(not r.fell and ratio >= 0.9)})
             print(f'  {force:+g} N: {r.distance_m:.2f} m = {ratio:.2f}  {rows[-1]["verdict"]}',
