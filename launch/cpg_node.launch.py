@@ -6,9 +6,10 @@ Launch ``cpg_node`` with a parameters file, a robot map and a namespace.
     ros2 launch cpg_gait cpg_node.launch.py params_file:=/path/to/my_params.yaml
 
 ``params_file`` defaults to the package's ``config/cpg_node.yaml`` (every parameter at its
-default); ``robot_file`` (a robot map name such as ``walker``, or a YAML path; '' = none) is
-given after the file and wins over it; ``namespace`` puts the node and its relative topics
-(``joint_references``, ``joint_commands``, ``gait_phase``, ...) under it.
+default; those a robot map names only as comments, so that the map's own win). ``robot_file``
+(a robot map name such as ``walker``, or a YAML path; '' = none) is given after the file and
+wins over it; ``namespace`` puts the node and its relative topics (``joint_references``,
+``joint_commands``, ``gait_phase``, ...) under it.
 """
 
 import os

@@ -24,7 +24,6 @@ from cpg_gait.core.network import default_network_path
 from cpg_gait.core.network import load_network
 from cpg_gait.core.network import unit_factor
 from cpg_gait.core.pattern_generator import PatternGenerator
-from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
 from cpg_gait.robot.inputs import PARAMETERS
 from cpg_gait.robot.inputs import SPECS
 import numpy as np
@@ -257,15 +256,19 @@ class TestGait:
 
 
 def test_params_file_holds_every_default():
-    data = yaml.safe_load(open('config/cpg_node.yaml'))
-    params = data['/**']['ros__parameters']
-    # the feedback gains only as comments: a value there would win over a robot map's own
-    feedback = set(FEEDBACK_PARAMETERS)
-    assert params == {spec.name: spec.default for spec in PARAMETERS
-                      if spec.name not in feedback}
+    from cpg_gait.robot.robot_map import NOT_MAP_PARAMETERS
     text = open('config/cpg_node.yaml').read()
-    for name in feedback:
-        assert f'    # {name}: {SPECS[name].default!r}' in text, name
+    params = yaml.safe_load(text)['/**']['ros__parameters']
+    # set: only what a robot map cannot name; a value there would win over a map's own
+    assert params == {name: SPECS[name].default for name in NOT_MAP_PARAMETERS}
+    # the rest as comments, each at its default
+    commented = {}
+    for line in text.splitlines():
+        name, colon, value = line.removeprefix('    # ').partition(': ')
+        if line.startswith('    # ') and colon and name in SPECS:
+            commented[name] = yaml.safe_load(value)
+    assert commented == {spec.name: spec.default for spec in PARAMETERS
+                         if spec.name not in NOT_MAP_PARAMETERS}
 
 
 # -- rate --------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@ in what the node publishes (never beyond the map's limits).
 """
 
 import math
+from pathlib import Path
 import time
 
 from conftest import TIMEOUT
@@ -52,8 +53,12 @@ def imu_msg(pitch, rate, stamp_ns=0, nan=False):
 def map_file(tmp_path, parameters=''):
     """Write the boom walker's map with a ``parameters`` block (YAML) and no URDF; return it."""
     from cpg_gait.robot.robot_map import robot_map_path
-    text = robot_map_path('walker_boom').read_text()
-    text = '\n'.join(line for line in text.splitlines() if not line.startswith('urdf:'))
+    lines, block = [], False
+    for line in robot_map_path('walker_boom').read_text().splitlines():
+        block = line.startswith('parameters:') or (block and line.startswith(' '))
+        if not block and not line.startswith('urdf:'):   # the map's own block: replaced
+            lines.append(line)
+    text = '\n'.join(lines)
     path = tmp_path / 'walker_fb.yaml'
     path.write_text(text + '\n' + parameters + '\n')
     return path
@@ -120,8 +125,11 @@ def test_the_gains_are_parameters_with_ranges_and_the_map_gives_defaults(
         ros, launch_node, tmp_path):
     from rcl_interfaces.msg import ParameterType
     path = map_file(tmp_path, 'parameters: {feedback_gravity: 0.5, feedback_hold: 0.4, '
-                    'feedback_timeout: 0.2}')
-    process = launch_node('--ros-args', '-r', '__ns:=/fb_params', '-p', f'robot_file:={path}',
+                    'feedback_timeout: 0.2, phase_reset_gain: 0.5, phase_reset_spread: 0.3}')
+    # the package's params file pins nothing a map names
+    params_file = Path(__file__).resolve().parents[1] / 'config' / 'cpg_node.yaml'
+    process = launch_node('--ros-args', '--params-file', str(params_file),
+                          '-r', '__ns:=/fb_params', '-p', f'robot_file:={path}',
                           '-p', 'feedback_timeout:=0.3', label='fb_params')
     client = ros.parameter_client('/fb_params/cpg_node')
     names = sorted(FEEDBACK_PARAMETERS)
@@ -136,6 +144,8 @@ def test_the_gains_are_parameters_with_ranges_and_the_map_gives_defaults(
     got = ros.get_parameters(client, names)
     assert got == {name: SPECS[name].default for name in names} | {
         'feedback_gravity': 0.5, 'feedback_hold': 0.4, 'feedback_timeout': 0.3}
+    assert ros.get_parameters(client, ['phase_reset_gain', 'phase_reset_spread']) == {
+        'phase_reset_gain': 0.5, 'phase_reset_spread': 0.3}
     assert ('feedback on joint_states, imu, odom, touchdown/leg_a|leg_b: hold 0.4, gravity 0.5 '
             '(timeout 0.3 s)') \
         in process.stderr
