@@ -118,6 +118,7 @@ BAD = [
     (['simulate', '--touchdown', 'x:a', '--csv', 'x.csv'], 'time'),
     (['simulate', '--phase-reset-gain', '2', '--csv', 'x.csv'], 'phase_reset_gain'),
     (['simulate', '--max-phase-reset', '0', '--csv', 'x.csv'], 'max_phase_reset'),
+    (['simulate', '--phase-reset-spread', '0', '--csv', 'x.csv'], 'phase_reset_spread'),
     (['simulate', '--at', '5:omega=-3', '--csv', 'x.csv'], 'omega'),
     (['simulate', '--at', '5:hip_amplitude_deg=200', '--csv', 'x.csv'], 'hip amplitude'),
     (['simulate', '--config', '/nonexistent/net.yaml', '--csv', 'x.csv'], 'cannot read'),

@@ -244,23 +244,32 @@ def test_clients_that_go_away_get_no_answer_and_do_not_stall_the_node(
     process = launch_node('--ros-args', '-r', f'__ns:={namespace}', label=namespace[1:])
     recorder.wait_for(1)
     kind = 'walk' if service == 'walk' else 'params'
+    from cpg_gait.ros.services import GRACE_S
+    ended, retries = [0.0], [0]
 
     def hostile():
         subprocess.run([sys.executable, '-c', HOSTILE_CLIENT, kind, namespace], check=True,
                        timeout=120)
+        ended[0] = time.monotonic()
 
     def dropped():
         if 'went away before its answer' in process.stderr:
             return True
+        if time.monotonic() - ended[0] < 4 * GRACE_S:   # its answers may still wait
+            return False
         # a starved client may still be there when the node answers (the answer is then
         # sent): another one, until one is gone first
+        retries[0] += 1
         hostile()
         return False
 
     for _ in range(3):
         hostile()
     wait_until(dropped, 4 * TIMEOUT, 'the answers to the vanished clients dropped')
-    assert 'failed to send response' not in process.stderr
+    # with clients started again back to back, one may still be in the graph without its
+    # reader and its answers are sent (cpg_gait.ros.services): then no assertion on that
+    if not retries[0]:
+        assert 'failed to send response' not in process.stderr
     # a client that waits still gets its answer
     _, response = call_walk(ros, namespace, True)
     assert response.success

@@ -33,6 +33,7 @@ def test_walk_writes_exactly_the_json_keys_and_a_plot(tmp_path):
     (['--push', '1:abc:0.2'], 'force'),
     (['--omega', 'nan'], 'omega'),
     (['--phase-reset-gain', '2'], 'phase reset gain'),
+    (['--phase-reset-spread', '0'], 'phase reset spread'),
     (['--network', '/nonexistent.yaml'], 'nonexistent'),
     (['--plot-window', '0.05'], 'A:B'),
     (['--plot-window', 'x:0.1'], 'A'),

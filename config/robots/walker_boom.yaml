@@ -31,7 +31,9 @@ description: dm_control suite walker (planar biped) on the boom, level feet
 # cpg_node's parameters that suit this body (a -p wins): phase resetting is off by default,
 # and when it is on, a short spread gives the boom walker what a reset at once gave it
 # (bench/bench_walker.py: with the whole half cycle, omega 2 / A_h 40 stalls at 13 % and a
-# +150 N push leaves 0.74 of the distance; docs/walker.md).
+# +150 N push leaves 0.74 of the distance; docs/walker.md). With feedback_entrainment on,
+# give -p phase_reset_spread:=1.0: entrainment beside a short spread lost 0.35-0.54 of the
+# distance to backward pushes (bench/bench_boom_feedback.py).
 parameters:
   phase_reset_spread: 0.25
 # The URDF generated from the same MJCF (cpg_sim urdf): walker_sim publishes it on

@@ -21,6 +21,7 @@ from cpg_gait.cli.arguments import UsageError
 from cpg_gait.core.network import ConfigError, load_network
 from cpg_gait.core.pattern_generator import PatternGenerator, STARTS
 from cpg_gait.core.phase_reset import check_gain, check_max_step, PhaseReset, TOUCHDOWN_PHASE
+from cpg_gait.core.phase_warp import check_spread
 from cpg_gait.core.simulation import perturbation, retarget, simulate
 from cpg_gait.robot.skill import GaitSkill, SpeedRefused
 import numpy as np
@@ -122,6 +123,9 @@ def _build_parser():
                      help='fraction of the phase error a touchdown corrects, 0..1')
     run.add_argument('--max-phase-reset', default='1',
                      help='largest phase shift of one touchdown [rad]')
+    run.add_argument('--phase-reset-spread', default='1',
+                     help="a touchdown's shift spreads over at least this share of half a "
+                          'hip cycle, (0, 1]')
     run.add_argument('--config', default=None, help='network YAML (default: hip_knee.yaml)')
     run.add_argument('--csv', default=None, help='output CSV (rad, rad/s)')
     run.add_argument('--bag', default=None,
@@ -166,7 +170,9 @@ def _simulate(args):
     events += [parse_touchdown(a) for a in args.touchdown]
     try:
         reset = PhaseReset(check_gain(_number(args.phase_reset_gain, 'phase-reset-gain')),
-                           check_max_step(_number(args.max_phase_reset, 'max-phase-reset')))
+                           check_max_step(_number(args.max_phase_reset, 'max-phase-reset')),
+                           spread=check_spread(_number(args.phase_reset_spread,
+                                                       'phase-reset-spread')))
     except ValueError as err:
         raise UsageError(str(err)) from None
     gen = PatternGenerator(network, omega=omega, hip_amplitude=amplitude, unit='deg', dt=dt,

@@ -52,6 +52,9 @@ def add_parsers(sub):
     walk.add_argument('--phase-reset-gain', default=None,
                       help="touchdown phase resetting gain in [0, 1] (default: the map's, "
                            'else 0: off)')
+    walk.add_argument('--phase-reset-spread', default=None,
+                      help="a touchdown's shift spreads over at least this share of half a "
+                           "hip cycle, (0, 1] (default: the map's, else 1)")
     walk.add_argument('--link', default='ideal', metavar='L',
                       help='how the generator and the body talk: ideal (one process, 1 kHz '
                            'lockstep), dds (as cpg_node and walker_sim over DDS: references '
@@ -121,6 +124,9 @@ def _walk(args):
     duration = _number(args.duration, 'duration [s]', 0.0, MAX_DURATION, low_open=True)
     gain = (_number(args.phase_reset_gain, 'phase reset gain', 0.0, 1.0)
             if args.phase_reset_gain is not None else named.get('phase_reset_gain', 0.0))
+    spread = (_number(args.phase_reset_spread, 'phase reset spread', 0.0, 1.0, low_open=True)
+              if args.phase_reset_spread is not None
+              else named.get('phase_reset_spread', 1.0))
     speed = None if args.speed is None else _number(args.speed, 'speed [m/s]', 0.0, 5.0)
     pushes = [parse_push(p) for p in args.push]
     try:
@@ -139,7 +145,8 @@ def _walk(args):
     try:
         result = run_walk_with_map(network, robot, controller, args.mode, duration, omega=omega,
                                    hip_amplitude_deg=amplitude, pushes=pushes,
-                                   phase_reset_gain=gain, record=args.plot is not None,
+                                   phase_reset_gain=gain, phase_reset_spread=spread,
+                                   record=args.plot is not None,
                                    observer=recorder, speed=speed, link=link,
                                    stand_first=STAND_FIRST if args.mode == 'free' else None)
     except ValueError as err:   # a gait or a speed the map refuses
