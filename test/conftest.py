@@ -48,14 +48,20 @@ if not os.environ.get('ROS_LOG_DIR'):
 
 
 def wait_until(predicate, timeout=TIMEOUT, what='the condition', poll=0.005):
-    """Poll ``predicate`` until it is true; fail the test after ``timeout`` seconds."""
+    """
+    Poll ``predicate`` until it is true; fail the test after ``timeout`` seconds.
+
+    ``what`` may be a callable: it is called at the failure, so that what it reports (a
+    node's log, the last message received) is what the test had when it gave up.
+    """
     deadline = time.monotonic() + timeout
     while True:
         value = predicate()
         if value:
             return value
         if time.monotonic() > deadline:
-            pytest.fail(f'timed out after {timeout:g} s waiting for {what}')
+            pytest.fail(f'timed out after {timeout:g} s waiting for '
+                        f'{what() if callable(what) else what}')
         time.sleep(poll)
 
 

@@ -262,12 +262,23 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
                    'the kick applied')
         window = wait_for_span(recorder, kicked_at - 0.1, 1.5)
         check_messages(window)
-        _, position, velocity, _ = arrays(window)
-        # applied whole and kept: one tick's jump of the kick's size (the gait itself moves
-        # the hip's velocity by < 0.04 rad/s a tick at 100 Hz); a loaded machine may deliver
-        # the kick after the hip has slowed, so the peak velocity alone says less
-        jump = np.max(np.diff(velocity[:, HIP]) * math.copysign(1.0, kick))
-        assert 1.9 < jump < 2.1, f'no kick of 2 rad/s on the hip: largest jump {jump:.3f}'
+        t, position, velocity, _ = arrays(window)
+        # applied whole and kept: one tick's jump of the kick's size, beside what the gait
+        # itself moves the hip's velocity by over that tick (< 0.04 rad/s at 100 Hz, more
+        # when a loaded machine ticks late; bounded by the ticks on either side, on stamps);
+        # a loaded machine may also deliver the kick after the hip has slowed, so the peak
+        # velocity alone says less
+        change = np.diff(velocity[:, HIP]) * math.copysign(1.0, kick)
+        k = int(np.argmax(change))
+        assert 0 < k < len(change) - 1, 'the kick at the edge of the window'
+        dt = np.diff(t)
+        acceleration = max(abs(change[k - 1]) / dt[k - 1], abs(change[k + 1]) / dt[k + 1])
+        own = acceleration * dt[k]
+        report(f'kick {kick:+g} rad/s on the hip', f'jump {change[k]:.4f} rad/s over '
+               f'{dt[k]:.4f} s, the gait itself up to {own:.4f} rad/s')
+        assert own < 0.5, f'the gait moved the hip by {own:.3f} rad/s beside the kick'
+        assert abs(change[k] - 2.0) < 0.1 + own, \
+            f'no kick of 2 rad/s on the hip: largest jump {change[k]:.3f} over {dt[k]:.4f} s'
         assert np.abs(position).max() < math.pi
     assert 'left its bounds' not in process.stderr
 

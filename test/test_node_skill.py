@@ -232,17 +232,28 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
         client = ros.parameter_client(f'{ns}/cpg_node')
         assert ros.set_parameters(client, {'cmd_vel_timeout': 0.5})[0].successful
         commander.speed = None
-        silent = time.time()
+        silent, received = time.time(), time.monotonic()
         words = 'no cmd_vel for 0.5 s: stopping'
         before = process.stderr.count(words)   # a starved sender may have timed out before
         wait_until(lambda: process.stderr.count(words) > before, TIMEOUT,
                    'the cmd_vel timeout')
         timed_out = log_time(process.stderr, words, last=True)   # the node's clock
-        standing = wait_until(lambda: [stamp(m) for m in recorder.messages()
-                                       if stamp(m) >= timed_out
-                                       and np.all(np.abs(np.array(m.position) - STAND) < 1e-9)],
-                              TIMEOUT, 'the standing posture after the timeout at '
-                              f'{timed_out:.3f}; the node said:\n' + process.stderr[-3000:])
+
+        def standing_since():
+            # only what arrived after the silence: scanning all the run's references at
+            # every poll held the GIL from the thread that receives them
+            return [stamp(m) for m in recorder.messages(since=received)
+                    if stamp(m) >= timed_out
+                    and np.all(np.abs(np.array(m.position) - STAND) < 1e-9)]
+
+        def why():
+            last = recorder.last()
+            newest = (f'the newest reference received is stamped {stamp(last):.3f} at '
+                      f'{list(np.round(last.position, 4))}' if last else 'no reference')
+            return (f'the standing posture after the timeout at {timed_out:.3f}; {newest}; '
+                    f'the node said:\n{process.stderr[-3000:]}')
+
+        standing = wait_until(standing_since, TIMEOUT, why, poll=0.05)
         took = standing[0] - timed_out
         report('cmd_vel silent: posture reached after', f'{took:.3f} s after the timeout '
                f'(the last cmd_vel sent {timed_out - silent:+.3f} s before it)')
