@@ -82,6 +82,37 @@ def log_time(stderr, words, last=False):
     raise AssertionError(f'no log line with {words!r}')
 
 
+class Diagnostics:
+    """The node's statuses on /diagnostics, by fully qualified node name."""
+
+    def __init__(self, ros, name):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.name = name
+        self.recorder = ros.recorder('/diagnostics', DiagnosticArray, depth=100)
+
+    def counts(self, keys, since=None, what='a status'):
+        """Wait for a status received after ``since``; return its ``keys`` as ints."""
+        status = self.wait_for(lambda s: True, what, since)
+        return [int(values(status)[key]) for key in keys]
+
+    def statuses(self, since=None):
+        """Return [(receipt time, status)] of this node's statuses."""
+        return [(t, s) for t, m in self.recorder.items(since=since)
+                for s in m.status if s.name == self.name]
+
+    def wait_for(self, predicate, what, since=None, timeout=TIMEOUT):
+        """Wait for a status satisfying ``predicate``; return it."""
+        def found():
+            hits = [s for _, s in self.statuses(since) if predicate(s)]
+            return hits[-1] if hits else None
+        return wait_until(found, timeout, what)
+
+
+def values(status):
+    """Return the key-value pairs of a status as a dict."""
+    return {kv.key: kv.value for kv in status.values}
+
+
 class Recorder:
     """Everything received on one topic, with the monotonic receipt time of each message."""
 

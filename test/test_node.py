@@ -16,8 +16,10 @@ import math
 import signal
 import time
 
+from conftest import Diagnostics
 from conftest import report
 from conftest import TIMEOUT
+from conftest import values
 from conftest import wait_until
 from cpg_gait.core.analysis import turning_points
 from cpg_gait.core.network import default_network_path
@@ -136,6 +138,16 @@ def check_messages(messages, names=DEFAULT_NAMES):
         assert all(math.isfinite(v) for v in list(m.position) + list(m.velocity))
     ns = stamps_ns(messages)
     assert np.all(np.diff(ns) > 0), 'stamps must increase'
+
+
+def wait_for_span(recorder, since, seconds):
+    """Wait until the messages received since ``since`` span ``seconds`` of stamps."""
+    def spanned():
+        messages = recorder.messages(since=since)
+        return len(messages) > 1 and \
+            (stamps_ns(messages[-1:])[0] - stamps_ns(messages[:1])[0]) * 1e-9 >= seconds
+    wait_until(spanned, TIMEOUT, f'{seconds:g} s of references')
+    return recorder.messages(since=since)
 
 
 def check_timer_period(messages, rate):
@@ -420,11 +432,16 @@ class TestParameters:
         set_ok(ros, client, {'phase_reset_spread': 1.0})
 
     def test_joint_names_change(self, ros, param_node):
-        client, recorder = param_node['client'], param_node['recorder']
-        set_ok(ros, client, {'joint_names': ['left_knee', 'hips', 'right_knee']})
-        time.sleep(0.1)
-        check_messages(recorder.record(0.3), ['left_knee', 'hips', 'right_knee'])
-        set_ok(ros, client, {'joint_names': DEFAULT_NAMES})
+        recorder, names = param_node['recorder'], ['left_knee', 'hips', 'right_knee']
+        for change in (names, DEFAULT_NAMES):
+            since = time.monotonic()
+            set_ok(ros, param_node['client'], {'joint_names': change})
+            # from the first reference that carries them (references in flight carry the
+            # old ones), every one for 0.3 s of stamps
+            first = wait_until(lambda: next((t for t, m in recorder.items(since=since)
+                                             if list(m.name) == change), None),
+                               TIMEOUT, f'a reference named {change}', poll=0.02)
+            check_messages(wait_for_span(recorder, first, 0.3), change)
 
 
 # -- perturbations -----------------------------------------------------------------------------
@@ -435,7 +452,8 @@ def perturbed(ros, launch_node_class):
         ros, launch_node_class, '/perturb', '-p', 'omega:=4.0', '-p', 'publish_rate:=250.0')
     return {'process': process, 'recorder': recorder,
             'client': ros.parameter_client('/perturb/cpg_node'),
-            'publisher': ros.publisher('/perturb/perturbation')}
+            'publisher': ros.publisher('/perturb/perturbation'),
+            'diagnostics': Diagnostics(ros, '/perturb/cpg_node')}
 
 
 def joint_state(names, position=(), velocity=()):
@@ -447,17 +465,34 @@ def joint_state(names, position=(), velocity=()):
     return msg
 
 
-def kick_window(perturbed, messages, settle=0.3):
-    """Record, publish ``messages`` 20 ms apart, record on; return the window."""
-    recorder = perturbed['recorder']
+def kick_window(perturbed, messages, applied=0, refused=0, settle=0.3):
+    """
+    Publish ``messages`` 20 ms apart; return the references from before the first to after.
+
+    After: once the node has counted ``applied`` and ``refused`` more perturbations (its
+    /diagnostics, which count every one, where the log lines are throttled) and ``settle`` s
+    of references stamped after that, however late a loaded machine delivers any of them.
+    """
+    recorder, diagnostics = perturbed['recorder'], perturbed['diagnostics']
+    keys = ('perturbations_applied', 'perturbations_refused')
+    before = diagnostics.counts(keys)
     start_time = time.monotonic()
-    time.sleep(0.2)
+    wait_until(lambda: len(recorder.items(since=start_time)) >= 20, TIMEOUT,
+               '20 references before the kick', poll=0.02)
+    sent = time.monotonic()
     for msg in messages:
         perturbed['publisher'].publish(msg)
         time.sleep(0.02)
-    time.sleep(settle)
+    expected = [before[0] + applied, before[1] + refused]
+    counted = wait_until(lambda: next((t for t, s in diagnostics.statuses(since=sent)
+                                       if [int(values(s)[k]) for k in keys] >= expected),
+                                      None),
+                         TIMEOUT, f'{applied} applied and {refused} refused perturbations',
+                         poll=0.05)
+    wait_for_span(recorder, counted, settle)
     window = recorder.messages(since=start_time)
     check_messages(window)
+    assert diagnostics.counts(keys, since=counted) == expected, 'more perturbations counted'
     return window
 
 
@@ -465,7 +500,7 @@ class TestPerturbation:
     """Kicks that are applied (exactly) and kicks that are refused whole."""
 
     def test_velocity_kick_on_knee_b(self, perturbed):
-        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])])
+        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])], applied=1)
         res = residuals(window, 4.0, HIP_AMPLITUDE)
         jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
         assert len(jumps) == 1, f'expected one kicked tick, got {jumps}'
@@ -481,7 +516,7 @@ class TestPerturbation:
         assert 'perturbation applied' in perturbed['process'].stderr
 
     def test_position_kick_on_hip(self, perturbed):
-        window = kick_window(perturbed, [joint_state(['hip'], position=[0.1])])
+        window = kick_window(perturbed, [joint_state(['hip'], position=[0.1])], applied=1)
         res = residuals(window, 4.0, HIP_AMPLITUDE)
         jumps = np.flatnonzero(np.abs(res).max(axis=1) > 1e-4)
         assert len(jumps) == 1, f'expected one kicked tick, got {jumps}'
@@ -505,13 +540,13 @@ class TestPerturbation:
             joint_state(['hip'], position=[0.4]),
             joint_state(['knee_a', 'knee_b'], velocity=[0.1, 2.01]),  # refused whole
         ]
-        window = kick_window(perturbed, bad)
+        window = kick_window(perturbed, bad, refused=len(bad))
         assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
         assert 'perturbation refused' in perturbed['process'].stderr
 
     def test_perturbation_disabled(self, ros, perturbed):
         set_ok(ros, perturbed['client'], {'perturbation_enabled': False})
-        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])])
+        window = kick_window(perturbed, [joint_state(['knee_b'], velocity=[0.35])], refused=1)
         set_ok(ros, perturbed['client'], {'perturbation_enabled': True})
         assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
         assert 'perturbation_enabled is false' in perturbed['process'].stderr

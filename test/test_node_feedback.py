@@ -14,7 +14,9 @@ import math
 from pathlib import Path
 import time
 
+from conftest import Diagnostics
 from conftest import TIMEOUT
+from conftest import values
 from conftest import wait_until
 from cpg_gait.robot.inputs import FEEDBACK_PARAMETERS
 from cpg_gait.robot.inputs import SPECS
@@ -26,8 +28,6 @@ from test_node_robot import ns
 from test_node_robot import UPPER
 from test_node_robot import VELOCITY_LIMIT
 from test_node_robot import walker_equations
-from test_node_skill import Diagnostics
-from test_node_skill import values
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -32,6 +32,7 @@ from test_node import joint_state
 from test_node import residuals
 from test_node import stamps_ns
 from test_node import start
+from test_node import wait_for_span
 
 HIP = 1
 HIP_AMPLITUDE = 0.8727
@@ -196,16 +197,6 @@ class Flood:
             except subprocess.TimeoutExpired:
                 self.popen.kill()
                 self.popen.wait(10.0)
-
-
-def wait_for_span(recorder, since, seconds):
-    """Wait until the messages received since ``since`` span ``seconds`` of stamps."""
-    def spanned():
-        messages = recorder.messages(since=since)
-        return len(messages) > 1 and \
-            (stamps_ns(messages[-1:])[0] - stamps_ns(messages[:1])[0]) * 1e-9 >= seconds
-    wait_until(spanned, TIMEOUT, f'{seconds:g} s of references')
-    return recorder.messages(since=since)
 
 
 def all_finite(messages):

@@ -10,9 +10,11 @@ import math
 import threading
 import time
 
+from conftest import Diagnostics
 from conftest import log_time
 from conftest import report
 from conftest import TIMEOUT
+from conftest import values
 from conftest import wait_until
 from cpg_gait.core.analysis import cycle_table
 from cpg_gait.core.kinematics import step_length
@@ -101,32 +103,6 @@ def wait_cycles(recorder, since, count):
         amplitude, periods = hip_amplitude_and_period(t, position, velocity)
         return (amplitude, periods) if amplitude.size >= count else None
     return wait_until(cycles, 3 * TIMEOUT, f'{count} whole hip cycles', poll=0.1)
-
-
-class Diagnostics:
-    """The node's statuses on /diagnostics, by fully qualified node name."""
-
-    def __init__(self, ros, name):
-        from diagnostic_msgs.msg import DiagnosticArray
-        self.name = name
-        self.recorder = ros.recorder('/diagnostics', DiagnosticArray, depth=100)
-
-    def statuses(self, since=None):
-        """Return [(receipt time, status)] of this node's statuses."""
-        return [(t, s) for t, m in self.recorder.items(since=since)
-                for s in m.status if s.name == self.name]
-
-    def wait_for(self, predicate, what, since=None, timeout=TIMEOUT):
-        """Wait for a status satisfying ``predicate``; return it."""
-        def found():
-            hits = [s for _, s in self.statuses(since) if predicate(s)]
-            return hits[-1] if hits else None
-        return wait_until(found, timeout, what)
-
-
-def values(status):
-    """Return the key-value pairs of a status as a dict."""
-    return {kv.key: kv.value for kv in status.values}
 
 
 # -- walk and stand --------------------------------------------------------------------------
