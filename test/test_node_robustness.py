@@ -389,14 +389,25 @@ def test_stall_is_integrated_through_without_a_burst(ros, launch_node):
         time.sleep(2.0)  # fixed-length stall
     finally:
         os.kill(pid, signal.SIGCONT)
-    resumed = time.monotonic()
-    window = wait_for_span(recorder, stopped - 0.5, 4.2)
+
+    def two_cycles_after_the_gap():
+        # on stamps: a loaded test process may receive what came before the stall late, so
+        # a span from the receipts held too little after it for two hip extrema
+        messages = recorder.messages(since=stopped - 0.5)
+        stamps = stamps_ns(messages)
+        if len(stamps) < 3:
+            return None
+        k = int(np.argmax(np.diff(stamps)))
+        return messages if (stamps[-1] - stamps[k + 1]) * 1e-9 >= 4 * math.pi / omega else None
+
+    window = wait_until(two_cycles_after_the_gap, 2 * TIMEOUT, 'two hip cycles after the stall')
     check_messages(window)
-    burst = len(recorder.items(since=resumed, until=resumed + 0.1))
     stamps = stamps_ns(window)
     gaps = np.diff(stamps) * 1e-9
     k = int(np.argmax(gaps))
-    report('stall: SIGSTOP 2 s, stamp gap / messages in the first 100 ms after SIGCONT',
+    # stale ticks published at once after SIGCONT would carry stamps close together
+    burst = int(np.count_nonzero((stamps[k + 1:] - stamps[k + 1]) * 1e-9 < 0.1))
+    report('stall: SIGSTOP 2 s, stamp gap / messages stamped in the first 100 ms after it',
            f'{gaps[k]:.3f} s / {burst} (rate x 0.1 s = {RATE * 0.1:g})')
     assert gaps[k] >= 1.9
     assert burst <= RATE * 0.1 + 3, 'a burst of stale messages after the stall'
