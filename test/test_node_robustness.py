@@ -18,6 +18,7 @@ import subprocess
 import sys
 import time
 
+from conftest import log_time
 from conftest import report
 from conftest import TIMEOUT
 from conftest import wait_until
@@ -251,7 +252,14 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
         kicked_at = kick_at_full_speed(kick)
         wait_until(lambda: process.stderr.count('perturbation applied') > lines, TIMEOUT,
                    'the kick applied')
-        window = wait_for_span(recorder, kicked_at - 0.1, 1.5)
+        # on stamps around the node's own log line: a loaded test process receives late, so
+        # a span from its receipts could end before the kicked tick
+        applied = log_time(process.stderr, 'perturbation applied', last=True)
+        wait_until(lambda: (last := recorder.last()) is not None
+                   and stamps_ns([last])[0] * 1e-9 >= applied + 1.0, TIMEOUT,
+                   'the references of a second after the kick', poll=0.02)
+        window = [m for m in recorder.messages(since=kicked_at - 1.0)
+                  if applied - 0.5 <= stamps_ns([m])[0] * 1e-9 <= applied + 1.0]
         check_messages(window)
         t, position, velocity, _ = arrays(window)
         # applied whole and kept: one tick's jump of the kick's size, beside what the gait
