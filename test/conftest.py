@@ -90,10 +90,9 @@ class Diagnostics:
         self.name = name
         self.recorder = ros.recorder('/diagnostics', DiagnosticArray, depth=100)
 
-    def counts(self, keys, since=None, what='a status'):
+    def counts(self, keys, since=None):
         """Wait for a status received after ``since``; return its ``keys`` as ints."""
-        status = self.wait_for(lambda s: True, what, since)
-        return [int(values(status)[key]) for key in keys]
+        return counts(self.wait_for(lambda s: True, 'a status', since), keys)
 
     def statuses(self, since=None):
         """Return [(receipt time, status)] of this node's statuses."""
@@ -111,6 +110,11 @@ class Diagnostics:
 def values(status):
     """Return the key-value pairs of a status as a dict."""
     return {kv.key: kv.value for kv in status.values}
+
+
+def counts(status, keys):
+    """Return the values of a status's ``keys`` as ints."""
+    return [int(values(status)[key]) for key in keys]
 
 
 class Recorder:

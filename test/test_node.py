@@ -16,10 +16,10 @@ import math
 import signal
 import time
 
+from conftest import counts
 from conftest import Diagnostics
 from conftest import report
 from conftest import TIMEOUT
-from conftest import values
 from conftest import wait_until
 from cpg_gait.core.analysis import turning_points
 from cpg_gait.core.network import default_network_path
@@ -485,7 +485,7 @@ def kick_window(perturbed, messages, applied=0, refused=0, settle=0.3):
         time.sleep(0.02)
     expected = [before[0] + applied, before[1] + refused]
     counted = wait_until(lambda: next((t for t, s in diagnostics.statuses(since=sent)
-                                       if [int(values(s)[k]) for k in keys] >= expected),
+                                       if counts(s, keys) >= expected),
                                       None),
                          TIMEOUT, f'{applied} applied and {refused} refused perturbations',
                          poll=0.05)
