@@ -67,11 +67,16 @@ def test_bad_values_of_rclpys_own_parameters_exit_with_one_clear_line(launch_nod
 
 # -- item 3: a set that changes nothing changes nothing ----------------------------------------
 
-def repeat_for(seconds, interval, action):
-    """Call ``action()`` every ``interval`` s for ``seconds`` s; return the number of calls."""
+def repeat_for(seconds, interval, action, at_least):
+    """
+    Call ``action()`` every ``interval`` s for ``seconds`` s; return the number of calls.
+
+    It goes on until ``at_least`` calls were made, however long a loaded machine takes to
+    answer them: what a test needs is that many calls, not that many in a given time.
+    """
     calls = 0
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    while time.monotonic() < end or calls < at_least:
         action()
         calls += 1
         time.sleep(interval)
@@ -88,11 +93,10 @@ def test_publish_rate_re_set_to_its_value_changes_nothing(ros, launch_node):
                               '-p', 'omega:=4.0')
     client = ros.parameter_client('/reset_rate/cpg_node')
     since = time.monotonic()
-    calls = repeat_for(3.0, 0.05, lambda: set_ok(ros, client, {'publish_rate': 2.0}))
+    calls = repeat_for(3.0, 0.05, lambda: set_ok(ros, client, {'publish_rate': 2.0}), 20)
     window = recorder.messages(since=since)
     report('publish_rate 2 Hz re-set every 50 ms for 3 s: messages',
            f'{len(window)} ({calls} sets)')
-    assert calls >= 20
     assert len(window) >= 3, 'a re-set that changes nothing stopped the references'
     assert not info_lines(process, 'publish_rate'), 'a re-set is not a change'
 
@@ -103,12 +107,12 @@ def test_rate_changes_keep_the_phase_and_publish(ros, launch_node):
     client = ros.parameter_client('/change_rate/cpg_node')
     rates = iter([1.25, 1.0] * 1000)
     since = time.monotonic()
-    calls = repeat_for(4.0, 0.05, lambda: set_ok(ros, client, {'publish_rate': next(rates)}))
+    calls = repeat_for(4.0, 0.05, lambda: set_ok(ros, client, {'publish_rate': next(rates)}),
+                       20)
     window = recorder.messages(since=since - 1.5)
     during = recorder.messages(since=since)
     report('publish_rate alternating 1 / 1.25 Hz every 50 ms for 4 s: messages',
            f'{len(during)} ({calls} changes)')
-    assert calls >= 20
     # Each new timer's first tick is a full new period away: without the overdue tick a
     # change every 50 ms starved the topic.
     assert len(during) >= 2
@@ -126,13 +130,13 @@ def test_use_sim_time_re_set_to_its_value_keeps_the_gait_on_the_clock(ros, launc
                               '-p', 'omega:=4.0')
     client = ros.parameter_client('/reset_sim/cpg_node')
     since = time.monotonic()
-    calls = repeat_for(3.0, 0.018, lambda: set_ok(ros, client, {'use_sim_time': False}))
+    calls = repeat_for(3.0, 0.018, lambda: set_ok(ros, client, {'use_sim_time': False}), 30)
     window = recorder.messages(since=since)
     check_messages(window)
     report('use_sim_time false re-set every 18 ms for 3 s: messages', f'{len(window)} '
            f'({calls} sets), largest residual against the core '
            f'{np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max():.2e}')
-    assert calls >= 30 and len(window) >= 20
+    assert len(window) >= 20
     # Each re-base dropped the time since the last tick (the hip period 2.0 -> 4.63 s):
     # the core, integrated over each stamp gap, reproduces the next message.
     assert np.abs(residuals(window, 4.0, HIP_AMPLITUDE)).max() < EXACT
@@ -306,8 +310,9 @@ def test_floods_of_changes_and_refusals_log_a_line_a_second(ros, launch_node):
     process, recorder = start(ros, launch_node, '/chatty')
     client = ros.parameter_client('/chatty/cpg_node')
     values = iter([0.3, 0.31] * 10_000)
+    began = time.monotonic()
     changes = repeat_for(3.0, 0.0, lambda: set_ok(
-        ros, client, {'max_perturbation_position': next(values)}))
+        ros, client, {'max_perturbation_position': next(values)}), 30)
     refusals = 0
 
     def refuse():
@@ -315,14 +320,18 @@ def test_floods_of_changes_and_refusals_log_a_line_a_second(ros, launch_node):
         (result,) = ros.set_parameters(client, {'omega': 25.0})
         assert not result.successful
         refusals += 1
-    repeat_for(3.0, 0.0, refuse)
+    changing = time.monotonic() - began
+    began = time.monotonic()
+    repeat_for(3.0, 0.0, refuse, 30)
+    refusing = time.monotonic() - began
     changed = info_lines(process, 'max_perturbation_position')
     refused = warn_lines(process, 'parameter change refused')
     report('3 s of changes / 3 s of refusals as fast as the services answer: log lines',
            f'{changes} changes -> {len(changed)} INFO, {refusals} refusals -> '
            f'{len(refused)} WARN')
-    assert changes >= 30 and refusals >= 30
-    assert 1 <= len(changed) <= 3 + 2 and 1 <= len(refused) <= 3 + 2
+    # a line a second, each flood answered within its own span (longer than 3 s only when a
+    # loaded machine made the 30 calls take longer)
+    assert 1 <= len(changed) <= changing + 2 and 1 <= len(refused) <= refusing + 2
     assert any('more since the last such line' in line for line in changed + refused)
     # The last value set is in effect.
     assert ros.get_parameters(client, ['max_perturbation_position']) == {

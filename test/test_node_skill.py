@@ -340,9 +340,16 @@ def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node)
     assert abs(shift) > 0.05
     assert np.all(np.abs(unshifted[:first]) < 0.02), 'the phase moved before the touchdown'
     assert np.all(np.abs(shifted[arrived[:20]]) < 0.02)
-    # no jump: between any two messages the phase advanced at most 1.45 ω Δt (and not back)
-    rate = np.diff(np.unwrap(phase[after])) / np.diff(t[after])
-    assert np.all(rate <= 1.5 * omega) and np.all(rate >= -0.01 * omega)
+    # no jump: the walk/stand rule, every joint at most 1.5× its largest walking speed, on the
+    # positions and their stamps (the phase read through the published velocities cannot say
+    # it: they carry the warp's rate r, so atan2 turns at up to r²ω where the hip crosses zero)
+    speed = np.abs(np.diff(position, axis=0)) / np.diff(t)[:, None]
+    walking_peak = speed[before[1:] - 1].max(axis=0)
+    ratio = (speed[after - 1].max(axis=0) / walking_peak).max()
+    report('touchdown of leg B, gain 1: fastest joint during the reset / fastest walking',
+           f'{ratio:.3f}')
+    assert ratio < 1.5
+    assert np.all(np.diff(np.unwrap(phase[after])) > 0), 'the phase went back'
     # the whole network moved along its orbit: the hip's amplitude sqrt(θ9² + (θ̇9/ω)²)
     # stays that of the gait (the core's tests check every half-cycle amplitude)
     # (from the positions: the published velocities carry the warp's rate, as the
