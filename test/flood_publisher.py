@@ -3,14 +3,16 @@ Flood a ``perturbation`` topic with JointState kicks as fast as one process can 
 
 ::
 
-    flood_publisher.py --topic /ns/perturbation [--duration 5]
+    flood_publisher.py --topic /ns/perturbation [--duration 5] [--at-least 0]
                        [--mode mixed|valid|invalid|oversized] [--rate 0] [--match-timeout 15]
 
 Waits until a subscriber is matched (or exits 3 after ``--match-timeout`` s), prints one
 line ``flooding START_MONOTONIC START_NS`` on stdout, publishes for ``--duration`` s in a
 tight loop (or paced at ``--rate`` messages a second; 0, the default: as fast as it can) and
-prints one JSON line with what it did: ``sent``, ``valid``, ``invalid``, ``duration_s``,
-``rate_hz`` and the window's bounds on the monotonic clock
+prints one JSON line with what it did (SIGUSR1 ends the flood early, with the same line: a
+test ends it when it has seen what it waits for; either way it sends at least ``--at-least``
+messages, however slowly a loaded machine lets it): ``sent``, ``valid``, ``invalid``,
+``duration_s``, ``rate_hz`` and the window's bounds on the monotonic clock
 (``start_monotonic``, ``end_monotonic``: the same clock as ``time.monotonic()`` in any other
 process of the machine) and the system clock (``start_ns``, ``end_ns``: the clock of
 ``header.stamp``).
@@ -27,6 +29,7 @@ import argparse
 import itertools
 import json
 import math
+import signal
 import sys
 import time
 
@@ -85,11 +88,14 @@ def main(args=None):
     parser = argparse.ArgumentParser(prog='flood_publisher')
     parser.add_argument('--topic', default='perturbation')
     parser.add_argument('--duration', type=float, default=5.0)
+    parser.add_argument('--at-least', type=int, default=0)
     parser.add_argument('--mode', choices=MODES, default='mixed')
     parser.add_argument('--rate', type=float, default=0.0)
     parser.add_argument('--match-timeout', type=float, default=15.0)
     options = parser.parse_args(args)
 
+    finish = []
+    signal.signal(signal.SIGUSR1, lambda *_: finish.append(True))
     rclpy.init()
     node = rclpy.create_node('flood_publisher')
     try:
@@ -111,7 +117,7 @@ def main(args=None):
         end = start + options.duration
         period = 1.0 / options.rate if options.rate > 0 else 0.0
         now = start
-        while now < end:
+        while (now < end and not finish) or sent < options.at_least:
             if period and now < start + sent * period:  # paced: busy-wait, no sleep jitter
                 if start + sent * period - now > SLEEP_ABOVE_S:  # but not for long
                     time.sleep(start + sent * period - now - SLEEP_ABOVE_S)

@@ -440,10 +440,16 @@ def test_a_node_of_the_same_name_that_is_no_cpg_node_counts_as_first(ros, launch
 
 def test_oversized_perturbations_are_refused_from_their_length(ros, launch_node, tmp_path):
     process, recorder = start(ros, launch_node, '/oversized', '-p', 'omega:=4.0')
-    flood = Flood('/oversized/perturbation', tmp_path, duration=4.0, mode='oversized')
+    # at least 4 s and 20 messages of flood, until 20 references stamped during it arrived
+    # (how fast either goes is bench/bench_flood.py's figure: here, it goes on publishing)
+    flood = Flood('/oversized/perturbation', tmp_path, duration=60.0, mode='oversized',
+                  at_least=20)
     try:
         flood.wait_started()
-        stats = flood.result()
+        wait_until(lambda: time.monotonic() >= flood.started + 4.0
+                   and np.sum(stamps_ns(recorder.messages()) >= flood.started_ns) >= 20,
+                   TIMEOUT + 4.0, '20 references during the flood')
+        stats = flood.finish()
     finally:
         flood.stop()
     stamps = stamps_ns(recorder.messages())
@@ -451,13 +457,10 @@ def test_oversized_perturbations_are_refused_from_their_length(ros, launch_node,
     rate = inside.sum() / ((stats['end_ns'] - stats['start_ns']) * 1e-9)
     report('flood of 800 kB perturbations: sent / node rate during it (100 Hz)',
            f'{stats["sent"]} at {stats["rate_hz"]:.0f} msg/s / {rate:.1f} Hz')
-    assert stats['sent'] >= 20
     refused = warn_lines(process, 'perturbation refused')
     assert refused and all('800044 bytes, more than the 4096' in line and
                            'not deserialised' in line for line in refused), refused
     assert len(refused) <= stats['duration_s'] + 3
-    # The bench (bench/bench_flood.py) measures the rate; here, it goes on publishing.
-    assert inside.sum() >= 20
     # A valid kick still goes through after the flood.
     publisher = ros.publisher('/oversized/perturbation')
     publisher.publish(joint_state(['knee_b'], velocity=[0.2]))

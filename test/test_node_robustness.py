@@ -160,13 +160,14 @@ def catches_sigterm(pid):
 class Flood:
     """One ``flood_publisher.py`` process; its stdout in a file."""
 
-    def __init__(self, topic, workdir, duration=5.0, mode='mixed', rate=0.0):
+    def __init__(self, topic, workdir, duration=5.0, mode='mixed', rate=0.0, at_least=0):
         self.stdout_path = Path(workdir) / f'flood_{topic.strip("/").replace("/", "_")}.out'
         self.stderr_path = self.stdout_path.with_suffix('.err')
         with open(self.stdout_path, 'wb') as out, open(self.stderr_path, 'wb') as err:
             self.popen = subprocess.Popen(
                 [sys.executable, str(FLOOD), '--topic', topic, '--duration', str(duration),
-                 '--mode', mode, '--rate', str(rate)], stdout=out, stderr=err,
+                 '--mode', mode, '--rate', str(rate), '--at-least', str(at_least)],
+                stdout=out, stderr=err,
                 env=dict(os.environ))
         self.started = None
 
@@ -176,6 +177,7 @@ class Flood:
             line = self.stdout_path.read_text().partition('\n')[0]
             return line.startswith('flooding ') and float(line.split()[1])
         self.started = wait_until(started, TIMEOUT, 'the flood publisher to start')
+        self.started_ns = int(self.stdout_path.read_text().split()[2])
         assert self.popen.poll() is None, self.stderr_path.read_text()
         return self.started
 
@@ -188,6 +190,12 @@ class Flood:
             pytest.fail('the flood publisher did not end')
         assert code == 0, self.stderr_path.read_text()
         return json.loads(self.stdout_path.read_text().strip().splitlines()[-1])
+
+    def finish(self):
+        """End the flood now (SIGUSR1: it still sends its ``at_least``); return its summary."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGUSR1)
+        return self.result()
 
     def stop(self):
         """End the process if it still runs (SIGINT, SIGKILL as a last resort)."""
@@ -313,7 +321,9 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
     process, recorder = start(ros, launch_node, namespace, '-p', 'omega:=4.0',
                               executor=executor)
     client = ros.parameter_client(f'{namespace}/cpg_node')
-    flood = Flood(f'{namespace}/perturbation', tmp_path, duration=5.0,
+    # it floods for 5 s, and on until a second of references after the change was received
+    # (60 s at most)
+    flood = Flood(f'{namespace}/perturbation', tmp_path, duration=60.0,
                   rate=FLOOD_RATES[executor])
     try:
         flood.wait_started()
@@ -328,7 +338,10 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
                           if list(m.name) == ['knee_a', 'pelvis', 'knee_b']), None),
             TIMEOUT, 'references with the new joint names')
         renamed = (renamed_ns - asked_ns) * 1e-9
-        stats = flood.result()
+        wait_until(lambda: stamps_ns([recorder.last()])[0] >= renamed_ns + 1e9
+                   and time.monotonic() >= flood.started + 5.0, TIMEOUT + 5.0,
+                   'a second of references with the new names', poll=0.02)
+        stats = flood.finish()
     finally:
         flood.stop()
     items = recorder.items()
@@ -356,7 +369,7 @@ def test_flood_of_perturbations(ros, launch_node, tmp_path, executor):
                'references after the flood')
     assert np.all(np.diff(stamps) > 0), 'a tick published twice or out of order'
     # how long the answer and the change took are bench/'s figures (reported above)
-    assert renamed_ns < stats['end_ns'], 'the change took effect during the flood'
+    assert renamed_ns < stats['end_ns'], 'the change took no effect during the 60 s flood'
     stderr = process.stderr
     assert 'perturbation refused' in stderr and 'perturbation applied' in stderr
     # Throttled: at most about one line of each kind per second, not one per message.
