@@ -186,6 +186,10 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
     process, recorder = start(ros, launch_node, ns, 'omega:=4.0', 'cmd_vel_enabled:=true',
                               f'transition_time:={transition}', 'cmd_vel_timeout:=10.0')
     commander = Commander(ros, f'{ns}/cmd_vel')
+    # the parameter client's six services are discovered before the measurements: beside four
+    # busy loops and another suite, the references stopped arriving (twice, for good) while
+    # the test waited for them to appear after the walk
+    client = ros.parameter_client(f'{ns}/cpg_node')
     try:
         for v in (0.3, 0.6):
             commander.speed = v
@@ -205,7 +209,6 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
             assert measured.size >= 2
             np.testing.assert_allclose(measured, v, rtol=0.03)
         assert 'no cmd_vel for' not in process.stderr
-        client = ros.parameter_client(f'{ns}/cpg_node')
         assert ros.set_parameters(client, {'cmd_vel_timeout': 0.5})[0].successful
         commander.speed = None
         silent, received = time.time(), time.monotonic()
@@ -225,7 +228,10 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
         def why():
             last = recorder.last()
             newest = (f'the newest reference received is stamped {stamp(last):.3f} at '
-                      f'{list(np.round(last.position, 4))}' if last else 'no reference')
+                      f'{list(np.round(last.position, 4))}, received '
+                      f'{time.monotonic() - recorder.items()[-1][0]:.3f} s ago, '
+                      f'{recorder.subscription.get_publisher_count()} publisher(s) matched'
+                      if last else 'no reference')
             return (f'the standing posture after the timeout at {timed_out:.3f}; {newest}; '
                     f'the node said:\n{process.stderr[-3000:]}')
 
@@ -447,5 +453,10 @@ def test_with_a_robot_map_the_robot_stands_too(ros, launch_node):
             np.testing.assert_allclose(point.velocities, 0.0, atol=1e-12)
     called, response = call_walk(ros, ns, True)
     assert response.success
-    t, position, _ = wait_span(commands, called, 1.0)
-    assert np.ptp(position, axis=0).max() > 0.1   # walking again
+
+    def walking_again():
+        # a joint moving by more than 0.1 rad, on the commands stamped after the call (the
+        # ramp begins when the node takes the call, which a loaded machine makes later)
+        moved = [m.position for m in commands.messages() if stamp(m) >= called]
+        return len(moved) > 1 and np.ptp(np.array(moved), axis=0).max() > 0.1
+    wait_until(walking_again, TIMEOUT, 'the commands walking again', poll=0.05)

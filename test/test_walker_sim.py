@@ -185,9 +185,11 @@ def test_walker_sim_refuses_bad_commands_and_a_bad_mode(ros, launch_node):
 def test_cpg_node_and_walker_sim_close_the_loop_over_dds(ros, launch_node):
     from nav_msgs.msg import Odometry
     odom = ros.recorder('odom', Odometry)
-    # at half real time: the loop's commands must keep up with the simulated clock, and a
-    # loaded CI machine starved both nodes at real time (the body fell behind, walked back)
-    walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.5',
+    # at a quarter of real time, as the free walker below: the loop's commands must keep up
+    # with the simulated clock; a loaded machine starved both nodes at real time (the body
+    # fell behind, walked back), and at half (0.12 m in 6 s beside four busy loops and another
+    # suite)
+    walker = launch_node('--ros-args', '-p', 'mode:=boom', '-p', 'real_time_factor:=0.25',
                          executable=WALKER_SIM, label='walker_sim')
     cpg = launch_node('--ros-args', '-p', 'robot_file:=walker_boom', '-p',
                       f'network_file:={config_dir() / "hip_knee_walk.yaml"}', '-p',
