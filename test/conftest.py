@@ -176,6 +176,12 @@ class Recorder:
                    f'a publisher on {self.topic}')
 
 
+#: The probe's entity kinds, with the node's method that destroys one.
+ENTITY_KINDS = (('subscriptions', 'destroy_subscription'), ('publishers', 'destroy_publisher'),
+                ('clients', 'destroy_client'), ('services', 'destroy_service'),
+                ('timers', 'destroy_timer'))
+
+
 class RosHarness:
     """An rclpy context and a probe node spinning in a background thread."""
 
@@ -191,6 +197,8 @@ class RosHarness:
         self.node = rclpy.create_node('cpg_gait_test_probe', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        #: The probe's own entities (its parameter services and events), never destroyed.
+        self.own = self.entities()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, name='rclpy-spin', daemon=True)
         self._thread.start()
@@ -209,6 +217,16 @@ class RosHarness:
                 # race). Seen under load: the thread died, and every later test received
                 # nothing. The next wait set no longer holds the entity.
                 continue
+
+    def entities(self):
+        """Return ``{kind: set of entities}`` of the probe node (:data:`ENTITY_KINDS`)."""
+        return {kind: set(getattr(self.node, kind)) for kind, _ in ENTITY_KINDS}
+
+    def destroy_since(self, before):
+        """Destroy the probe's entities that are not in ``before`` (:meth:`entities`)."""
+        for kind, destroy in ENTITY_KINDS:
+            for entity in set(getattr(self.node, kind)) - before[kind]:
+                getattr(self.node, destroy)(entity)
 
     def close(self):
         """Stop spinning, destroy the probe node and shut the context down."""
@@ -373,31 +391,46 @@ class NodeLauncher:
             pytest.fail('unclean node exit at teardown:\n' + '\n'.join(failures))
 
 
+#: The session's :class:`RosHarness`, once a test has asked for ``ros``.
+_HARNESS = []
+
+
 @pytest.fixture(scope='session')
 def ros():
     """Return the session's :class:`RosHarness`."""
     harness = RosHarness()
+    _HARNESS.append(harness)
     yield harness
+    _HARNESS.clear()
     harness.close()
 
 
-@pytest.fixture(autouse=True)
-def _no_clock_left_behind(request):
+def _probe_cleaned():
     """
-    Destroy the /clock publishers a test made on the probe node, at its end.
+    Yield once; then destroy what was made on the probe node meanwhile.
 
-    Left behind, the probe stays a /clock source for the rest of the session: walker_sim
-    then reports it as a second clock, and a later test's node sees two.
+    Left behind, the probe's executor rebuilds a wait set of every subscription and client
+    of the session at each turn, and takes one message per subscription per turn: 400 of
+    each cost 83 ms a turn beside four busy loops, so late in the suite the probe took the
+    100 Hz references slower than they came, and a test waited for what it had long been
+    sent. A /clock publisher left behind also made the probe a second clock for walker_sim.
     """
-    if 'ros' not in request.fixturenames:
-        yield
-        return
-    ros = request.getfixturevalue('ros')
-    before = {id(pub) for pub in ros.node.publishers}
+    before = _HARNESS[0].entities() if _HARNESS else None
     yield
-    for pub in list(ros.node.publishers):
-        if id(pub) not in before and pub.topic_name == '/clock':
-            ros.node.destroy_publisher(pub)
+    if _HARNESS:
+        _HARNESS[0].destroy_since(before or _HARNESS[0].own)
+
+
+@pytest.fixture(autouse=True)
+def _probe_cleaned_after_each_test():
+    """Destroy the probe's subscriptions, publishers, clients... a test made."""
+    yield from _probe_cleaned()
+
+
+@pytest.fixture(autouse=True, scope='module')
+def _probe_cleaned_after_each_module():
+    """Destroy those that the module's class and module fixtures made."""
+    yield from _probe_cleaned()
 
 
 @pytest.fixture

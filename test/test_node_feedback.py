@@ -73,29 +73,39 @@ class SimClock:
         self.pub = ros.publisher('/clock', Clock, wait=False)
         self.commands, self.references = commands, references
         self.now_ns = 100 * 1_000_000_000
+        self.stepped = False
 
     def step(self, before=None):
-        """Advance by STEP_NS (``before(stamp_ns)`` first); return (command, reference)."""
+        """
+        Advance by STEP_NS (``before(stamp_ns)`` first); return (command, reference).
+
+        The first step advances again at every resend: the node may tick on a first /clock
+        before its publishers have matched the probe, and then that tick is not sent again.
+        """
         from builtin_interfaces.msg import Time
-        self.now_ns += STEP_NS
-        stamp_ns = self.now_ns
-        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        first = not self.stepped
+        self.stepped = True
         sent = []
+        self.now_ns += STEP_NS
 
         def ticked():
             # resent now and then: a first /clock may reach the node before it listens
             if not sent or time.monotonic() - sent[-1] > 0.5:
+                if first and sent:
+                    self.now_ns += STEP_NS
                 if before is not None:
-                    before(stamp_ns)
+                    before(self.now_ns)
+                sec, nanosec = divmod(self.now_ns, 1_000_000_000)
                 self.pub.publish(self._clock_type(clock=Time(sec=sec, nanosec=nanosec)))
                 sent.append(time.monotonic())
             command = self.commands.last()
             reference = self.references.last()
-            if command is None or reference is None or ns(command.header.stamp) != stamp_ns \
-                    or ns(reference.header.stamp) != stamp_ns:
+            if command is None or reference is None \
+                    or ns(command.header.stamp) != self.now_ns \
+                    or ns(reference.header.stamp) != self.now_ns:
                 return None
             return command, reference
-        return wait_until(ticked, TIMEOUT, f'the tick at {stamp_ns} ns')
+        return wait_until(ticked, TIMEOUT, lambda: f'the tick at {self.now_ns} ns')
 
 
 def hip_shift(command, reference):

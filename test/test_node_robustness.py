@@ -212,21 +212,6 @@ def all_finite(messages):
     return all(math.isfinite(v) for m in messages for v in list(m.position) + list(m.velocity))
 
 
-@pytest.fixture(autouse=True)
-def probe_entities_cleaned_up(request):
-    """Destroy the subscriptions and publishers a test added to the probe node."""
-    if 'ros' not in request.fixturenames:
-        yield
-        return
-    node = request.getfixturevalue('ros').node
-    subscriptions, publishers = set(node.subscriptions), set(node.publishers)
-    yield
-    for subscription in set(node.subscriptions) - subscriptions:
-        node.destroy_subscription(subscription)
-    for publisher in set(node.publishers) - publishers:
-        node.destroy_publisher(publisher)
-
-
 # -- the guard through the node ---------------------------------------------------------------
 
 @pytest.mark.ros
