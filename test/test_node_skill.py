@@ -63,6 +63,17 @@ def wait_span(recorder, since, seconds):
     return arrays([m for m in recorder.messages() if stamp(m) >= since])
 
 
+def fastest_ratio(t, values, walking):
+    """
+    Return the largest ratio, joint by joint, of |Δvalues/Δt| outside ``walking`` to inside it.
+
+    ``walking`` masks the samples; an interval counts where its later sample lies.
+    """
+    rate = np.abs(np.diff(values, axis=0)) / np.diff(t)[:, None]
+    inside = walking[1:]
+    return (rate[~inside].max(axis=0) / rate[inside].max(axis=0)).max()
+
+
 def stamp(msg):
     """Return the stamp of a message in wall-clock seconds."""
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -130,11 +141,8 @@ def test_walk_service_starts_and_stops_the_gait_smoothly_and_in_time(ros, launch
     t, position, velocity = wait_span(recorder, stopped - 3 * period,
                                       3 * period + transition + 1.5 * period)
     walking = t < stopped
-    speed = np.abs(np.diff(position, axis=0)) / np.diff(t)[:, None]
-    walking_peak = speed[walking[1:]].max(axis=0)
-    ratio = (speed[~walking[1:]].max(axis=0) / walking_peak).max()
-    accel = np.abs(np.diff(velocity, axis=0)) / np.diff(t)[:, None]
-    accel_ratio = (accel[~walking[1:]].max(axis=0) / accel[walking[1:]].max(axis=0)).max()
+    ratio = fastest_ratio(t, position, walking)
+    accel_ratio = fastest_ratio(t, velocity, walking)
     done = np.flatnonzero(np.all(np.abs(position - STAND) < 1e-9, axis=1)
                           & np.all(velocity == 0.0, axis=1) & ~walking)
     assert done.size, 'the standing posture was not reached'
@@ -186,10 +194,6 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
     process, recorder = start(ros, launch_node, ns, 'omega:=4.0', 'cmd_vel_enabled:=true',
                               f'transition_time:={transition}', 'cmd_vel_timeout:=10.0')
     commander = Commander(ros, f'{ns}/cmd_vel')
-    # the parameter client's six services are discovered before the measurements: beside four
-    # busy loops and another suite, the references stopped arriving (twice, for good) while
-    # the test waited for them to appear after the walk
-    client = ros.parameter_client(f'{ns}/cpg_node')
     try:
         for v in (0.3, 0.6):
             commander.speed = v
@@ -209,6 +213,7 @@ def test_cmd_vel_sets_the_speed_and_its_timeout_stands(ros, launch_node):
             assert measured.size >= 2
             np.testing.assert_allclose(measured, v, rtol=0.03)
         assert 'no cmd_vel for' not in process.stderr
+        client = ros.parameter_client(f'{ns}/cpg_node')
         assert ros.set_parameters(client, {'cmd_vel_timeout': 0.5})[0].successful
         commander.speed = None
         silent, received = time.time(), time.monotonic()
@@ -349,9 +354,7 @@ def test_gait_phase_is_the_hip_phase_and_a_touchdown_resets_it(ros, launch_node)
     # no jump: the walk/stand rule, every joint at most 1.5× its largest walking speed, on the
     # positions and their stamps (the phase read through the published velocities cannot say
     # it: they carry the warp's rate r, so atan2 turns at up to r²ω where the hip crosses zero)
-    speed = np.abs(np.diff(position, axis=0)) / np.diff(t)[:, None]
-    walking_peak = speed[before[1:] - 1].max(axis=0)
-    ratio = (speed[after - 1].max(axis=0) / walking_peak).max()
+    ratio = fastest_ratio(t, position, t < fired)
     report('touchdown of leg B, gain 1: fastest joint during the reset / fastest walking',
            f'{ratio:.3f}')
     assert ratio < 1.5
