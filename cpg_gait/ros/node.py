@@ -75,6 +75,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 
@@ -476,14 +477,17 @@ def main(args=None):
     Run the node until SIGINT or SIGTERM; return the exit code (0, 1 at a bad start, 2).
 
     A signal at any moment from here on ends the node with 0 and no traceback. Both signals
-    are only noted (by ``_Stop``, whose handler rclpy also calls once ``rclpy.init`` has
-    installed its own, which shut the context down and wake the executor): the node is not
-    created after one, and the spin loop ends on one. Nothing raises KeyboardInterrupt: one
-    raised by a signal handler lands wherever the main thread is, which may be a weakref
-    callback or a ``__del__`` that swallows it (seen: a node that then ignored the signal) or
-    a half-made rclpy ``Task``. A SIGTERM before ``rclpy.init`` no longer kills the process
-    (exit -15). An error of a node being created or a message being published on the context
-    a signal has just shut down (``RCLError``) is the shutdown, not a failure.
+    are only noted (by ``_Stop``): the node is not created after one, and the spin loop ends on
+    one within POLL_S; the context is shut down here, once the loop has ended. rclpy installs
+    no handler of its own (``SignalHandlerOptions.NO``): its handler shut the context down at
+    once, so a signal while the executor was being made failed the executor's ``__init__``
+    half-way, and its ``__del__`` printed a traceback at exit (masking the signals in this
+    thread would not close that window: the process's other threads take them). Nothing
+    raises KeyboardInterrupt: one raised by a signal handler lands wherever the main thread
+    is, which may be a weakref callback or a ``__del__`` that swallows it (a node that then
+    ignored the signal) or a half-made rclpy ``Task``. A SIGTERM before ``rclpy.init`` does not
+    kill the process (exit -15). An error after a signal (``RCLError`` of a context being shut
+    down) is the shutdown, not a failure.
 
     Start-up (the node's creation: its network file, its gait) may take long, and nothing
     there spins: while it runs, the first signal also raises ``_Stopped`` (not a
@@ -501,7 +505,7 @@ def main(args=None):
         argv = list(sys.argv if args is None else args)
         try:
             options = _parse_options(argv)
-            rclpy.init(args=argv)
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
             print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
             return 2

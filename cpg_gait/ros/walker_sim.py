@@ -60,6 +60,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu
@@ -324,7 +325,9 @@ def main(args=None):
     try:
         argv = list(sys.argv if args is None else args)
         try:
-            rclpy.init(args=argv)
+            # no rclpy handler: it shut the context down under an executor being made (a
+            # traceback at exit); the loop ends on _Stop within 0.1 s (cpg_gait.ros.node.main)
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as err:  # noqa: B902 - rclpy's RCLInvalidROSArgsError and the like
             print(f'[ERROR] [{NODE_NAME}]: invalid arguments: {err}', file=sys.stderr)
             return 2
