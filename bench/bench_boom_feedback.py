@@ -9,9 +9,11 @@ the same settings' unpushed run (target: ≥ 90 % at every force up to 200 N). S
 - open loop (no phase resetting, no feedback);
 - the touchdown phase reset (gain 0.5, at most 0.1 rad a touchdown), spread as the map's
   ``phase_reset_spread`` says (0.25) and over the whole half cycle (1);
-- the reset with entrainment to the measured hips (``feedback_entrainment`` K_e 0.5, 1 and
-  2 rad/s, ``joint_states``) at both spreads: the feedback that applies on a boom (the boom
-  holds the pitch, so the gravity and placement terms have nothing to do).
+- the reset with entrainment to the measured hips (``feedback_entrainment`` K_e 0.5, 1, 1.25
+  and 2 rad/s, ``joint_states``) at both spreads: the feedback that applies on a boom (the boom
+  holds the pitch, so the gravity and placement terms have nothing to do);
+- the best of these (most forces kept) again at ±200 N, pushed at five onsets across half a
+  hip cycle (the mid-run one among them).
 
 Prints the table, writes ``bench/boom_feedback_results.json`` and merges the
 ``boom_feedback`` entry into results.json / RESULTS.md.
@@ -41,10 +43,14 @@ SETTINGS = (('open loop', 0.0, 0.0, None),
             ('phase reset 0.5, spread 1', 0.5, 0.0, 1.0),
             ('reset 0.5 + entrainment 0.5, spread 1', 0.5, 0.5, 1.0),
             ('reset 0.5 + entrainment 1, spread 1', 0.5, 1.0, 1.0),
+            ('reset 0.5 + entrainment 1.25, spread 1', 0.5, 1.25, 1.0),
             ('reset 0.5 + entrainment 2, spread 1', 0.5, 2.0, 1.0),
             ('reset 0.5 + entrainment 1, spread 0.25', 0.5, 1.0, None),
             ('reset 0.5 + entrainment 2, spread 0.25', 0.5, 2.0, None))
 MAX_STEP = 0.1
+#: Onsets [s] of the best setting's ±200 N pushes, the mid-run one among them: the walk is
+#: chaotic in the push's phase (ω 3: a half hip cycle is 1.05 s), so one onset decides little.
+ONSETS = (14.25, 14.5, 14.75, 15.0, 15.25)
 
 
 def main(argv=None):
@@ -92,13 +98,37 @@ def main(argv=None):
     passed = {name: sum(r['verdict'] == 'PASS' for r in rows if r['setting'] == name)
               for name, _, entrainment, _ in SETTINGS if entrainment}
     best = max(passed, key=passed.get)
+    # the best setting's ±200 N across half a hip cycle of onsets
+    _, gain, entrainment, spread = next(row for row in SETTINGS if row[0] == best)
+    spread = robot.parameters['phase_reset_spread'] if spread is None else spread
+    unpushed = next(r['unpushed_m'] for r in rows if r['setting'] == best)
+    onsets, times = [], ONSETS if not args.quick else (duration / 2,)
+    for force in (200.0, -200.0):
+        for onset in times:
+            r = walk(gain, entrainment, spread, [(onset, force, 0.2)])
+            onsets.append({'force_n': force, 'onset_s': onset,
+                           'fell': r.fell, 'ratio': round(r.distance_m / unpushed, 3)})
+            print(f'  {best}, {force:+g} N at {onsets[-1]["onset_s"]:g} s: '
+                  f'{onsets[-1]["ratio"]:.2f}', flush=True)
+    out['onsets'] = {'setting': best, 'rows': onsets}
+    target.write_text(json.dumps(out, indent=1) + '\n')
+    kept = sum(o['ratio'] >= 0.9 and not o['fell'] for o in onsets)
+    onset_table = {
+        'title': f'The best setting ({best}) at ±200 N, pushed at {len(times)} onsets across '
+                 'half a hip cycle: distance / unpushed',
+        'columns': ['force'] + [f'{o:g} s' for o in times],
+        'rows': [[f'{f:+g} N'] + [f'{o["ratio"]:.2f}' + (' (fell)' if o['fell'] else '')
+                                  for o in onsets if o['force_n'] == f] for f in (200.0, -200.0)]}
     benchlib.update_results('boom_feedback', {
         'title': 'The boom walker pushed, with the feedback on (bench_boom_feedback.py)',
         'summary': [['boom pushes up to ±200 N with reset + entrainment, the best setting: '
                      'pushes leaving >= 0.9 of the distance',
                      f'{passed[best]} of {len(FORCES)} ({best})', f'{len(FORCES)} of '
-                     f'{len(FORCES)}', benchlib.verdict(passed[best] == len(FORCES))]],
-        'tables': [table],
+                     f'{len(FORCES)}', benchlib.verdict(passed[best] == len(FORCES))],
+                    ['the same setting at ±200 N over half a hip cycle of onsets: pushes '
+                     'leaving >= 0.9 of the distance', f'{kept} of {len(onsets)}',
+                     f'{len(onsets)} of {len(onsets)}', benchlib.verdict(kept == len(onsets))]],
+        'tables': [table, onset_table],
         'notes': ['Full figures: bench/boom_feedback_results.json.']}, args, started)
     return 0
 
