@@ -64,14 +64,15 @@ def main(argv=None):
     controller = load_controller()
 
     def walk(gain, entrainment, spread, pushes=()):
+        """Walk the boom with these settings (spread None: the map's)."""
+        spread = map_spread if spread is None else spread
         feedback = FeedbackGains(entrainment=entrainment) if entrainment else None
         return run_walk(network, robot, controller, 'boom', *GAIT, duration, pushes=pushes,
                         phase_reset_gain=gain, max_phase_step=MAX_STEP, feedback=feedback,
                         phase_reset_spread=spread, record=False)
 
-    rows = []
+    rows, map_spread = [], robot.parameters['phase_reset_spread']
     for name, gain, entrainment, spread in SETTINGS:
-        spread = robot.parameters['phase_reset_spread'] if spread is None else spread
         base = walk(gain, entrainment, spread)
         print(f'{name}: unpushed {base.distance_m:.2f} m' + (' FELL' if base.fell else ''),
               flush=True)
@@ -79,7 +80,8 @@ def main(argv=None):
             r = walk(gain, entrainment, spread, [(duration / 2, force, 0.2)])
             ratio = r.distance_m / base.distance_m if base.distance_m > 0 else 0.0
             rows.append({'setting': name, 'phase_reset_gain': gain, 'entrainment': entrainment,
-                         'phase_reset_spread': spread, 'force_n': force, 'fell': r.fell,
+                         'phase_reset_spread': map_spread if spread is None else spread,
+                         'force_n': force, 'fell': r.fell,
                          'distance_m': round(r.distance_m, 2),
                          'unpushed_m': round(base.distance_m, 2), 'ratio': round(ratio, 3),
                          'verdict': benchlib.verdict(not r.fell and ratio >= 0.9)})
@@ -87,8 +89,6 @@ def main(argv=None):
                   flush=True)
     out = {'duration_s': duration, 'gait': list(GAIT), 'push_s': 0.2, 'rows': rows}
     target = (BENCH / 'scratch' if args.quick else BENCH) / 'boom_feedback_results.json'
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(json.dumps(out, indent=1) + '\n')
     table = {'title': f'Boom, ω {GAIT[0]:g}, A_h {GAIT[1]:g}°, {duration:g} s, a push × 0.2 s '
                       'at mid-run: distance / unpushed (target 0.9)',
              'columns': ['setting'] + [f'{f:+g} N' for f in FORCES],
@@ -99,9 +99,9 @@ def main(argv=None):
               for name, _, entrainment, _ in SETTINGS if entrainment}
     best = max(passed, key=passed.get)
     # the best setting's ±200 N across half a hip cycle of onsets
-    _, gain, entrainment, spread = next(row for row in SETTINGS if row[0] == best)
-    spread = robot.parameters['phase_reset_spread'] if spread is None else spread
-    unpushed = next(r['unpushed_m'] for r in rows if r['setting'] == best)
+    first = next(r for r in rows if r['setting'] == best)
+    gain, entrainment, spread, unpushed = (first[k] for k in (
+        'phase_reset_gain', 'entrainment', 'phase_reset_spread', 'unpushed_m'))
     onsets, times = [], ONSETS if not args.quick else (duration / 2,)
     for force in (200.0, -200.0):
         for onset in times:
@@ -111,6 +111,7 @@ def main(argv=None):
             print(f'  {best}, {force:+g} N at {onsets[-1]["onset_s"]:g} s: '
                   f'{onsets[-1]["ratio"]:.2f}', flush=True)
     out['onsets'] = {'setting': best, 'rows': onsets}
+    target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(json.dumps(out, indent=1) + '\n')
     kept = sum(o['ratio'] >= 0.9 and not o['fell'] for o in onsets)
     onset_table = {
