@@ -547,33 +547,28 @@ def test_signal_while_publishing(ros, launch_node):
 def test_signal_during_a_flood(ros, launch_node, tmp_path):
     started_at = time.time()
     existing = {segment_of(n) for n in shm_files()}
-    runs = []
-    flood_s = 6.0
-    for sig in SIGNALS:
-        process, recorder = start(ros, launch_node, f'/flood_{sig.name.lower()}')
-        runs.append((sig, process, recorder,
-                     Flood(f'/flood_{sig.name.lower()}/perturbation', tmp_path,
-                           duration=flood_s)))
+    nodes = [(sig, *start(ros, launch_node, f'/flood_{sig.name.lower()}')) for sig in SIGNALS]
+    floods = []
     try:
-        starts = [flood.wait_started() for *_, flood in runs]
-        for (sig, process, recorder, flood), began in zip(runs, starts):
-            # a reference received a second into the flood, and the signal while it lasts (a
-            # busy machine may starve the node for a while: wait for it, not a fixed window)
-            into, end = began + 1.0, began + flood_s
-            heard = wait_until(lambda: recorder.items(since=into),
-                               max(end - 1.0 - time.monotonic(), 0.1),
+        for sig, process, recorder in nodes:
+            # one flood at a time, lasting until its node is stopped (capped at a minute): the
+            # signal comes during it however long a busy machine takes to get there
+            flood = Flood(f'/flood_{sig.name.lower()}/perturbation', tmp_path, duration=60.0)
+            floods.append(flood)
+            began = flood.wait_started()
+            # a reference received a second into the flood (a busy machine may starve the node
+            # for a while: wait for it, not a fixed window), then the signal while it lasts
+            heard = wait_until(lambda: recorder.items(since=began + 1.0), TIMEOUT,
                                'a reference during the flood')
-            assert heard[0][0] < end, 'publishing during the flood'
-            assert time.monotonic() < end - 0.5, 'the flood ended before the signal'
+            assert flood.popen.poll() is None, 'the flood ended before the signal'
             segments = shm_used_by(process.popen.pid, locks_only=True)
             code = process.stop(sig)
             own = check_stopped(process, code, segments, existing, started_at, time.time())
             report(f'{sig.name} during a flood: exit', f'{code} in {process.stopped_in:.3f} s, '
                    f'{len(own)} own shm segments released')
-        for *_, flood in runs:
-            flood.result()
+            assert heard[0][0] < flood.finish()['end_monotonic'], 'publishing during the flood'
     finally:
-        for *_, flood in runs:
+        for flood in floods:
             flood.stop()
     report('signals: new unused Fast DDS files in /dev/shm not owned by a node (10 cycles)',
            f'{len(UNATTRIBUTED)} {sorted(UNATTRIBUTED)}')
