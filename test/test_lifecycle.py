@@ -142,19 +142,22 @@ def test_lifecycle_from_unconfigured_to_finalized(ros, launch_node, manager):
 
 def test_configure_refuses_a_gait_the_robot_map_refuses_then_takes_a_good_one(
         ros, launch_node, manager):
-    refs = ros.recorder('/joint_commands')
+    # a namespace of its own: no node of an earlier test can answer for it or be counted
+    space = '/lifecycle_refused'
+    refs = ros.recorder(f'{space}/joint_commands')
     # 69 deg of hip amplitude: the walker's rear hip would pass its -20 deg limit
-    node = launch_node('--lifecycle', '--ros-args', '-p', 'robot_file:=walker_boom',
+    node = launch_node('--lifecycle', '--ros-args', '-r', f'__ns:={space}',
+                       '-p', 'robot_file:=walker_boom',
                        '-p', 'hip_amplitude:=1.2', label='cpg_node_lifecycle_refused')
-    m = manager()
+    m = manager(f'{space}/cpg_node')
     assert m.state() == 'unconfigured'
     assert not m.change('configure')
     assert m.state() == 'unconfigured'
     wait_until(lambda: 'refuses' in node.output, TIMEOUT, 'the reason in the log')
     assert 'right_hip' in node.output or 'left_hip' in node.output, node.output
-    assert publishers(ros, '/joint_commands') == 0
+    assert publishers(ros, f'{space}/joint_commands') == 0
     # unconfigured, the parameter takes a new value; the next configure loads it
-    client = ros.parameter_client('cpg_node')
+    client = ros.parameter_client(f'{space}/cpg_node')
     (result,) = ros.set_parameters(client, {'hip_amplitude': 0.6981})
     assert result.successful, result.reason
     assert m.change('configure')
