@@ -54,10 +54,11 @@ class Free:
         self.network = load_network(self.robot.parameters['network_file'])
         self.controller = load_controller(mode='free')
 
-    def walk(self, duration, pushes=(), speed=None, record=False, link=None):
+    def walk(self, duration, pushes=(), speed=None, record=False, link=None,
+             stand_first=STAND_FIRST):
         return run_walk_with_map(self.network, self.robot, self.controller, 'free', duration,
                                  pushes=pushes, speed=speed, record=record,
-                                 stand_first=STAND_FIRST, link=link)
+                                 stand_first=stand_first, link=link)
 
 
 def _row(result):
