@@ -293,7 +293,7 @@ def test_what_the_limits_accept_the_guard_holds_and_the_rest_is_refused(ros, lau
 
 #: Flood rates [msg/s] per executor: as fast as one process can send for the default
 #: executor; the EventsExecutor runs its events in order at ~100 us each, so above ~10 000
-#: messages a second its timer starves (docs/reliability.md): 3000 a second there (before
+#: messages a second its timer starves (docs/node.md, executors): 3000 a second there (before
 #: the node's own log throttle, 2000 a second already cut it to 40 Hz).
 FLOOD_RATES = {'single': 0.0, 'events': 3000.0}
 
@@ -437,7 +437,7 @@ def test_stall_is_integrated_through_without_a_burst(ros, launch_node):
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 #: When to signal a starting node: (moment, delay [s]). 'main': its main() has begun (it
-#: handles SIGTERM from then on; before, Python is importing: see docs/reliability.md);
+#: handles SIGTERM from then on; before, Python is importing: see docs/node.md, shutdown);
 #: 'node': the node is created (its start-up INFO line), its first tick is due.
 EARLY = (('main', 0.0), ('main', 0.03), ('node', 0.0))
 
