@@ -1,17 +1,18 @@
 """
 ``cpg_demo``: the walker demo in one command, without ``launch`` (the pip-only path).
 
-Starts ``walker_sim`` and ``cpg_node`` (robot map ``walker``, the walking preset, on the
+Starts ``walker_sim`` and ``cpg_node`` (robot map ``walker_boom``, the walking preset, on the
 simulated clock, standing) as child processes with the same environment, waits until the
 walker stands on the boom (``odom`` arrives and ``stand`` simulated seconds pass), starts the
 walk with ``~/walk`` and prints the torso's progress. What ``launch/walker_demo.launch.py``
 does on a full ROS install, but RViz and ``robot_state_publisher``.
 
 Ctrl-C (SIGINT) or SIGTERM stops both children with SIGINT and exits 0 when both exited 0.
-A child that dies by itself stops the other and the demo exits 1. Options: ``--mode``
-hung|boom|free (default boom), ``--omega`` [rad/s] (3.0), ``--hip-amplitude`` [rad] (0.6981),
-``--real-time-factor`` (1.0), ``--stand`` [s of simulated time] (1.0),
-``--report-every`` [s of simulated time] (2.0).
+A child still running 20 s later prints its stacks (SIGUSR1, :mod:`cpg_gait.ros.stacks`), then
+gets SIGTERM, and SIGKILL 20 s after that. A child that dies by itself stops the other and
+the demo exits 1. Options: ``--mode`` hung|boom|free (default boom), ``--omega`` [rad/s]
+(3.0), ``--hip-amplitude`` [rad] (0.6981), ``--real-time-factor`` (1.0), ``--stand`` [s of
+simulated time] (1.0), ``--report-every`` [s of simulated time] (2.0).
 """
 
 import argparse
@@ -24,6 +25,7 @@ import sys
 import threading
 
 from cpg_gait.core.network import config_dir
+from cpg_gait.ros.stacks import STACKS_SIGNAL
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -33,6 +35,7 @@ from std_srvs.srv import SetBool
 
 NODE_NAME = 'cpg_demo'
 STOP_TIMEOUT = 20.0  # s a child may take to exit on SIGINT before SIGTERM, then SIGKILL
+STACKS_S = 1.0  # s given to a child that outlives its SIGINT to print its stacks
 
 
 def _executable(name):
@@ -131,17 +134,25 @@ def _stop(children):
             child.send_signal(signal.SIGINT)
     codes = {}
     for name, child in children.items():
-        for sig in (None, signal.SIGTERM, signal.SIGKILL):
-            if sig is not None and child.poll() is None:
-                print(f'[WARN] [{NODE_NAME}]: {name} still running: {sig.name}', flush=True)
-                child.send_signal(sig)
-            try:
-                codes[name] = child.wait(STOP_TIMEOUT)
+        codes[name] = _wait(child, STOP_TIMEOUT)
+        # one that outlives its SIGINT first prints where it is held (cpg_gait.ros.stacks)
+        for sig, timeout in ((STACKS_SIGNAL, STACKS_S), (signal.SIGTERM, STOP_TIMEOUT),
+                             (signal.SIGKILL, STOP_TIMEOUT)):
+            if codes[name] is not None:
                 break
-            except subprocess.TimeoutExpired:
-                continue
-        print(f'[INFO] [{NODE_NAME}]: {name} exited with {codes.get(name)}', flush=True)
+            print(f'[WARN] [{NODE_NAME}]: {name} still running: {sig.name}', flush=True)
+            child.send_signal(sig)
+            codes[name] = _wait(child, timeout)
+        print(f'[INFO] [{NODE_NAME}]: {name} exited with {codes[name]}', flush=True)
     return codes
+
+
+def _wait(child, timeout):
+    """Return the exit code of ``child`` within ``timeout`` [s], or None."""
+    try:
+        return child.wait(timeout)
+    except subprocess.TimeoutExpired:
+        return None
 
 
 def main(args=None):

@@ -63,6 +63,7 @@ from cpg_gait.ros.single_instance import DUPLICATE_WINDOW_S  # noqa: F401 - re-e
 from cpg_gait.ros.single_instance import SingleInstance
 from cpg_gait.ros.single_instance import TOKENLESS_S  # noqa: F401 - re-exported
 from cpg_gait.ros.skill_port import SkillPort
+from cpg_gait.ros.stacks import print_stacks_on_signal
 from cpg_gait.ros.ticker import POLL_S
 from cpg_gait.ros.ticker import Ticker
 import rclpy
@@ -499,6 +500,7 @@ def main(args=None):
     if threading.current_thread() is threading.main_thread():
         for stop in (signal.SIGINT, signal.SIGTERM):
             signal.signal(stop, _Stop.handler)
+        print_stacks_on_signal()
     node = None
     code = 0
     try:

@@ -46,6 +46,7 @@ import time
 from cpg_gait.core.network import ConfigError
 from cpg_gait.robot.robot_map import load_robot_map
 from cpg_gait.ros.single_instance import SingleInstance
+from cpg_gait.ros.stacks import print_stacks_on_signal
 from cpg_gait.walker.body import CommandHold, load_controller, MODES, TIMESTEP
 from cpg_gait.walker.body import WalkerSim
 from cpg_gait.walker.imu import torso_imu
@@ -320,6 +321,7 @@ def main(args=None):
     if threading.current_thread() is threading.main_thread():
         for stop in (signal.SIGINT, signal.SIGTERM):
             signal.signal(stop, _Stop.handler)
+        print_stacks_on_signal()
     node = None
     code = 0
     try:
