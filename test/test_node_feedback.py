@@ -244,10 +244,16 @@ def test_gravity_shifts_the_hips_by_k_g_pitch_and_a_stale_imu_switches_it_off(
     assert shifts[-1][0] == pytest.approx(k_g * pitch, abs=1e-9)
     wait_until(lambda: clock.step(with_imu) and 'feedback input imu fresh again'
                in process.stderr, TIMEOUT, 'the INFO of a fresh imu')
+    # a status sent before that INFO may still be taken after it on a busy machine; one
+    # publisher's statuses arrive in order, so after the first without the warning none has it
     since = time.monotonic()
-    status = wait_until(lambda: clock.step(with_imu) and [
-        s for _, s in diagnostics.statuses(since)], TIMEOUT, 'a new status')[-1]
-    assert 'stale' not in status.message and values(status)['feedback_stale'] == ''
+    received, status = wait_until(lambda: clock.step(with_imu) and [
+        (t, s) for t, s in diagnostics.statuses(since) if 'stale' not in s.message], TIMEOUT,
+        'a status without the stale input')[0]
+    assert values(status)['feedback_stale'] == ''
+    wait_until(lambda: clock.step(with_imu) and len(diagnostics.statuses(received)) > 2,
+               TIMEOUT, 'statuses after it')
+    assert all('stale' not in s.message for _, s in diagnostics.statuses(received))
     # the same node with the term at 0: the map's own equations, imu or not
     client = ros.parameter_client(f'{space}/cpg_node')
     assert ros.set_parameters(client, {'feedback_gravity': 0.0})[0].successful
