@@ -3,8 +3,10 @@ Shared set-up of the tests: an isolated DDS domain, a probe node, node processes
 
 At import (before any rclpy context exists) the session gets
 
-* its own ``ROS_DOMAIN_ID`` in 1 … 200, derived from the process id, so that concurrent
-  test runs on this machine do not see each other's topics;
+* its own ``ROS_DOMAIN_ID`` in 1 … 200, held by a lock file as long as the process runs, so
+  that concurrent test runs on this machine never see each other's topics (one derived from
+  the process id alone was shared by two suites side by side: each saw the other's
+  ``walker_sim`` and diagnostics);
 * ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (traffic stays on loopback);
 * ``FASTRTPS_DEFAULT_PROFILES_FILE`` = ``config/fastdds_fast_discovery.xml`` (fast initial
   participant announcements) unless already set;
@@ -17,6 +19,7 @@ script as real processes and stop them with SIGINT at teardown, asserting a clea
 """
 
 import atexit
+import fcntl
 import os
 from pathlib import Path
 import re
@@ -37,7 +40,27 @@ CPG_NODE = Path(sys.executable).parent / 'cpg_node'
 #: Default timeout [s] of every wait on a ROS event; a miss fails the test loudly.
 TIMEOUT = 15.0
 
-os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
+#: Lock files of the domain this process holds (open until it ends).
+_DOMAIN_LOCKS = []
+
+
+def _own_domain():
+    """Return a ROS domain (1-200) that no other process holds: the first free from the pid's."""
+    first = os.getpid() % 200
+    for k in range(200):
+        domain = 1 + (first + k) % 200
+        lock = open(Path(tempfile.gettempdir()) / f'cpg_gait_ros_domain_{domain}.lock', 'w')
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        _DOMAIN_LOCKS.append(lock)
+        return domain
+    raise RuntimeError('every ROS domain in 1 … 200 is held by another test process')
+
+
+os.environ['ROS_DOMAIN_ID'] = str(_own_domain())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
                       str(TEST_DIR.parent / 'config' / 'fastdds_fast_discovery.xml'))
