@@ -35,8 +35,10 @@ def test_a_node_prints_its_stacks_on_sigusr1_and_goes_on(ros, launch_node, execu
         node = launch_node(label='cpg_node')
     received.wait_for(1)
     node.popen.send_signal(STACKS_SIGNAL)
-    wait_until(lambda: DUMP in node.stderr, TIMEOUT, 'the stacks on stderr')
-    assert 'File "' in node.stderr and ' in main' in node.stderr, node.stderr
+    # written a line at a time: wait for the main thread's frame, not the first header
+    wait_until(lambda: DUMP in node.stderr and ' in main' in node.stderr, TIMEOUT,
+               lambda: f'the stacks on stderr, the main thread in main(): {node.stderr}')
+    assert 'File "' in node.stderr
     after = received.count()
     wait_until(lambda: received.count() > after + 10, TIMEOUT, 'messages after the dump')
     node.check_clean_exit(node.stop(signal.SIGINT))
