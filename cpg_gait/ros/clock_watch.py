@@ -19,8 +19,8 @@ rclpy); decided on simulated time only, never on the wall clock.
 """
 
 #: How long [s of its own time] an earlier timeline must run alone to count as a rewind
-#: (rclpy keeps one /clock message: a lagging executor drops readings of either clock, but
-#: two interleaved sources lose theirs alike); short, since a reset holds the output as long.
+#: (the node queues /clock for the watch, so that a lagging executor loses no reading);
+#: short, since a reset holds the output as long.
 SETTLE_S = 0.2
 #: The same once the clock has gone back and forth: with two sources known, an earlier
 #: timeline is a rewind only when the later one has really stopped (a loaded executor can

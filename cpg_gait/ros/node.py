@@ -67,8 +67,8 @@ from cpg_gait.ros.stacks import print_stacks_on_signal
 from cpg_gait.ros.ticker import POLL_S
 from cpg_gait.ros.ticker import Ticker
 import rclpy
-from rclpy.clock import JumpThreshold
-from rclpy.duration import Duration
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import InvalidHandle
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
@@ -76,13 +76,40 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 NODE_NAME = 'cpg_node'
 OUTPUT_TOPIC = 'joint_references'
 EXECUTORS = ('single', 'events')
+#: /clock messages kept for the clock watch while the executor is busy (two sources at
+#: 1 kHz each: 0.5 s).
+CLOCK_QUEUE_DEPTH = 1000
+
+
+def _with_queued(subscription, msg):
+    """
+    Return ``[msg]`` and the messages queued behind it on ``subscription``, oldest first.
+
+    Taken here, not one callback each: a two-thread executor (``--lifecycle``) served 40 to 100
+    of 1400 /clock messages a callback each, and the clock watch needs them all. This is the
+    executor's own take (rclpy's ``Executor._take_subscription``) on the same handle.
+    """
+    messages = [msg]
+    try:
+        with subscription.handle:
+            while len(messages) < CLOCK_QUEUE_DEPTH:
+                taken = subscription.handle.take_message(subscription.msg_type, False)
+                if taken is None:
+                    break
+                messages.append(taken[0])
+    except InvalidHandle:  # destroyed meanwhile (the node is going)
+        pass
+    return messages
 
 
 def _max_gap(publish_rate):
@@ -145,12 +172,13 @@ class CpgNode(Node):
         self._clock_watch = ClockWatch()  # which /clock readings the gait follows
         self._watch_lock = threading.Lock()  # the executor feeds it, the ticker asks it
         self._said_back_and_forth = False
-        # every new time the clock shows (each /clock message) goes to the watch: a tick only
-        # samples the clock, and may see the earlier of two interleaved clocks for a while
-        self._clock_readings = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=Duration(nanoseconds=1),
-                          min_backward=Duration(nanoseconds=-1), on_clock_change=False),
-            post_callback=self._on_clock_reading)
+        # every /clock message goes to the watch, queued: a tick only samples the clock, and
+        # rclpy's clock keeps one message, so a busy executor saw the earlier of two sources
+        # run alone (a rewind to it: stamps 100.455 s, then 50.78 s). Best effort, as rclpy's.
+        self._clock_readings = self.create_subscription(
+            Clock, '/clock', self._on_clock_reading,
+            QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
+            callback_group=MutuallyExclusiveCallbackGroup())
         self._guard_resets = 0
         self._throttled = Throttle()
         self._ros_time = self.get_clock().ros_time_is_active
@@ -253,9 +281,6 @@ class CpgNode(Node):
             self._ticker.stop()
         for port in getattr(self, 'ports', ()):
             port.stop()
-        if getattr(self, '_clock_readings', None) is not None:
-            self._clock_readings.unregister()
-            self._clock_readings = None
         return super().destroy_node()
 
     def _note_refusal(self):
@@ -381,11 +406,13 @@ class CpgNode(Node):
                 f'({gen.recoveries} times so far)', throttle_duration_sec=THROTTLE_S)
         return now
 
-    def _on_clock_reading(self, _jump):
-        """Feed a new time of the clock to the watch (the executor's thread, every /clock)."""
+    def _on_clock_reading(self, msg):
+        """Feed this /clock message and every one queued behind it to the watch, in order."""
+        readings = _with_queued(self._clock_readings, msg)
         if self.get_clock().ros_time_is_active:
             with self._watch_lock:
-                self._clock_watch.reading(self.get_clock().now().nanoseconds)
+                for reading in readings:
+                    self._clock_watch.reading(reading.clock.sec * 10**9 + reading.clock.nanosec)
 
     def _follow_clock(self, now_ns):
         """
