@@ -31,11 +31,15 @@ import tempfile
 import threading
 import time
 
+from cpg_gait.ros.stacks import STACKS_SIGNAL
 import pytest
 
 TEST_DIR = Path(__file__).resolve().parent
 PACKAGE_ROOT = TEST_DIR.parent
 CPG_NODE = Path(sys.executable).parent / 'cpg_node'
+
+#: The executables that print their threads' stacks on STACKS_SIGNAL (cpg_gait.ros.stacks).
+STACK_EXECUTABLES = ('cpg_node', 'walker_sim')
 
 #: Default timeout [s] of every wait on a ROS event; a miss fails the test loudly.
 TIMEOUT = 15.0
@@ -380,10 +384,46 @@ class NodeProcess:
             self.popen.kill()
             self.popen.wait(10.0)
 
+    def stacks(self, timeout=5.0):
+        """
+        Return every thread's stack, asked by SIGUSR1 of a running node ('' when it cannot).
+
+        Only a ``cpg_node`` or ``walker_sim`` that has logged (its handler is installed before
+        its first line) is asked: SIGUSR1 ends any other process.
+        """
+        if self.popen.poll() is not None or Path(self.args[0]).name not in STACK_EXECUTABLES:
+            return ''
+        before = self.stderr
+        if not re.search(r'\[(INFO|WARN|ERROR)\]', before):
+            return ''
+        self.popen.send_signal(STACKS_SIGNAL)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and ' in main' not in self.stderr[len(before):]:
+            time.sleep(0.05)
+        return self.stderr[len(before):]
+
     def check_clean_exit(self, code):
         """Assert exit code 0 and no traceback on stderr."""
         assert code == 0, f'{self.label} exited with {code}:\n{self.output}'
         assert 'Traceback' not in self.stderr, f'{self.label} printed a traceback:\n{self.stderr}'
+
+
+#: The launchers whose processes may still run (a failing test asks them for their stacks).
+_LAUNCHERS = []
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """On a test's failure, add the stacks of every node still running to its report."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.when != 'call' or not report.failed:
+        return
+    for launcher in list(_LAUNCHERS):
+        for process in list(launcher.processes):
+            text = process.stacks()
+            if text:
+                report.sections.append((f'stacks of {process.label} (SIGUSR1)', text))
 
 
 class NodeLauncher:
@@ -392,6 +432,7 @@ class NodeLauncher:
     def __init__(self, workdir):
         self.workdir = Path(workdir)
         self.processes = []
+        _LAUNCHERS.append(self)
 
     def __call__(self, *args, label=None, env=None, executable=CPG_NODE):
         """Start ``cpg_node`` (or ``executable``) with ``args`` (e.g. ``'-p', 'omega:=4.0'``)."""
@@ -410,6 +451,8 @@ class NodeLauncher:
             if code != 0 or 'Traceback' in process.stderr:
                 failures.append(f'{process.label}: exit {code}\n{process.output}')
         self.processes.clear()
+        if self in _LAUNCHERS:
+            _LAUNCHERS.remove(self)
         if failures:
             pytest.fail('unclean node exit at teardown:\n' + '\n'.join(failures))
 
