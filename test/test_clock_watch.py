@@ -75,3 +75,15 @@ def test_a_tick_that_read_the_clock_just_before_a_newer_reading_follows():
     watch.reading(3 * MS)
     assert watch.tick(2 * MS) == (FOLLOW, 0)
     assert watch.tick(MS) == (HOLD, 0)   # earlier than a time a tick followed
+
+
+def test_a_first_tick_ahead_of_the_queued_readings_follows_them_without_a_rewind():
+    # the node's ticks read rclpy's clock (the latest /clock); the watch takes the messages
+    # queued behind it: at start, a backlog of 0.4 s older than the first tick. Taken as a
+    # reading, that first tick made the backlog an earlier timeline, then a rewind of 0.39 s
+    watch = ClockWatch()
+    assert watch.tick(1000 * MS) == (FOLLOW, 0)
+    assert all(watch.reading(k * MS) == FOLLOW for k in range(600, 1100))
+    assert watch.tick(1001 * MS) == (FOLLOW, 0)
+    assert watch.tick(999 * MS) == (HOLD, 0)   # earlier than a time a tick followed
+    assert watch.back_and_forth == 0

@@ -41,7 +41,8 @@ class ClockWatch:
     ``REWIND`` (the earlier timeline has run alone for SETTLE_S: it is followed from now on).
     :meth:`tick` returns ``(decision, back_ns)`` for the time a tick sees: ``HOLD`` when it is
     earlier than the last time a tick followed (publish nothing for it; before the first
-    tick, than the latest reading), ``REWIND`` once after a
+    tick, than the latest reading; with no reading and no tick yet, ``FOLLOW``: readings come
+    queued behind the clock a tick reads), ``REWIND`` once after a
     rewind was taken, with ``back_ns`` the size of the step back (re-base on this reading),
     ``FOLLOW`` otherwise. Readings must all be fed: a tick samples the clock, and a tick that
     happens to see only the earlier of two interleaved clocks for a while must not take it for
@@ -85,13 +86,18 @@ class ClockWatch:
 
     def tick(self, now_ns):
         """Return ``(decision, back_ns)`` for a tick at the clock's ``now_ns``."""
-        if self.latest is None:
-            self.reading(now_ns)
+        if self.latest is None and self._ticked is None:
+            # no reading yet: nothing to hold for. Not fed as a reading: the ticks read the
+            # latest /clock, the readings come queued behind it, and the backlog that the
+            # first tick passes by would be an earlier timeline (a false rewind at start)
+            self._ticked = now_ns
+            return FOLLOW, 0
         if self._rewound and now_ns >= self.latest:
             back, self._rewound = self._rewound, 0
             self._ticked = now_ns
             return REWIND, back
-        if now_ns < (self.latest if self._ticked is None or self._rewound else self._ticked):
+        if now_ns < (self._ticked if self._ticked is not None and not self._rewound
+                     else self.latest):
             return HOLD, 0
         self._ticked = now_ns
         return FOLLOW, 0
