@@ -25,7 +25,7 @@ RESULTS = BENCH_DIR / 'results.json'
 #: Hand-kept measurement notes appended to RESULTS.md.
 NOTES = BENCH_DIR / 'measurement_notes.md'
 QUICK_RESULTS = BENCH_DIR / 'scratch' / 'results.json'
-ORDER = ('core', 'scale', 'calibration', 'node', 'flood', 'robot')
+ORDER = ('core', 'scale', 'calibration', 'node', 'flood', 'sim_clock', 'robot')
 
 
 def cpu_model():
