@@ -25,11 +25,19 @@ import sys
 import tempfile
 import time
 
+from bench_node import add_domain_option
 from bench_node import analyse
+from bench_node import best_by_rate
+from bench_node import CPU_NOTE
 from bench_node import Domains
+from bench_node import loadavg_note
 from bench_node import Process
+from bench_node import rate_cell
+from bench_node import read_window
 from bench_node import ros_env
-from bench_node import SUBSCRIBER
+from bench_node import start_subscriber
+from bench_node import wait_printed
+from bench_node import wait_window
 import benchlib
 
 RATE = 100.0
@@ -49,21 +57,6 @@ def flood_words(flood):
     if flood is None:
         return 'none'
     return 'max' if flood == 0 else f'{flood:g}/s'
-
-
-def wait_flooding(path, process, timeout):
-    """Wait until the flood publisher printed its start line; return whether it did."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if process.popen.poll() is not None:
-            return False
-        try:
-            if path.read_text().startswith('flooding '):
-                return True
-        except OSError:
-            pass
-        time.sleep(0.05)
-    return False
 
 
 def flood_run(executor, flood, domain, tmp, warmup, duration):
@@ -86,17 +79,12 @@ def flood_run(executor, flood, domain, tmp, warmup, duration):
                                   str(warmup + duration + FLOOD_SLACK_S), '--match-timeout',
                                   '20'],
                                  env, Path(tmp) / f'{tag}.flood.log', stdout=f)
-            if not wait_flooding(flood_out, sender, 30.0):
+            if not wait_printed(flood_out, sender, 'flooding ', 30.0):
                 result['error'] = 'the flood did not start'
                 return result
-        sub = Process([sys.executable, str(SUBSCRIBER), '--output', str(out),
-                       '--duration', str(duration), '--warmup', str(warmup),
-                       '--cpu-pid', str(node.pid), '--first-timeout', '20',
-                       '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
-        try:
-            sub_code = sub.popen.wait(20 + warmup + duration + 20)
-        except subprocess.TimeoutExpired:
-            sub_code = 'timeout'
+        sub = start_subscriber(env, out, warmup, duration, node.pid,
+                               Path(tmp) / f'{tag}.sub.log')
+        sub_code = wait_window(sub, warmup, duration)
         result['node_alive_at_end'] = node.popen.poll() is None
         if sender is not None:  # it ends by itself, after the window, with its summary
             try:
@@ -116,12 +104,9 @@ def flood_run(executor, flood, domain, tmp, warmup, duration):
             result['flood_rate_hz'] = stats['rate_hz']
         except (OSError, ValueError, KeyError, IndexError):
             result['flood_rate_hz'] = None  # stopped before it printed its summary
-    try:
-        record = json.loads(out.read_text())
-    except (OSError, ValueError):
-        record = {'error': 'no subscriber output'}
-    if 'error' in record or sub_code != 0:
-        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+    record = read_window(out, sub_code)
+    if 'error' in record:
+        result['error'] = record['error']
         result['node_log'] = node.tail()
         return result
     result.update(analyse(record, RATE, node.pid))
@@ -139,9 +124,7 @@ def main(argv=None):
     """Run the flood benchmark, print it and merge it into the results."""
     parser = argparse.ArgumentParser(prog='bench_flood', description=__doc__.split('\n')[1])
     benchlib.add_common_options(parser)
-    parser.add_argument('--domain', type=int,
-                        default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 0)) or None,
-                        help='first ROS_DOMAIN_ID (default: from the process id)')
+    add_domain_option(parser)
     options = parser.parse_args(argv)
     started = time.time()
     domains = Domains(options.domain if options.domain is not None
@@ -177,16 +160,14 @@ def main(argv=None):
                 rows.append([executor, flood_words(flood), '-', 'ERROR', '-', '-', '-', '-',
                              mine[0].get('error') if mine else 'no run'])
                 continue
-            r = max(good, key=lambda g: g['rate_hz'])
-            r['best_of'] = len(good)
+            r = best_by_rate(good)
             share = r['rate_hz'] / RATE
             ok = share >= TARGET_SHARE
             extra = None
             if flood is not None and quiet and r.get('flood_rate_hz'):
                 extra = (r['cpu_share'] - min(quiet)) / r['flood_rate_hz'] * 1e6
             rows.append([executor, flood_words(flood), _f(r.get('flood_rate_hz'), '.0f'),
-                         f'{r["rate_hz"]:.1f} (' + ', '.join(
-                             f'{g["rate_hz"]:.1f}' for g in good) + ')',
+                         rate_cell(r, good),
                          f'{share * 100:.1f} %',
                          f'{r["interval_ms"]["p99"]:.2f} / {r["interval_ms"]["max"]:.1f}',
                          f'{r["cpu_share"] * 100:.1f} %', _f(extra, '.0f'),
@@ -207,12 +188,10 @@ def main(argv=None):
     notes = ['each flood message is refused from its serialized length (raw subscription, '
              'inputs.MAX_PERTURBATION_BYTES) before any deserialisation; before that check '
              '(issue 8) such a flood cut the rate to 37–64 Hz',
-             'CPU is utime + stime of the node process (all threads, DDS included), % of one '
-             'core; the extra CPU per flood message is against the quietest run without a '
-             'flood (Fast DDS receiving 800 kB, and the raw take copying it, are the part '
-             'that no check in the node can avoid)',
-             'load average at the start of each run: ' + ', '.join(
-                 f'{r["loadavg_1min"]:.1f}' for r in runs)]
+             CPU_NOTE + '; the extra CPU per flood message is against the quietest run '
+             'without a flood (Fast DDS receiving 800 kB, and the raw take copying it, are the '
+             'part that no check in the node can avoid)',
+             loadavg_note(runs)]
     benchlib.update_results('flood', {
         'summary': summary, 'title': 'Flood of oversized perturbations (bench_flood.py)',
         'runs': runs, 'tables': [table], 'notes': notes,

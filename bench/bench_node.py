@@ -126,6 +126,85 @@ class Process:
             return ''
 
 
+#: How long [s] the subscriber waits for the first message.
+FIRST_TIMEOUT_S = 20
+
+
+def start_subscriber(env, out, warmup, duration, pid, log, executor='events'):
+    """Start ``subscriber.py``: a window of ``duration`` s after ``warmup``, CPU of ``pid``."""
+    command = [sys.executable, str(SUBSCRIBER), '--output', str(out), '--duration',
+               str(duration), '--warmup', str(warmup), '--cpu-pid', str(pid),
+               '--first-timeout', str(FIRST_TIMEOUT_S)]
+    return Process(command + (['--executor', executor] if executor else []), env, log)
+
+
+def wait_window(sub, warmup, duration):
+    """Wait for the subscriber's window to end; return its exit code ('timeout' if hung)."""
+    try:
+        return sub.popen.wait(FIRST_TIMEOUT_S + warmup + duration + 20)
+    except subprocess.TimeoutExpired:
+        return 'timeout'
+
+
+def read_window(out, sub_code):
+    """Return the subscriber's record, or ``{'error': why}``."""
+    try:
+        record = json.loads(out.read_text())
+    except (OSError, ValueError):
+        return {'error': 'no subscriber output'}
+    if 'error' not in record and sub_code != 0:
+        return {'error': f'subscriber exit {sub_code}'}
+    return record
+
+
+def wait_printed(path, process, prefix, timeout):
+    """Wait until ``process`` wrote a line starting ``prefix`` first in ``path``; say if so."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.popen.poll() is not None:
+            return False
+        try:
+            if path.read_text().startswith(prefix):
+                return True
+        except OSError:
+            pass
+        time.sleep(0.05)
+    return False
+
+
+def add_domain_option(parser):
+    """Add ``--domain``: the first ROS_DOMAIN_ID (``$BENCH_ROS_DOMAIN_ID`` by default)."""
+    add_domain_option(parser)
+
+
+def best_by_rate(runs):
+    """
+    Return the run of the highest rate, marked with how many it is the best of.
+
+    The verdicts are on the best run: the machine may be shared, and what is measured is what
+    the node can do, not what other processes do.
+    """
+    best = max(runs, key=lambda run: run['rate_hz'])
+    best['best_of'] = len(runs)
+    return best
+
+
+def rate_cell(best, runs):
+    """Return the table cell of the best rate and of every run's."""
+    return f'{best["rate_hz"]:.1f} (' + ', '.join(f'{run["rate_hz"]:.1f}' for run in runs) + ')'
+
+
+#: The note on what a node's CPU figure is.
+CPU_NOTE = ('CPU is utime + stime of the node process (all threads, DDS included), % of one '
+            'core')
+
+
+def loadavg_note(runs):
+    """Return the note of the load average at each run's start."""
+    return 'load average at the start of each run: ' + ', '.join(
+        f'{run["loadavg_1min"]:.1f}' for run in runs)
+
+
 def analyse(record, rate, publisher_pid):
     """Return the figures of one window recorded by the subscriber."""
     start, end = record['window_start_ns'], record['window_end_ns']
@@ -182,14 +261,9 @@ def throughput_run(kind, executor, rate, domain, tmp, warmup, duration):
     pub = Process(publisher_command(kind, executor, rate), env, Path(tmp) / f'{tag}.pub.log')
     sub = None
     try:
-        sub = Process([sys.executable, str(SUBSCRIBER), '--output', str(out),
-                       '--duration', str(duration), '--warmup', str(warmup),
-                       '--cpu-pid', str(pub.pid), '--first-timeout', '20',
-                       '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
-        try:
-            sub_code = sub.popen.wait(20 + warmup + duration + 20)
-        except subprocess.TimeoutExpired:
-            sub_code = 'timeout'
+        sub = start_subscriber(env, out, warmup, duration, pub.pid,
+                               Path(tmp) / f'{tag}.sub.log')
+        sub_code = wait_window(sub, warmup, duration)
         alive = pub.popen.poll() is None
     finally:
         if sub is not None:
@@ -199,12 +273,9 @@ def throughput_run(kind, executor, rate, domain, tmp, warmup, duration):
               'loadavg_1min': round(loadavg, 2), 'publisher_exit': pub_code,
               'publisher_stopped_by': pub.stopped_by, 'subscriber_exit': sub_code,
               'publisher_alive_at_end': alive}
-    try:
-        record = json.loads(out.read_text())
-    except (OSError, ValueError):
-        record = {'error': 'no subscriber output'}
-    if 'error' in record or sub_code != 0:
-        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+    record = read_window(out, sub_code)
+    if 'error' in record:
+        result['error'] = record['error']
         result['publisher_log'] = pub.tail()
         result['subscriber_log'] = sub.tail() if sub else ''
         return result
@@ -394,9 +465,7 @@ def main(argv=None):
     """Run the node benchmark, print it and merge it into the results."""
     parser = argparse.ArgumentParser(prog='bench_node', description=__doc__.split('\n')[1])
     benchlib.add_common_options(parser)
-    parser.add_argument('--domain', type=int,
-                        default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 0)) or None,
-                        help='first ROS_DOMAIN_ID (default: from the process id)')
+    add_domain_option(parser)
     options = parser.parse_args(argv)
     started = time.time()
     first = options.domain if options.domain is not None else 120 + os.getpid() % 80

@@ -59,14 +59,9 @@ def run(config, executor, domain, tmp, warmup, duration):
                               Path(tmp) / f'{tag}.sink.log')
     sub = None
     try:
-        sub = bench_node.Process(
-            [sys.executable, str(bench_node.SUBSCRIBER), '--output', str(out),
-             '--duration', str(duration), '--warmup', str(warmup), '--cpu-pid', str(node.pid),
-             '--first-timeout', '20', '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
-        try:
-            sub_code = sub.popen.wait(20 + warmup + duration + 20)
-        except subprocess.TimeoutExpired:
-            sub_code = 'timeout'
+        sub = bench_node.start_subscriber(env, out, warmup, duration, node.pid,
+                                          Path(tmp) / f'{tag}.sub.log')
+        sub_code = bench_node.wait_window(sub, warmup, duration)
     finally:
         if sub is not None:
             sub.stop()
@@ -75,12 +70,9 @@ def run(config, executor, domain, tmp, warmup, duration):
     result = {'config': config, 'executor': executor, 'domain': domain,
               'loadavg_1min': round(loadavg, 2), 'node_exit': node_code,
               'sink_exit': sink_code, 'subscriber_exit': sub_code}
-    try:
-        record = json.loads(out.read_text())
-    except (OSError, ValueError):
-        record = {'error': 'no subscriber output'}
-    if 'error' in record or sub_code != 0:
-        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+    record = bench_node.read_window(out, sub_code)
+    if 'error' in record:
+        result['error'] = record['error']
         result['node_log'] = node.tail()
         return result
     result.update(bench_node.analyse(record, RATE, node.pid))

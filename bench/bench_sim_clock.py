@@ -16,19 +16,25 @@ Run: ``.venv/bin/python bench/bench_sim_clock.py [--quick] [--domain N]``.
 """
 
 import argparse
-import json
 import os
 from pathlib import Path
-import subprocess
 import sys
 import tempfile
 import time
 
+from bench_node import add_domain_option
 from bench_node import analyse
+from bench_node import best_by_rate
+from bench_node import CPU_NOTE
 from bench_node import Domains
+from bench_node import loadavg_note
 from bench_node import Process
+from bench_node import rate_cell
+from bench_node import read_window
 from bench_node import ros_env
-from bench_node import SUBSCRIBER
+from bench_node import start_subscriber
+from bench_node import wait_printed
+from bench_node import wait_window
 import benchlib
 
 RATE = 100.0
@@ -40,21 +46,6 @@ REPEATS = 2
 CLOCK_SLACK_S = 25.0
 CLOCK = benchlib.BENCH_DIR / 'clock_publisher.py'
 NODE = Path(sys.executable).parent / 'cpg_node'
-
-
-def wait_started(path, process, timeout):
-    """Wait until the clock publisher printed ``active``; return whether it did."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if process.popen.poll() is not None:
-            return False
-        try:
-            if path.read_text().startswith('active'):
-                return True
-        except OSError:
-            pass
-        time.sleep(0.05)
-    return False
 
 
 def clock_run(kind, clock_rate, domain, tmp, warmup, duration):
@@ -76,30 +67,22 @@ def clock_run(kind, clock_rate, domain, tmp, warmup, duration):
     result = {'kind': kind, 'clock_hz': clock_rate, 'target_hz': RATE, 'domain': domain,
               'loadavg_1min': round(loadavg, 2)}
     try:
-        if not wait_started(clock_out, clock, 60.0):
+        if not wait_printed(clock_out, clock, 'active', 60.0):
             result['error'] = 'the clock (or the activation) did not start'
             result['node_log'] = node.tail()
             return result
-        sub = Process([sys.executable, str(SUBSCRIBER), '--output', str(out),
-                       '--duration', str(duration), '--warmup', str(warmup),
-                       '--cpu-pid', str(node.pid), '--first-timeout', '20',
-                       '--executor', 'events'], env, Path(tmp) / f'{tag}.sub.log')
-        try:
-            sub_code = sub.popen.wait(20 + warmup + duration + 20)
-        except subprocess.TimeoutExpired:
-            sub_code = 'timeout'
+        sub = start_subscriber(env, out, warmup, duration, node.pid,
+                               Path(tmp) / f'{tag}.sub.log')
+        sub_code = wait_window(sub, warmup, duration)
         result['node_alive_at_end'] = node.popen.poll() is None
     finally:
         if sub is not None:
             sub.stop()
         result['node_exit'] = node.stop()
         clock.stop()
-    try:
-        record = json.loads(out.read_text())
-    except (OSError, ValueError):
-        record = {'error': 'no subscriber output'}
-    if 'error' in record or sub_code != 0:
-        result['error'] = record.get('error', f'subscriber exit {sub_code}')
+    record = read_window(out, sub_code)
+    if 'error' in record:
+        result['error'] = record['error']
         result['node_log'] = node.tail()
         return result
     result.update(analyse(record, RATE, node.pid))
@@ -111,9 +94,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='bench_sim_clock',
                                      description=__doc__.split('\n')[1])
     benchlib.add_common_options(parser)
-    parser.add_argument('--domain', type=int,
-                        default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 0)) or None,
-                        help='first ROS_DOMAIN_ID (default: from the process id)')
+    add_domain_option(parser)
     options = parser.parse_args(argv)
     started = time.time()
     domains = Domains(options.domain if options.domain is not None
@@ -144,13 +125,11 @@ def main(argv=None):
                 rows.append([kind, f'{clock_rate:g}', 'ERROR', '-', '-', '-', '-',
                              mine[0].get('error') if mine else 'no run'])
                 continue
-            r = max(good, key=lambda g: g['rate_hz'])
-            r['best_of'] = len(good)
+            r = best_by_rate(good)
             share = r['rate_hz'] / RATE
             ok = share >= TARGET_SHARE
             rows.append([kind, f'{clock_rate:g}',
-                         f'{r["rate_hz"]:.1f} (' + ', '.join(
-                             f'{g["rate_hz"]:.1f}' for g in good) + ')',
+                         rate_cell(r, good),
                          f'{share * 100:.1f} %',
                          f'{r["stamp_interval_ms"]["max"]:.1f} / {r["skipped_ticks"]}',
                          f'{r["cpu_share"] * 100:.1f} %', benchlib.verdict(ok)])
@@ -165,10 +144,7 @@ def main(argv=None):
     benchlib.print_table(table)
     notes = ['simulated time is paced on the wall, so the rate is per simulated second too; '
              'the stamp gaps are simulated time',
-             'CPU is utime + stime of the node process (all threads, DDS included), % of one '
-             'core',
-             'load average at the start of each run: ' + ', '.join(
-                 f'{r["loadavg_1min"]:.1f}' for r in runs)]
+             CPU_NOTE, loadavg_note(runs)]
     benchlib.update_results('sim_clock', {
         'summary': summary, 'title': 'On a simulated clock (bench_sim_clock.py)',
         'runs': runs, 'tables': [table], 'notes': notes,
