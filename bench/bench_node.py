@@ -174,7 +174,9 @@ def wait_printed(path, process, prefix, timeout):
 
 def add_domain_option(parser):
     """Add ``--domain``: the first ROS_DOMAIN_ID (``$BENCH_ROS_DOMAIN_ID`` by default)."""
-    add_domain_option(parser)
+    parser.add_argument('--domain', type=int,
+                        default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 0)) or None,
+                        help='first ROS_DOMAIN_ID (default: from the process id)')
 
 
 def best_by_rate(runs):
