@@ -235,6 +235,16 @@ def test_deactivate_stands_on_the_simulated_clock(ros, launch_node, manager):
     node.check_clean_exit(node.stop(signal.SIGINT))
 
 
+def test_the_managed_node_refuses_the_events_executor(capsys):
+    # its deactivate stands in a coroutine, which only the single-threaded executor resumes
+    from cpg_gait.ros.node import _parse_options
+    assert _parse_options(['cpg_node', '--lifecycle']).executor == 'single'
+    with pytest.raises(SystemExit) as exit_:
+        _parse_options(['cpg_node', '--lifecycle', '--executor', 'events'])
+    assert exit_.value.code == 2
+    assert '--lifecycle runs on the single-threaded executor' in capsys.readouterr().err
+
+
 def test_sigint_exits_0_while_deactivate_waits_for_the_stand(ros, launch_node, manager):
     # on a simulated clock that never comes the stand cannot end: the transition waits
     from lifecycle_msgs.msg import Transition

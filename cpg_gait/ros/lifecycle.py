@@ -19,8 +19,13 @@ machine (``LifecycleNodeMixin``: the services ``~/get_state``, ``~/change_state`
 * **cleanup**: destroys what configure made (back to unconfigured); **shutdown** (from any
   state) stops and destroys it all (finalized). SIGINT or SIGTERM exits 0 in any state.
 
-The lifecycle services run in a callback group of their own on a two-thread executor, so
-that ``/clock`` (with ``use_sim_time``) keeps coming while deactivate waits for the stand.
+The node spins on a single-threaded executor, as the plain node does. A deactivate asked over
+``~/change_state`` stands before rclpy's state machine is called, in a coroutine that gives
+the executor back at every look (:meth:`CpgLifecycleNode._change_state`), so that ``/clock``
+(with ``use_sim_time``) and every other callback keep being served while the stand runs. A
+thread of the executor held for the stand would stop the simulated clock the stand runs on;
+rclpy's ``MultiThreadedExecutor``, which would keep one thread free, busy-waits while a
+callback group is taken and served ``/clock`` at 2-20 Hz (bench/bench_sim_clock.py).
 """
 
 import threading
@@ -30,6 +35,7 @@ from cpg_gait.robot.inputs import PARAMETERS
 from cpg_gait.robot.posture import blend_duration
 from cpg_gait.ros.node import CpgNode
 from cpg_gait.ros.port import StartupError
+from lifecycle_msgs.msg import Transition
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.lifecycle import LifecycleNodeMixin
 from rclpy.lifecycle import TransitionCallbackReturn
@@ -38,8 +44,16 @@ from rclpy.lifecycle import TransitionCallbackReturn
 #: and a floor: a simulated clock that stops leaves the node standing still, not hung.
 STAND_WAIT_FACTOR = 4.0
 STAND_WAIT_MIN_S = 10.0
-#: Interval [s] of the looks at the stand while deactivating.
+#: Interval [s] of the looks at the stand of a deactivation not asked over the service
+#: (``trigger_deactivate``), which holds its thread.
 STAND_POLL_S = 0.005
+
+
+class _NextRound:
+    """Awaited in an executor's coroutine: resumed at the executor's next round."""
+
+    def __await__(self):
+        yield
 
 
 def _entities(node):
@@ -57,6 +71,9 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
         self._unconfigured_entities = _entities(self)
         LifecycleNodeMixin.__init__(self, callback_group=MutuallyExclusiveCallbackGroup())
         self._unconfigured_entities |= _entities(self)
+        self._stood = False  # the stand of the deactivation asked for is done
+        change = self._service_change_state  # rclpy's (LifecycleNodeMixin)
+        self._answer_change, change.callback = change.callback, self._change_state
         self.responses.wrap_all()  # the lifecycle services too (cpg_gait.ros.services)
         self.get_logger().info('unconfigured: configure loads the network and the robot map')
 
@@ -104,6 +121,30 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
 
     def on_deactivate(self, state):
         """Stand smoothly, wait for the standing posture at rest, stop publishing."""
+        if not self._stood:  # not asked over ~/change_state (trigger_deactivate)
+            for _ in self._stand():
+                self._stopping.wait(STAND_POLL_S)
+        self._stood = False
+        self._stop_publishing()
+        self.get_logger().info('inactive: standing, not publishing')
+        return TransitionCallbackReturn.SUCCESS
+
+    async def _change_state(self, request, response):
+        """Answer ``~/change_state``: a deactivation stands first, the executor spinning on."""
+        if self._deactivates(request.transition):
+            for _ in self._stand():
+                await _NextRound()
+            self._stood = True
+        return self._answer_change(request, response)
+
+    def _deactivates(self, transition):
+        """Return True if ``transition`` is a deactivation and the node is active."""
+        asked = transition.label == 'deactivate' if transition.label else \
+            transition.id == Transition.TRANSITION_DEACTIVATE
+        return asked and self._state_machine.current_state[1] == 'active'
+
+    def _stand(self):
+        """Begin the stand; yield while it runs, until its wall-clock bound."""
         with self._lock:
             words = self._skill.walk(False)
             wait = max(STAND_WAIT_MIN_S, STAND_WAIT_FACTOR * blend_duration(
@@ -116,11 +157,8 @@ class CpgLifecycleNode(LifecycleNodeMixin, CpgNode):
                 self.get_logger().warning(
                     f'the stand did not end within {wait:g} s (is the clock running?): '
                     'stopping where it is')
-                break
-            self._stopping.wait(STAND_POLL_S)
-        self._stop_publishing()
-        self.get_logger().info('inactive: standing, not publishing')
-        return TransitionCallbackReturn.SUCCESS
+                return
+            yield
 
     def on_cleanup(self, state):
         """Destroy what configure made: back to unconfigured."""

@@ -72,7 +72,6 @@ from rclpy.exceptions import InvalidHandle
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
@@ -95,8 +94,9 @@ def _with_queued(subscription, msg):
     """
     Return ``[msg]`` and the messages queued behind it on ``subscription``, oldest first.
 
-    Taken here, not one callback each: a two-thread executor (``--lifecycle``) served 40 to 100
-    of 1400 /clock messages a callback each, and the clock watch needs them all. This is the
+    Taken here, not one callback each: an executor that turns slowly (rclpy's
+    ``MultiThreadedExecutor`` served 40 to 100 of 1400 /clock messages a callback each) must
+    not lose readings, and the clock watch needs them all. This is the
     executor's own take (rclpy's ``Executor._take_subscription``) on the same handle.
     """
     messages = [msg]
@@ -477,7 +477,11 @@ def _parse_options(argv):
     parser.add_argument('--lifecycle', action='store_true',
                         help='a managed (lifecycle) node: starts unconfigured, configure, '
                         'activate, deactivate, cleanup, shutdown over ~/change_state')
-    return parser.parse_args(remove_ros_args(argv)[1:])
+    options = parser.parse_args(remove_ros_args(argv)[1:])
+    if options.lifecycle and options.executor != 'single':
+        # its deactivate stands in a coroutine, which the EventsExecutor does not resume
+        parser.error('--lifecycle runs on the single-threaded executor (--executor single)')
+    return options
 
 
 class _Stopped(BaseException):
@@ -578,10 +582,6 @@ def main(args=None):
 
 def _make_executor(options):
     """Return the executor for the command-line ``options``."""
-    if options.lifecycle:
-        # two threads: /clock and the node's callbacks are served while a transition waits
-        # (deactivate, for the stand); the lifecycle services have a group of their own
-        return MultiThreadedExecutor(num_threads=2)
     if options.executor == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()

@@ -46,7 +46,7 @@ class ResponseGuard:
         self._last_warning = -math.inf
         self._held = 0
         self._waiting = []  # (deadline [s, monotonic], name, send, response, header)
-        self._lock = threading.Lock()  # a managed node's executor has two threads
+        self._lock = threading.Lock()  # an executor with threads may answer in several
         # on the steady clock (a stopped /clock must not keep answers waiting), idle until
         # an answer waits
         self._timer = node.create_timer(RETRY_S, self._retry,
