@@ -10,7 +10,8 @@ import math
 from cpg_gait.core.network import load_network
 from cpg_gait.core.pattern_generator import PatternGenerator
 from cpg_gait.core.phase_reset import PhaseReset
-from cpg_gait.robot.feedback import entrainment_excess, FeedbackGains, FeedbackRefused
+from cpg_gait.robot.feedback import ENGAGE_S, entrainment_excess, FeedbackGains
+from cpg_gait.robot.feedback import FeedbackRefused
 from cpg_gait.robot.feedback import HANDOVER_S, hold_target, measured_phase, OTHER
 from cpg_gait.robot.feedback import PRE_LATCH, SensoryFeedback, smoothstep, SWING_START
 from cpg_gait.robot.feedback import SPEED_HOLD_FADE, SPEED_HOLD_LIMIT, SPEED_HOLD_STEP
@@ -208,6 +209,58 @@ def test_the_hips_hand_over_at_a_touchdown_without_a_jump():
         shift = fb.shifts(0.02 + dt, 0.6, plain)[0]
         assert shift[stance_hip] == pytest.approx(-0.2 - 0.1)
         assert shift[swing_hip] == pytest.approx(left * placed)
+
+
+def test_the_shifts_fade_in_when_the_walk_begins_and_out_when_it_ends():
+    fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0))
+    law = [0.2] + [0.0] * (len(NAMES) - 1)
+    assert fb.disengage(0.0) is None   # nothing engaged yet: no shift while standing
+    first = fb.engage(0.01, law)       # the walk's first tick: a small share, not a jump
+    assert first[0] == pytest.approx(0.2 * smoothstep(0.01 / ENGAGE_S))
+    assert fb.engage(0.01, law) == first   # the same tick again (a trajectory's points)
+    assert fb.engage(0.01 + 0.5 * ENGAGE_S, law)[0] == pytest.approx(
+        0.2 * smoothstep(0.01 / ENGAGE_S + 0.5))
+    assert fb.engage(0.02 + ENGAGE_S, law) is law   # in full: the laws' own shifts
+    # the stand: the last shifts fade out over ENGAGE_S, then none
+    assert fb.disengage(0.02 + 1.25 * ENGAGE_S)[0] == pytest.approx(0.2 * smoothstep(0.75))
+    assert fb.disengage(0.02 + 2.0 * ENGAGE_S) is None
+    # never faster than the smoothstep's steepest (1.5 / ENGAGE_S of the shift per second)
+    fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0))
+    fb.disengage(0.0)
+    ts = [k * 1e-3 for k in range(1, 400)]
+    ws = [fb.engage(t, law)[0] for t in ts]
+    steps = [(b - a) / 1e-3 for a, b in zip(ws, ws[1:])]
+    assert max(steps) <= 1.5 / ENGAGE_S * 0.2 + 1e-9 and min(steps) >= 0.0
+
+
+def test_the_walks_first_tick_after_the_blend_moves_no_joint_in_one_tick():
+    # the lift-off blend's offset is taken at the walk's first tick after the blend: the
+    # engagement lets it in over ENGAGE_S instead of at once
+    robot = load_robot_map('walker')
+    names = list(robot.joint_names)
+    gains = FeedbackGains(liftoff_blend=0.5, gravity=1.0, timeout=10.0)
+    skill = GaitSkill(generator(omega=4.5), walking=False,
+                      feedback=SensoryFeedback(robot, gains))
+    fb = skill.feedback
+    measured = [0.0] * len(names)
+    measured[names.index('right_hip')] = measured[names.index('left_hip')] = 0.3
+    previous, walking_at, fastest = None, None, 0.0
+    skill.walk(True)
+    k = 0
+    while walking_at is None or skill.gen.t < walking_at + 2.0 * ENGAGE_S:
+        k += 1
+        skill.advance_to(k * 1e-3)
+        fb.joints(skill.gen.t, names, measured, [0.0] * len(names))
+        fb.imu(skill.gen.t, 0.0, 0.0)
+        theta, dtheta = skill.output_in('rad')
+        position = skill.joint_references(robot, theta, dtheta)[0]
+        if previous is not None:
+            fastest = max(fastest, max(abs(a - b) for a, b in zip(position, previous)) / 1e-3)
+        previous = position
+        if walking_at is None and not skill.in_transition:
+            walking_at = skill.gen.t
+            assert fb._latch is not None and abs(fb._latch) > 0.1   # 100 rad/s in one tick
+    assert fastest < max(robot.velocity_limit), fastest
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9, True, '0.1', None])

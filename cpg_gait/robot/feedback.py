@@ -54,8 +54,14 @@ torso through the stance hip (SIMBICON's τ_stance = τ_torso − τ_swing, the 
 track a loaded stance hip's reference, but it does track it in double support: the walk
 feels the fade (the walker's hips moved at up to 49 rad/s without these, 7.6 with them).
 
-An input older than ``feedback_timeout`` switches its terms off (the gate opens, the excess and
-the shifts fade to zero); a non-finite or out-of-range sample is refused and never used.
+**Engagement.** The shifts fade in over ``ENGAGE_S`` when the walk's own laws begin (the first
+tick after the blend into a walk) and the last ones fade out over it when they end (a stand, all
+gains set to 0): a smoothstep, so that what the laws have taken by then, e.g. the lift-off
+blend's offset of the first swing, moves no joint in one tick.
+
+An input older than ``feedback_timeout`` switches its terms off (the gate opens, the excess is
+0, that term's shifts drop in the tick); a non-finite or out-of-range sample is refused and
+never used.
 """
 
 from dataclasses import dataclass
@@ -82,6 +88,10 @@ HANDOVER_S = 0.06
 #: Span of the swing's progress [fraction of π] over which the stance hip's reference joins
 #: its measured angle (done before the earliest touchdown the walker's map allows, 0.44).
 PRE_LATCH = (0.05, 0.4)
+#: Time [s] over which the shifts fade in when the walk's laws begin and out when they end (a
+#: smoothstep: the first swing's lift-off offset, 0.17 rad on the free walker over the DDS link,
+#: was published in one 10 ms tick, 17 rad/s against the map's 10; over 0.2 s it adds 1.3).
+ENGAGE_S = 0.2
 #: Hip phase [rad] past a lift-off at which a walk from standing starts.
 WALK_START = 0.1
 #: Leg that swings in each half of the hip cycle, and the phase its swing starts at.
@@ -219,6 +229,9 @@ class SensoryFeedback:
         self._handover = None      # [joint, shift, start time or None] fading out
         self.speed_hold = 0.0    # b [rad] of the speed hold
         self._held_at = None     # time [s] of its last update
+        self._engaged = 0.0      # the engagement's ramp u ∈ [0, 1] (weight smoothstep(u))
+        self._engaged_at = None  # time [s] of its last step
+        self._last_shift = None  # the shifts last engaged, which fade out
 
     # -- the map's legs ----------------------------------------------------------------------
 
@@ -419,6 +432,29 @@ class SensoryFeedback:
         elif not held:
             self.speed_hold *= math.exp(-dt / SPEED_HOLD_FADE)
         return self.speed_hold
+
+    def engage(self, t, shift):
+        """Return the laws' ``shift`` at time ``t`` weighted by the engagement, which rises."""
+        weight = self._engage(t, 1.0)
+        self._last_shift = shift
+        return shift if weight == 1.0 else [weight * s for s in shift]
+
+    def disengage(self, t):
+        """Return the last engaged shifts at ``t`` as the engagement falls (None once gone)."""
+        weight = self._engage(t, -1.0)
+        if weight == 0.0:
+            self._last_shift = None
+        if self._last_shift is None:
+            return None
+        return [weight * s for s in self._last_shift]
+
+    def _engage(self, t, direction):
+        """Move the engagement's ramp toward ``direction`` since its last step; its weight."""
+        last, self._engaged_at = self._engaged_at, t
+        if last is not None and t > last:  # the same tick again, or a clock gone back: held
+            u = self._engaged + direction * (t - last) / ENGAGE_S
+            self._engaged = min(max(u, 0.0), 1.0)
+        return smoothstep(self._engaged)
 
     def stand_still(self):
         """Forget the speed hold (standing: the next walk starts without it)."""

@@ -135,19 +135,21 @@ class GaitSkill:
         commanded speed (none: against standing still, the bare speed term).
         """
         feedback = self.feedback
-        if feedback is None or not feedback.gains.active:
+        if feedback is None:
             return robot.map_lists(theta, dtheta)
+        t = self.gen.t
+        if not feedback.gains.active:   # the last shifts fade out (the gains were set to 0)
+            return robot.map_lists(theta, dtheta, feedback.disengage(t))
         if not self.walking or self.in_transition:   # standing too needs gravity's frame
             feedback.stand_still()
-            tilt, tilt_rate = feedback.tilt(self.gen.t)
-            return robot.map_lists(theta, dtheta, None, tilt, tilt_rate)
+            tilt, tilt_rate = feedback.tilt(t)
+            return robot.map_lists(theta, dtheta, feedback.disengage(t), tilt, tilt_rate)
         reference = self.speed_command if self.speed_command is not None else 0.0
         # the plain map only at a swing's first tick (the lift-off blend's reference), not
         # in every tick
         shift, tilt, tilt_rate = feedback.shifts(
-            self.gen.t, reference, lambda: robot.map_lists(theta, dtheta)[0],
-            held=reference > 0.0)
-        return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
+            t, reference, lambda: robot.map_lists(theta, dtheta)[0], held=reference > 0.0)
+        return robot.map_lists(theta, dtheta, feedback.engage(t, shift), tilt, tilt_rate)
 
     def output_in(self, unit):
         """Return (positions, velocities) to publish now, converted to ``unit``."""
