@@ -121,6 +121,22 @@ def hip_shift(command, reference):
     return dp[0], dv[0]
 
 
+def settle(step, shift, ticks=3):
+    """
+    Step until both hips' command is the map's equations + ``shift`` [rad].
+
+    A shift that switches in one tick (0.1 rad in 10 ms here) may be held to the joint's
+    velocity limit by the slew guard for a tick on its way (cpg_gait/robot/slew.py).
+    """
+    for _ in range(ticks):
+        command, reference = step()
+        position, _ = walker_equations(reference.position, reference.velocity)
+        dp = np.array(command.position) - position
+        if abs(dp[HIPS[0]] - shift) < 1e-9 and abs(dp[HIPS[1]] - shift) < 1e-9:
+            return
+    raise AssertionError(f'the hips shifted by {dp[list(HIPS)]}, not {shift}, after {ticks} ticks')
+
+
 def check_within_limits(messages):
     for msg in messages:
         position, velocity = np.array(msg.position), np.array(msg.velocity)
@@ -223,6 +239,7 @@ def test_gravity_shifts_the_hips_by_k_g_pitch_and_a_stale_imu_switches_it_off(
     while clock.now_ns + STEP_NS - last_imu_ns < 100_000_000:
         assert hip_shift(*clock.step())[0] == pytest.approx(k_g * pitch, abs=1e-9)
     clock.step()  # the sample exactly feedback_timeout old: either (rounding)
+    settle(clock.step, 0.0)
     for _ in range(5):
         assert hip_shift(*clock.step()) == (pytest.approx(0.0, abs=1e-9),
                                             pytest.approx(0.0, abs=1e-9))
@@ -238,10 +255,7 @@ def test_gravity_shifts_the_hips_by_k_g_pitch_and_a_stale_imu_switches_it_off(
     assert status.level == b'\x01' and values(status)['feedback_stale'] == 'imu'
     assert values(status)['feedback_terms'] == 'gravity'
     # fresh again: the term is back (an INFO says so), and the diagnostics no longer warn
-    shifts = [hip_shift(*clock.step(with_imu))]
-    while shifts[-1][0] == 0.0:
-        shifts.append(hip_shift(*clock.step(with_imu)))
-    assert shifts[-1][0] == pytest.approx(k_g * pitch, abs=1e-9)
+    settle(lambda: clock.step(with_imu), k_g * pitch, ticks=10)
     wait_until(lambda: clock.step(with_imu) and 'feedback input imu fresh again'
                in process.stderr, TIMEOUT, 'the INFO of a fresh imu')
     # a status sent before that INFO may still be taken after it on a busy machine; one
@@ -257,6 +271,7 @@ def test_gravity_shifts_the_hips_by_k_g_pitch_and_a_stale_imu_switches_it_off(
     # the same node with the term at 0: the map's own equations, imu or not
     client = ros.parameter_client(f'{space}/cpg_node')
     assert ros.set_parameters(client, {'feedback_gravity': 0.0})[0].successful
+    settle(lambda: clock.step(with_imu), 0.0)
     for _ in range(20):
         assert hip_shift(*clock.step(with_imu)) == (pytest.approx(0.0, abs=1e-9),
                                                     pytest.approx(0.0, abs=1e-9))

@@ -273,18 +273,76 @@ def test_a_transient_beyond_the_limits_is_saturated_with_a_warning(ros, launch_n
                'the references of the commands received')
     by_ref = by_stamp(references.messages())
     saturated = 0
-    for command in commands.messages():
+    last = None
+    for command in sorted(commands.messages(), key=lambda c: ns(c.header.stamp)):
         position = np.array(command.position)
         assert np.all(position >= LOWER) and np.all(position <= UPPER)
         assert np.all(np.abs(command.velocity) <= VELOCITY_LIMIT)
+        # the kick's jump (0.12 rad in 5 ms) reaches the knee at its velocity limit
+        # (cpg_gait/robot/slew.py), on the stamps: a command the recorder lost widens the reach
+        if last is not None:
+            dt = (ns(command.header.stamp) - ns(last.header.stamp)) * 1e-9
+            step = np.abs(position - np.array(last.position))
+            assert np.all(step <= VELOCITY_LIMIT * dt * (1 + 1e-9) + 1e-12), (step, dt)
+        last = command
         reference = by_ref.get(ns(command.header.stamp))
         if reference is not None and -reference.position[0] > 0.0:
-            assert position[4] == 0.0 and command.velocity[4] == 0.0
-            saturated += 1
+            if command.velocity[4] == 0.0:   # at its limit
+                assert position[4] == 0.0
+                saturated += 1
+            else:                            # on its way there at the limit
+                assert command.velocity[4] == VELOCITY_LIMIT
     assert saturated > 0
     warnings = [line for line in process.stderr.splitlines() if 'saturated' in line]
     assert 'left_knee' in warnings[0] and 'WARN' in warnings[0]
     assert len(warnings) <= 3  # throttled
+
+
+def test_a_kick_reaches_the_commands_at_the_velocity_limits(ros, launch_node):
+    """
+    A kick moves the oscillators at once; the commands follow it at the map's velocity limit.
+
+    θ9 kicked by 0.3 rad moves both hips by 0.15 rad: 30 rad/s at 200 Hz, three times their
+    limit. On the stamps: a command the recorder lost only widens the reach.
+    """
+    from sensor_msgs.msg import JointState
+    process, recorders = launch_walker(ros, launch_node, '/slewed', '-p', 'omega:=2.0',
+                                       '-p', 'publish_rate:=200.0')
+    references, commands = recorders['references'], recorders['commands']
+    references.wait_for(1)
+    commands.wait_for(1)
+    kick = ros.publisher('/slewed/perturbation')
+    by_ref = by_stamp(references.messages())
+    sent = []
+
+    def caught_up():
+        # a command held at the limit, then one that is the map of its reference again; the
+        # kick again after a second without (a publisher matched before the node listened)
+        held = [c for c in commands.messages()
+                if math.isclose(abs(c.velocity[0]), VELOCITY_LIMIT, rel_tol=1e-12)]
+        if not held:
+            if not sent or time.monotonic() - sent[-1] > 1.0:
+                kick.publish(JointState(name=['hip'], position=[0.3]))
+                sent.append(time.monotonic())
+            return False
+        by_ref.update(by_stamp(references.messages()))
+        after = [by_ref.get(ns(c.header.stamp)) and c for c in commands.messages()
+                 if ns(c.header.stamp) > ns(held[-1].header.stamp)]
+        return any(c and np.allclose(c.position, walker_equations(
+            by_ref[ns(c.header.stamp)].position, by_ref[ns(c.header.stamp)].velocity)[0],
+            rtol=0, atol=1e-12) for c in after)
+    wait_until(caught_up, TIMEOUT, 'the hips held at their limit, then on the map again')
+    ordered = sorted(commands.messages(), key=lambda c: ns(c.header.stamp))
+    fastest = 0.0
+    for last, command in zip(ordered, ordered[1:]):
+        dt = (ns(command.header.stamp) - ns(last.header.stamp)) * 1e-9
+        step = np.abs(np.subtract(command.position, last.position)).max()
+        assert step <= VELOCITY_LIMIT * dt * (1 + 1e-9) + 1e-12, (step, dt)
+        fastest = max(fastest, step / dt)
+        assert np.all(np.abs(command.velocity) <= VELOCITY_LIMIT)
+    assert fastest == pytest.approx(VELOCITY_LIMIT)
+    assert re.search(r"saturated at the robot map's limits: [^\n]*_hip", process.stderr)
+    assert process.popen.poll() is None
 
 
 @pytest.mark.parametrize('args, words', [

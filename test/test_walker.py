@@ -199,22 +199,32 @@ def test_the_free_walker_walks_from_standing_on_its_feedback():
     assert result.phase_resets > 5   # its touchdowns end its swings
     torso = np.asarray(result.record['torso'])
     assert torso[:, 1].min() > 1.0   # upright throughout
-    # the hips' references never jump, not even where the legs swap roles (they moved at up
-    # to 49 rad/s there without the hand-over): within the map's velocity limit, 10 ms apart
+    assert_commands_within_velocity_limits(result)
+
+
+def assert_commands_within_velocity_limits(result):
+    """
+    No joint's command moves faster than the map's velocity limit, 10 ms apart.
+
+    Not even where the legs swap roles: the hips moved at up to 49 rad/s there without the
+    hand-over, and the ankles, which follow the thighs, at 11.8 rad/s with it, before the
+    slew guard (cpg_gait/robot/slew.py).
+    """
     t, q_ref = np.asarray(result.record['t']), np.asarray(result.record['q_ref'])
     rate = np.abs(np.diff(q_ref, axis=0)) / np.diff(t)[:, None]
     robot = load_robot_map('walker')
-    for name in ('right_hip', 'left_hip'):
-        j = robot.joint_names.index(name)
-        assert rate[:, j].max() < robot.velocity_limit[j], name
+    fastest = dict(zip(robot.joint_names, rate.max(axis=0)))
+    assert all(fastest[n] <= v * (1 + 1e-9) for n, v in
+               zip(robot.joint_names, robot.velocity_limit)), fastest
 
 
 def test_the_free_walker_walks_over_the_dds_link():
     """In process as over DDS: references at 100 Hz, states at 200 Hz, 2 ms late each way."""
     from cpg_gait.walker.body import parse_link
-    result = free_walk(8.0, link=parse_link('dds:2'))
+    result = free_walk(8.0, link=parse_link('dds:2'), record=True)
     assert not result.fell
     assert result.distance_m > 1.5
+    assert_commands_within_velocity_limits(result)
 
 
 def test_the_free_walker_holds_a_commanded_speed_by_its_foot_placement():

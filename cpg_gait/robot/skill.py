@@ -22,6 +22,7 @@ from cpg_gait.core.phase_reset import PhaseReset
 from cpg_gait.robot.posture import blend_duration
 from cpg_gait.robot.posture import stand_posture
 from cpg_gait.robot.posture import WalkStand
+from cpg_gait.robot.slew import SlewGuard
 from cpg_gait.robot.speed import SpeedPolicy
 import numpy as np
 
@@ -75,6 +76,7 @@ class GaitSkill:
         self.speed_stands = False  # the last speed command was 0, or speed commands timed out
         self.speed_command = None  # the last speed used [m/s]
         self._gaits = OrderedDict()  # (ω, A_h [rad], dt) -> checked Gait or ConfigError
+        self._slew = None  # (robot, SlewGuard) of the commands (joint_commands)
 
     # -- the generator's running interface ---------------------------------------------------
 
@@ -150,6 +152,24 @@ class GaitSkill:
         shift, tilt, tilt_rate = feedback.shifts(
             t, reference, lambda: robot.map_lists(theta, dtheta)[0], held=reference > 0.0)
         return robot.map_lists(theta, dtheta, feedback.engage(t, shift), tilt, tilt_rate)
+
+    def joint_commands(self, robot, theta, dtheta):
+        """
+        Return this tick's (positions, velocities, saturated) for the robot, in rad.
+
+        :meth:`joint_references` held to the velocity contract between commands
+        (:class:`~cpg_gait.robot.slew.SlewGuard`, on the generator's time): what the node
+        publishes on ``joint_commands`` and the in-process walker receives. ``saturated``
+        names the joints the map saturated and those the guard held. Call it once per
+        command; a trajectory's future points use :meth:`joint_references`.
+        """
+        position, velocity, saturated = self.joint_references(robot, theta, dtheta)
+        if self._slew is None or self._slew[0] is not robot:
+            self._slew = (robot, SlewGuard(robot.joint_names, robot.velocity_limit))
+        held = self._slew[1].apply(self.gen.t, position, velocity)
+        if held:
+            saturated = saturated + tuple(n for n in held if n not in saturated)
+        return position, velocity, saturated
 
     def output_in(self, unit):
         """Return (positions, velocities) to publish now, converted to ``unit``."""

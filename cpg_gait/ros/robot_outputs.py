@@ -149,7 +149,8 @@ class RobotOutputs(Port):
         if suffix is not None:
             self._node.get_logger().warning(
                 f'joint commands saturated at the robot map\'s limits: {", ".join(names)} '
-                f'(a transient, e.g. after a perturbation){suffix}')
+                f'(a position limit, or the velocity limit from the last command; a transient, '
+                f'e.g. after a perturbation){suffix}')
 
     def publish(self, stamp, now_ns, theta, dtheta):
         """
@@ -158,7 +159,7 @@ class RobotOutputs(Port):
         ``stamp`` is the tick's time as (sec, nanosec), ``now_ns`` the same in nanoseconds.
         """
         skill = self._node._skill
-        position, velocity, saturated = skill.joint_references(self.robot, theta, dtheta)
+        position, velocity, saturated = skill.joint_commands(self.robot, theta, dtheta)
         if saturated:
             self._saturated(saturated)
         self._commands.publish(self._commands_layout.pack(stamp, position, velocity))

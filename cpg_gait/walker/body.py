@@ -1005,7 +1005,7 @@ def _references(skill, robot):
     arithmetic.
     """
     theta, dtheta = skill.output_in('rad')
-    position, velocity, _ = skill.joint_references(robot, theta, dtheta)
+    position, velocity, _ = skill.joint_commands(robot, theta, dtheta)
     return position, np.array(velocity)
 
 
