@@ -40,10 +40,11 @@ class Manager:
         return self.ros.result(self._get.call_async(GetState.Request())).current_state.label
 
     def change(self, label, timeout=2 * TIMEOUT):
-        """Request the transition ``label`` (configure, activate, ...); return its success."""
+        """Request the transition ``label`` (configure, ..., or an id); return its success."""
         from lifecycle_msgs.msg import Transition
         from lifecycle_msgs.srv import ChangeState
-        request = ChangeState.Request(transition=Transition(label=label))
+        transition = Transition(id=label) if isinstance(label, int) else Transition(label=label)
+        request = ChangeState.Request(transition=transition)
         return self.ros.result(self._change.call_async(request), timeout,
                                f'the {label} transition').success
 
@@ -127,7 +128,11 @@ def test_lifecycle_from_unconfigured_to_finalized(ros, launch_node, manager):
     wait_until(lambda: refs.count() > done + 20, TIMEOUT, 'references after re-activation')
     again = refs.messages()[done]
     np.testing.assert_allclose(again.position, last.position, atol=math.radians(3.0))
-    assert m.change('deactivate')
+    # a deactivation asked by its id, as ros2 lifecycle may: the same stand first
+    from lifecycle_msgs.msg import Transition
+    assert m.change(Transition.TRANSITION_DEACTIVATE)
+    assert m.state() == 'inactive' and silent(refs)
+    np.testing.assert_allclose(refs.messages()[-1].position, standing_posture_rad(), atol=1e-3)
     assert m.change('cleanup')
     assert m.state() == 'unconfigured'
     wait_until(lambda: publishers(ros, '/joint_references') == 0, TIMEOUT,

@@ -82,8 +82,8 @@ SPEED_HOLD_FADE = 1.0
 #: Longest time step [s] the speed hold integrates (a gap or a clock jump adds nothing).
 SPEED_HOLD_STEP = 0.1
 #: Time [s] over which the old swing hip's shift fades out after a touchdown (a smoothstep:
-#: the walker's 17 deg at most 4.5 rad/s). Longer fades cost the free walker its push into
-#: the new stance (0.2 s: two falls in six starts), bench/tune_free.md.
+#: the walker's 17 deg at most 1.5 × 17° / 0.06 s = 7.4 rad/s). Longer fades cost the free
+#: walker its push into the new stance (0.2 s: two falls in six starts), bench/tune_free.md.
 HANDOVER_S = 0.06
 #: Span of the swing's progress [fraction of π] over which the stance hip's reference joins
 #: its measured angle (done before the earliest touchdown the walker's map allows, 0.44).
