@@ -109,7 +109,7 @@ def look_ahead_costs():
             theta, dtheta = gen.predict(offsets, unit='rad')
             theta, dtheta = skill.blend_future(theta, dtheta, gen.t, offsets, 'rad')
             for th, dth in zip(theta.tolist(), dtheta.tolist()):
-                skill.joint_references(robot, th, dth)
+                skill.planned_references(robot, th, dth)
             times.append(time.process_time() - start)
         rows.append((points, horizon, statistics.median(times) * 1e3,
                      look_ahead_cost(points, horizon) * 1e3))

@@ -263,6 +263,36 @@ def test_the_walks_first_tick_after_the_blend_moves_no_joint_in_one_tick():
     assert fastest < max(robot.velocity_limit), fastest
 
 
+def test_a_trajectorys_points_take_the_ticks_corrections_and_leave_the_laws_alone():
+    robot = load_robot_map('walker')
+    names = list(robot.joint_names)
+    gains = FeedbackGains(liftoff_blend=0.5, gravity=1.0, placement_speed=0.5, timeout=10.0)
+    skill = GaitSkill(generator(omega=4.5), feedback=SensoryFeedback(robot, gains))
+    fb = skill.feedback
+    measured = [0.0] * len(names)
+    measured[names.index('right_hip')] = 0.3
+    for k in range(1, 400):   # past the engagement, with a lift-off offset taken
+        skill.advance_to(k * 1e-3)
+        fb.joints(skill.gen.t, names, measured, [0.0] * len(names))
+        fb.imu(skill.gen.t, 0.1, 0.2)
+        fb.odom(skill.gen.t, 0.5)
+        theta, dtheta = skill.output_in('rad')
+        skill.joint_references(robot, theta, dtheta)
+    shift, tilt, tilt_rate = skill._corrections[1:]
+    assert fb._latch is not None and any(shift) and tilt == pytest.approx(0.1)
+    # a new swing has begun since the tick (a touchdown between ticks): its offset is the
+    # next tick's to take, from the tick's own positions, not from a point of the future
+    fb._latch = None
+    state = dict(vars(fb))
+    future = [th + 0.2 for th in theta], [2.0 * v for v in dtheta]
+    planned = skill.planned_references(robot, *future)
+    assert planned == robot.map_lists(*future, shift, tilt, tilt_rate)
+    assert vars(fb) == state
+    # without feedback, the map's own
+    plain = GaitSkill(generator(omega=4.5))
+    assert plain.planned_references(robot, *future) == robot.map_lists(*future)
+
+
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9, True, '0.1', None])
 def test_bad_samples_are_refused_and_never_used(bad):
     fb = SensoryFeedback(ROBOT, FeedbackGains(gravity=1.0))

@@ -77,6 +77,7 @@ class GaitSkill:
         self.speed_command = None  # the last speed used [m/s]
         self._gaits = OrderedDict()  # (ω, A_h [rad], dt) -> checked Gait or ConfigError
         self._slew = None  # (robot, SlewGuard) of the commands (joint_commands)
+        self._corrections = None  # (robot, shifts, tilt, tilt rate) of the last tick's map
 
     # -- the generator's running interface ---------------------------------------------------
 
@@ -131,27 +132,48 @@ class GaitSkill:
 
     def joint_references(self, robot, theta, dtheta):
         """
-        Return the robot's (positions, velocities, saturated) of an output in rad.
+        Return the robot's (positions, velocities, saturated) of this tick's output in rad.
 
         ``robot.map_lists`` with the feedback's corrections, placement measured against the
-        commanded speed (none: against standing still, the bare speed term).
+        commanded speed (none: against standing still, the bare speed term). The feedback's
+        laws take this tick (a swing's lift-off offset, the engagement): a trajectory's
+        future points use :meth:`planned_references`.
         """
+        shift, tilt, tilt_rate = self._tick_corrections(robot, theta, dtheta)
+        self._corrections = (robot, shift, tilt, tilt_rate)
+        return robot.map_lists(theta, dtheta, shift, tilt, tilt_rate)
+
+    def planned_references(self, robot, theta, dtheta):
+        """
+        Return (positions, velocities, saturated) of a future point of the output, in rad.
+
+        The map with the feedback's corrections of the last tick (:meth:`joint_references`),
+        held over the plan: a trajectory's points. The feedback's laws are left as they are,
+        so that a point of the future never takes what belongs to a tick (a swing's lift-off
+        offset from the point's positions).
+        """
+        if self._corrections is None or self._corrections[0] is not robot:
+            return robot.map_lists(theta, dtheta)
+        return robot.map_lists(theta, dtheta, *self._corrections[1:])
+
+    def _tick_corrections(self, robot, theta, dtheta):
+        """Return this tick's (shifts or None, tilt, tilt rate) from the feedback's laws."""
         feedback = self.feedback
         if feedback is None:
-            return robot.map_lists(theta, dtheta)
+            return None, 0.0, 0.0
         t = self.gen.t
         if not feedback.gains.active:   # the last shifts fade out (the gains were set to 0)
-            return robot.map_lists(theta, dtheta, feedback.disengage(t))
+            return feedback.disengage(t), 0.0, 0.0
         if not self.walking or self.in_transition:   # standing too needs gravity's frame
             feedback.stand_still()
             tilt, tilt_rate = feedback.tilt(t)
-            return robot.map_lists(theta, dtheta, feedback.disengage(t), tilt, tilt_rate)
+            return feedback.disengage(t), tilt, tilt_rate
         reference = self.speed_command if self.speed_command is not None else 0.0
         # the plain map only at a swing's first tick (the lift-off blend's reference), not
         # in every tick
         shift, tilt, tilt_rate = feedback.shifts(
             t, reference, lambda: robot.map_lists(theta, dtheta)[0], held=reference > 0.0)
-        return robot.map_lists(theta, dtheta, feedback.engage(t, shift), tilt, tilt_rate)
+        return feedback.engage(t, shift), tilt, tilt_rate
 
     def joint_commands(self, robot, theta, dtheta):
         """
@@ -161,7 +183,7 @@ class GaitSkill:
         (:class:`~cpg_gait.robot.slew.SlewGuard`, on the generator's time): what the node
         publishes on ``joint_commands`` and the in-process walker receives. ``saturated``
         names the joints the map saturated and those the guard held. Call it once per
-        command; a trajectory's future points use :meth:`joint_references`.
+        command; a trajectory's future points use :meth:`planned_references`.
         """
         position, velocity, saturated = self.joint_references(robot, theta, dtheta)
         if self._slew is None or self._slew[0] is not robot:

@@ -194,7 +194,7 @@ class RobotOutputs(Port):
                 if self._look_ahead.stopped:
                     return
                 for point, th, dth in points[first:first + MAP_CHUNK]:
-                    point.positions, point.velocities, _ = skill.joint_references(
+                    point.positions, point.velocities, _ = skill.planned_references(
                         self.robot, th, dth)
         with self._lock:
             if not self._look_ahead.stopped:
