@@ -149,8 +149,8 @@ class RobotOutputs(Port):
         if suffix is not None:
             self._node.get_logger().warning(
                 f'joint commands saturated at the robot map\'s limits: {", ".join(names)} '
-                f'(a position limit, or the velocity limit from the last command; a transient, '
-                f'e.g. after a perturbation){suffix}')
+                f'(a position limit, or a velocity limit: of the velocity field or from the '
+                f'last command){suffix}')
 
     def publish(self, stamp, now_ns, theta, dtheta):
         """
