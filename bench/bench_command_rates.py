@@ -5,8 +5,9 @@ Run: ``nice -n 10 .venv/bin/python bench/bench_command_rates.py [--quick]``. The
 ``walker``'s free walk from standing (bench_free.py's ``Free``: ``~/walk`` after 0.5 s, 20 s;
 --quick 8 s), in process at 1 kHz (``ideal``) and over the in-process DDS link (``dds``:
 commands at 100 Hz). Every command the body receives is recorded, and each joint's fastest
-|Δq|/Δt between two of them is set against the map's velocity limit. Three variants of the
-same walk:
+|Δq|/Δt between two of them is set against the map's velocity limit; a command beyond a
+limit is one in which any joint moved faster than its limit from the command before. Three
+variants of the same walk:
 
 - ``shipped``: the engagement (the feedback's shifts fade in over ``ENGAGE_S`` when the walk's
   laws begin) and the slew guard (each command within its velocity limit of the last one);
@@ -67,10 +68,10 @@ def walk(spec):
     limit = np.asarray(free.robot.velocity_limit)
     names = list(free.robot.joint_names)
     fastest = dict(zip(names, rate.max(axis=0).round(2).tolist()))
-    over = int((rate > limit * (1.0 + 1e-9)).sum())
+    over = int((rate > limit * (1.0 + 1e-9)).any(axis=1).sum())   # commands, any joint
     return {'variant': variant, 'link': link, 'fell': result.fell,
             'distance_m': round(result.distance_m, 2), 'fastest_rad_s': fastest,
-            'samples_over_limit': over, 'commands': len(sent),
+            'commands_over_limit': over, 'commands': len(sent),
             'limit_rad_s': float(limit.max())}
 
 
@@ -87,11 +88,11 @@ def main(argv=None):
     table = {'title': f"Fastest |Δq|/Δt [rad/s] between the free walker's commands, "
                       f'{duration:g} s from standing (limit {rows[0]["limit_rad_s"]:.3g})',
              'columns': ['variant', 'link', *(g for g, _ in GROUPS),
-                         'samples over the limit', 'distance'],
+                         'commands beyond a limit', 'distance'],
              'rows': [[r['variant'], r['link'],
                        *(f'{max(r["fastest_rad_s"][n] for n in joints):.2f}'
                          for _, joints in GROUPS),
-                       f'{r["samples_over_limit"]} of {r["commands"]}',
+                       f'{r["commands_over_limit"]} of {r["commands"] - 1}',
                        f'{r["distance_m"]:.2f} m' + (' (fell)' if r['fell'] else '')]
                       for r in rows]}
     benchlib.print_table(table)
@@ -101,7 +102,7 @@ def main(argv=None):
         'title': 'The velocity contract between commands (bench_command_rates.py)',
         'summary': [['free walker, fastest joint command between two commands, both links',
                      f'{worst:.2f} rad/s', f'<= {rows[0]["limit_rad_s"]:.3g} (the map\'s limit)',
-                     benchlib.verdict(all(r['samples_over_limit'] == 0 for r in shipped))]],
+                     benchlib.verdict(all(r['commands_over_limit'] == 0 for r in shipped))]],
         'tables': [table],
         'walks': rows,
         'notes': ['"no guard" and "neither" patch the walk\'s process only: the code that '

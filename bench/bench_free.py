@@ -142,6 +142,7 @@ def summary(out):
                           and out['walk_dds_link']['distance_m'] >= 10.0)],
         ['free walker at commanded speeds: error of the second half',
          ', '.join(f'{r["command_mps"]:g} m/s ({r["link"]}): {100 * r["error"]:.0f} %'
+                   + (f' (fell at {r["fall_time_s"]:.1f} s)' if r['fell'] else '')
                    for r in speeds),
          '<= 10 %', benchlib.verdict(all(r['error'] <= 0.1 and not r['fell']
                                          for r in speeds))]]

@@ -52,7 +52,8 @@ and the stance hip's reference joins its measured angle over ``PRE_LATCH`` of th
 swing, so that its lift-off offset is what it already publishes. A client that holds the
 torso through the stance hip (SIMBICON's τ_stance = τ_torso − τ_swing, the walker's) does not
 track a loaded stance hip's reference, but it does track it in double support: the walk
-feels the fade (the walker's hips moved at up to 49 rad/s without these, 7.6 with them).
+feels the fade (the walker's hips moved at up to 49 rad/s without these, 8.6 with them,
+docs/feedback.md).
 
 **Engagement.** The shifts fade in over ``ENGAGE_S`` when the walk's own laws begin (the first
 tick after the blend into a walk) and the last ones fade out over it when they end (a stand, all

@@ -25,7 +25,7 @@ the executor back at every look (:meth:`CpgLifecycleNode._change_state`), so tha
 (with ``use_sim_time``) and every other callback keep being served while the stand runs. A
 thread of the executor held for the stand would stop the simulated clock the stand runs on;
 rclpy's ``MultiThreadedExecutor``, which would keep one thread free, busy-waits while a
-callback group is taken and served ``/clock`` at 2-20 Hz (bench/bench_sim_clock.py).
+callback group is taken and published at 1.6-22.6 Hz of 100 (bench/bench_sim_clock.py).
 """
 
 import threading
