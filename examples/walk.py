@@ -4,14 +4,18 @@ Start or stop the gait of a running node, as ``ros2 service call ~/walk`` does (
     .venv/bin/python examples/walk.py true                 # walk (from the standing posture)
     .venv/bin/python examples/walk.py false --node /walker/cpg_node   # stand
 
-Calls the node's ``~/walk`` (``std_srvs/srv/SetBool``) once; prints its answer, exit 1 when
-it refuses or does not answer.
+Calls the node's ``~/walk`` (``std_srvs/srv/SetBool``); prints its answer, exit 1 when it
+refuses or does not answer. An unanswered request is sent again every second: Fast DDS drops
+the answer to a client the server has not matched yet, and a repeated walk changes nothing.
 """
 
 import argparse
+import time
 
 import rclpy
 from std_srvs.srv import SetBool
+
+RESEND_S = 1.0  # s an answer is waited for before the request is sent again
 
 
 def main():
@@ -28,11 +32,16 @@ def main():
         if not client.wait_for_service(timeout_sec=args.timeout):
             print(f'no service {args.node}/walk within {args.timeout:g} s')
             return 1
-        future = client.call_async(SetBool.Request(data=args.walking == 'true'))
-        rclpy.spin_until_future_complete(node, future, timeout_sec=args.timeout)
-        if not future.done():
-            print('no answer')
-            return 1
+        deadline = time.monotonic() + args.timeout
+        while True:
+            future = client.call_async(SetBool.Request(data=args.walking == 'true'))
+            rclpy.spin_until_future_complete(node, future, timeout_sec=RESEND_S)
+            if future.done():
+                break
+            client.remove_pending_request(future)
+            if time.monotonic() > deadline:
+                print('no answer')
+                return 1
         response = future.result()
         print(f'{"walking" if args.walking == "true" else "standing"}: '
               f'{"ok" if response.success else "refused"} ({response.message})')

@@ -44,6 +44,10 @@ STACK_EXECUTABLES = ('cpg_node', 'walker_sim')
 #: Default timeout [s] of every wait on a ROS event; a miss fails the test loudly.
 TIMEOUT = 15.0
 
+#: How long [s] an idempotent request waits for its answer before it is sent again
+#: (RosHarness.answered); not a bound on the answer, which may take up to its timeout.
+RESEND_S = 1.0
+
 #: Lock files of the domain this process holds (open until it ends).
 _DOMAIN_LOCKS = []
 
@@ -293,7 +297,44 @@ class RosHarness:
         if not client.wait_for_services(timeout_sec=timeout):
             pytest.fail(f'the parameter services of {remote_node} did not appear '
                         f'within {timeout:g} s')
+        # Each of the six services answers once: requests that change nothing, sent again
+        # until answered (see answered), so that no later call of a test loses its answer.
+        probe = ['use_sim_time']
+        for name, call in (('list_parameters', lambda: client.list_parameters(probe, 1)),
+                           ('get_parameters', lambda: client.get_parameters(probe)),
+                           ('describe_parameters', lambda: client.describe_parameters(probe)),
+                           ('get_parameter_types', lambda: client.get_parameter_types(probe)),
+                           ('set_parameters', lambda: client.set_parameters([])),
+                           ('set_parameters_atomically',
+                            lambda: client.set_parameters_atomically([]))):
+            self.answered(call, timeout, f'an answer of {remote_node}/{name}')
         return client
+
+    def answered(self, call, timeout=TIMEOUT, what='a service response'):
+        """
+        Send a request by ``call()`` (it returns the future) until one is answered; return it.
+
+        Only for requests that change nothing when sent twice. A client whose service is
+        available has matched the server's endpoints, but the server may not yet have matched
+        the client's response reader: Fast DDS then drops the answer (it waits 100 ms for the
+        match), and a loaded CI run waited 15 s for an answer to a node's first request. A
+        request sent again once both sides know each other is answered.
+        """
+        futures = [call()]
+        sent = time.monotonic()
+        deadline = sent + timeout
+        while True:
+            done = next((future for future in futures if future.done()), None)
+            if done is not None:
+                return done.result()
+            now = time.monotonic()
+            if now > deadline:
+                pytest.fail(f'timed out after {timeout:g} s waiting for {what} '
+                            f'({len(futures)} requests sent)')
+            if now > sent + RESEND_S:
+                futures.append(call())
+                sent = now
+            time.sleep(0.001)
 
     def result(self, future, timeout=TIMEOUT, what='a service response'):
         """Wait for a future completed by the spinning thread; return its result."""

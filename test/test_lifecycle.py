@@ -33,11 +33,14 @@ class Manager:
         self._change = ros.node.create_client(ChangeState, f'{node}/change_state')
         for client in (self._get, self._change):
             assert client.wait_for_service(timeout_sec=2 * TIMEOUT), client.srv_name
+        self.state()   # answered once, so that the node knows this manager
 
     def state(self):
         """Return the node's state label (unconfigured, inactive, active, finalized)."""
         from lifecycle_msgs.srv import GetState
-        return self.ros.result(self._get.call_async(GetState.Request())).current_state.label
+        response = self.ros.answered(lambda: self._get.call_async(GetState.Request()),
+                                     what='the state of the node')
+        return response.current_state.label
 
     def change(self, label, timeout=2 * TIMEOUT):
         """Request the transition ``label`` (configure, ..., or an id); return its success."""

@@ -322,7 +322,7 @@ def test_walk_calls_and_cmd_vel_reversals_are_logged_throttled(ros, launch_node)
     assert client.wait_for_service(timeout_sec=TIMEOUT)
     calls = 60
     for k in range(calls):
-        ros.result(client.call_async(SetBool.Request(data=bool(k % 2))))
+        ros.answered(lambda: client.call_async(SetBool.Request(data=bool(k % 2))))
     ros.node.destroy_client(client)
     walk = _log_times(process.stderr, '~/walk')
     assert len(walk) < calls

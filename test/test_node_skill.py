@@ -86,7 +86,9 @@ def call_walk(ros, namespace, walking):
     try:
         assert client.wait_for_service(timeout_sec=TIMEOUT), 'no ~/walk service'
         called = time.time()
-        response = ros.result(client.call_async(SetBool.Request(data=walking)))
+        # a repeated ~/walk changes nothing: sent again if its answer is lost
+        response = ros.answered(lambda: client.call_async(SetBool.Request(data=walking)),
+                                what='an answer of ~/walk')
     finally:
         ros.node.destroy_client(client)
     return called, response

@@ -36,6 +36,9 @@ from std_srvs.srv import SetBool
 NODE_NAME = 'cpg_demo'
 STOP_TIMEOUT = 20.0  # s a child may take to exit on SIGINT before SIGTERM, then SIGKILL
 STACKS_S = 1.0  # s given to a child that outlives its SIGINT to print its stacks
+#: s of simulated time after which an unanswered ``~/walk true`` is sent again: Fast DDS drops
+#: an answer to a client the server has not matched yet, and a repeated walk changes nothing.
+WALK_RESEND_S = 1.0
 
 
 def _executable(name):
@@ -73,6 +76,7 @@ class Demo(Node):
         self._last_report = -math.inf
         self._walk = self.create_client(SetBool, '/cpg_node/walk')
         self._request = None
+        self._sent_at = -math.inf
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
 
     def _on_odom(self, msg):
@@ -80,10 +84,14 @@ class Demo(Node):
         if self._first is None:
             self._first = (t, x)
             self.get_logger().info(f'the walker stands at x = {x:.2f} m')
-        if self._request is None and t >= self._first[0] + self._stand \
-                and self._walk.service_is_ready():
+        unanswered = self._request is not None and not self._request.done()
+        if t >= self._first[0] + self._stand and self._walk.service_is_ready() \
+                and (self._request is None or (unanswered and t >= self._sent_at + WALK_RESEND_S)):
+            if unanswered:
+                self._walk.remove_pending_request(self._request)
             self._request = self._walk.call_async(SetBool.Request(data=True))
             self._request.add_done_callback(self._on_walk)
+            self._sent_at = t
         if self._walk_from is not None and t >= self._last_report + self._report_every:
             self._last_report = t
             t0, x0 = self._walk_from
