@@ -245,6 +245,17 @@ def test_the_free_walker_holds_a_commanded_speed_by_its_foot_placement():
     assert slow.predicted_speed_mps == pytest.approx(fast.predicted_speed_mps)
 
 
+def test_a_tumbling_free_walker_is_a_fall_not_a_refused_sample():
+    """
+    The torso turned over (the root hinge past ±π): the feedback takes the pitch as an IMU
+    gives it, and a sample it refuses is dropped as the node drops it. It raised
+    FeedbackRefused('pitch 3.14339 is beyond ±3.14159') and the walk ended in a traceback.
+    """
+    result = free_walk(4.0, pushes=[(1.0, 800.0, 0.3)], record=True)
+    assert result.fell and 1.0 < result.fall_time_s < 2.0
+    assert np.abs(result.record['torso'][:, 2]).max() > math.pi   # it did turn over
+
+
 def test_the_free_walker_falls_without_its_feedback():
     """The same gait open loop: the feedback is what keeps it up (a test that can fail)."""
     from cpg_gait.robot.feedback import FeedbackGains

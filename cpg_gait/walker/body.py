@@ -28,6 +28,7 @@ from cpg_gait.core.files import shown
 from cpg_gait.core.network import config_dir, ConfigError, unit_factor
 from cpg_gait.core.network import parse_yaml, read_bounded
 from cpg_gait.core.swing_clearance import centred_span, MIN_CLEARANCE
+from cpg_gait.robot.feedback import FeedbackRefused
 import numpy as np
 
 MODES = ('hung', 'boom', 'free')
@@ -817,10 +818,20 @@ class _Loop:
 
 
 def _take_state(feedback, names, t, positions, velocities, pitch, rate, vx):
-    """Feed the body's joints, torso pitch and forward speed to the feedback (as the node's)."""
-    feedback.joints(t, names, positions, velocities)
-    feedback.imu(t, pitch, rate)
-    feedback.odom(t, vx)
+    """
+    Feed the body's joints, torso pitch and forward speed to the feedback (as the node's).
+
+    As the node takes them: the pitch within ±π, as an IMU's orientation gives it (the root
+    hinge's angle is not wrapped: a tumbling body passes π), and a refused sample (a joint
+    beyond the velocity an input may have) dropped and counted, not raised.
+    """
+    for feed, args in ((feedback.joints, (t, names, positions, velocities)),
+                       (feedback.imu, (t, math.remainder(pitch, 2.0 * math.pi), rate)),
+                       (feedback.odom, (t, vx))):
+        try:
+            feed(*args)
+        except FeedbackRefused:
+            feedback.refused += 1
 
 
 def run_walk(network, robot, controller, mode='boom', omega=3.0, hip_amplitude_deg=40.0,
