@@ -247,9 +247,10 @@ def test_the_free_walker_holds_a_commanded_speed_by_its_foot_placement():
 
 def test_a_tumbling_free_walker_is_a_fall_not_a_refused_sample():
     """
-    The torso turned over (the root hinge past ±π): the feedback takes the pitch as an IMU
-    gives it, and a sample it refuses is dropped as the node drops it. It raised
-    FeedbackRefused('pitch 3.14339 is beyond ±3.14159') and the walk ended in a traceback.
+    A torso turned over (the root hinge past ±π) is a fall, and the walk ends with its result.
+
+    The feedback takes the pitch as an IMU gives it, and a sample it refuses is dropped as the
+    node drops it. It raised FeedbackRefused('pitch 3.14339 is beyond ±3.14159').
     """
     result = free_walk(4.0, pushes=[(1.0, 800.0, 0.3)], record=True)
     assert result.fell and 1.0 < result.fall_time_s < 2.0
