@@ -19,7 +19,7 @@ RESEND_S = 1.0  # s an answer is waited for before the request is sent again
 
 
 def main():
-    """Send one SetBool request to ``<node>/walk`` and print the response."""
+    """Send a SetBool request to ``<node>/walk`` (again each second until answered); print it."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('walking', choices=('true', 'false'))
     parser.add_argument('--node', default='/cpg_node', help='fully qualified node name')
