@@ -320,21 +320,17 @@ class RosHarness:
         match), and a loaded CI run waited 15 s for an answer to a node's first request. A
         request sent again once both sides know each other is answered.
         """
-        futures = [call()]
-        sent = time.monotonic()
-        deadline = sent + timeout
-        while True:
+        futures, sent = [call()], [time.monotonic()]
+
+        def answer():
             done = next((future for future in futures if future.done()), None)
-            if done is not None:
-                return done.result()
-            now = time.monotonic()
-            if now > deadline:
-                pytest.fail(f'timed out after {timeout:g} s waiting for {what} '
-                            f'({len(futures)} requests sent)')
-            if now > sent + RESEND_S:
+            if done is None and time.monotonic() > sent[0] + RESEND_S:
                 futures.append(call())
-                sent = now
-            time.sleep(0.001)
+                sent[0] = time.monotonic()
+            return done
+
+        return wait_until(answer, timeout, lambda: f'{what} ({len(futures)} requests sent)',
+                          poll=0.001).result()
 
     def result(self, future, timeout=TIMEOUT, what='a service response'):
         """Wait for a future completed by the spinning thread; return its result."""
