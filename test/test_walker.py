@@ -1,5 +1,6 @@
 """The physical client on real MuJoCo: the hung walker tracks, the boom walker walks."""
 
+from dataclasses import replace
 import math
 import subprocess
 import sys
@@ -284,6 +285,23 @@ def test_a_dds_link_sends_references_at_its_period_and_late():
     assert len(ticks) >= 15 and all(k % 10 == 0 for k in ticks)   # the node's ticks only
 
 
+def test_a_jittered_dds_link_ticks_late_as_over_dds_and_never_out_of_turn():
+    """Each tick is late by whole ms drawn from the measured lateness, before the next one."""
+    from cpg_gait.walker.body import DDS_TICK_LATENESS, parse_link
+    runs = []
+    for text in ('dds~1', 'dds~1', 'dds~2'):
+        seen = []
+        free_walk(1.5, link=parse_link(text),
+                  observer=lambda k, t, sim, q, dq: seen.append((k, tuple(q))))
+        runs.append([k for (k, q), (_, before) in zip(seen[1:], seen[:-1]) if q != before])
+    sent = runs[0]
+    assert runs[1] == sent and runs[2] != sent   # the seed's draw, the same each time
+    late = [k % 10 for k in sent]
+    assert len(sent) >= 90 and max(late) < len(DDS_TICK_LATENESS)
+    assert late.count(0) > len(late) / 3 and any(late)   # mostly on time, not always
+    assert [k // 10 for k in sent] == sorted({k // 10 for k in sent})   # one per period
+
+
 def test_command_hold_gives_the_acceleration_between_commands_until_they_stop():
     from cpg_gait.walker.body import CommandHold
     hold = CommandHold([0.0], [0.0])
@@ -296,10 +314,11 @@ def test_command_hold_gives_the_acceleration_between_commands_until_they_stop():
     assert hold.acceleration(1.03).tolist() == [0.0]
 
 
-@pytest.mark.parametrize('text', ['udp', 'ideal:1', 'dds:x', 'dds:-1', 'dds:101', 'dds:1.5'])
+@pytest.mark.parametrize('text', ['udp', 'ideal:1', 'dds:x', 'dds:-1', 'dds:101', 'dds:1.5',
+                                  'ideal~1', 'dds~', 'dds~x', 'dds:2~-1'])
 def test_bad_links_are_refused(text):
     from cpg_gait.walker.body import parse_link
-    with pytest.raises(ConfigError, match='link|latency'):
+    with pytest.raises(ConfigError, match='link|latency|seed'):
         parse_link(text)
 
 
@@ -308,3 +327,6 @@ def test_links_parse():
     assert parse_link('ideal') == IDEAL and parse_link('dds') == DDS
     assert parse_link('dds:3').latency == pytest.approx(0.003)
     assert parse_link('dds:3').command_period == DDS.command_period
+    assert parse_link('dds~7') == replace(DDS, jitter=7)
+    assert parse_link('dds:3~7') == replace(parse_link('dds:3'), jitter=7)
+    assert DDS.jitter is None

@@ -35,8 +35,9 @@ def add_parser(sub):
                            'cycle (repeat: a trial scores its worst start; default 0.5)')
     tune.add_argument('--link', action='append', default=[], metavar='L',
                       help='walk each trial over this link: dds (as cpg_node and walker_sim '
-                           'over DDS), dds:MS (with MS ms of latency) or ideal (1 kHz in '
-                           'lockstep); repeat: a trial scores its worst (default dds)')
+                           'over DDS), dds:MS (with MS ms of latency), dds~S (its ticks late '
+                           'as over real DDS, seed S) or ideal (1 kHz in lockstep); repeat: a '
+                           'trial scores its worst (default dds)')
     tune.add_argument('--push', action='append', default=[], metavar='T:FX:DUR',
                       help='walk each trial once more with this push on the torso (FX [N] '
                            'forward from T for DUR [s], as cpg_sim walk --push); repeat: '

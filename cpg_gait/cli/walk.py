@@ -58,8 +58,9 @@ def add_parsers(sub):
     walk.add_argument('--link', default='ideal', metavar='L',
                       help='how the generator and the body talk: ideal (one process, 1 kHz '
                            'lockstep), dds (as cpg_node and walker_sim over DDS: references '
-                           'at 100 Hz, states at 200 Hz, 1 ms latency) or dds:MS (MS ms of '
-                           'latency)')
+                           'at 100 Hz, states at 200 Hz, 1 ms latency), dds:MS (MS ms of '
+                           'latency), dds~S (the ticks late as over real DDS, seed S) or '
+                           'dds:MS~S')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
     walk.add_argument('--plot-window', default=None, metavar='A:B',

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import importlib.util
 import math
 from pathlib import Path
+import random
 import time
 
 from cpg_gait.core.files import shown
@@ -647,12 +648,16 @@ class Link:
     advances, takes what has arrived and sends its references; ``state_period`` [s] is the
     body's joints, IMU and odometry (walker_sim's ``1/state_rate``; contacts go on every
     change and with the states); ``latency`` [s] delays every message, both ways. Each is a
-    whole number of 1 ms steps.
+    whole number of 1 ms steps. ``jitter``: None (every tick on time) or a seed: each tick
+    comes a random whole number of ms late, drawn from :data:`DDS_TICK_LATENESS`, as the
+    node's timer on a simulated clock fires over DDS; the commands carry their ticks' times
+    and the client takes the interval between two of them, as walker_sim does.
     """
 
     command_period: float = 0.01
     state_period: float = 0.005
     latency: float = 0.001
+    jitter: int | None = None
 
     def steps(self, seconds):
         """Return ``seconds`` in whole physics steps."""
@@ -664,26 +669,44 @@ IDEAL = Link(TIMESTEP, TIMESTEP, 0.0)
 #: The DDS loop of ``cpg_node`` and ``walker_sim`` with their default rates.
 DDS = Link()
 LINKS = {'ideal': IDEAL, 'dds': DDS}
+#: How late cpg_node's ticks came over real DDS, on walker_sim's simulated clock at real time:
+#: how many ticks came 0, 1, ... 9 ms after their due time, in a free walk of 67 s (6685 ticks,
+#: 2 to 28 ms apart) with the node timing its own ticks. 48 % were late; bench_free_dds.py,
+#: which records the commands' stamps from outside, found 7-26 % in each of six runs: this is
+#: the link of a busier machine.
+DDS_TICK_LATENESS = (3460, 1203, 1670, 118, 54, 13, 15, 23, 21, 7)
 
 
 def parse_link(text):
     """
-    Return the Link a text names: ``ideal``, ``dds``, or ``dds:L``.
+    Return the Link a text names: ``ideal``, ``dds``, ``dds:L``, ``dds~S`` or ``dds:L~S``.
 
-    ``dds:L`` is the DDS link with L ms of latency, a whole number from 0 to 100.
+    ``dds:L`` is the DDS link with L ms of latency, a whole number from 0 to 100; ``~S``
+    jitters its ticks as over real DDS (:data:`DDS_TICK_LATENESS`), S the seed (a whole
+    number from 0 to 10⁶).
     """
-    name, _, latency = str(text).partition(':')
-    if name not in LINKS or (latency and name != 'dds'):
-        raise ConfigError(f'a link is ideal, dds or dds:L (L: latency [ms]), got {text!r}')
+    spec, tilde, seed = str(text).partition('~')
+    name, _, latency = spec.partition(':')
+    if name not in LINKS or ((latency or tilde) and name != 'dds'):
+        raise ConfigError('a link is ideal, dds, dds:L, dds~S or dds:L~S (L: latency [ms], '
+                          f'S: a seed of tick jitter), got {text!r}')
+    jitter = None
+    if tilde:
+        jitter = _whole(seed, 10**6, f'the jitter seed of {text!r}')
     if not latency:
-        return LINKS[name]
+        return LINKS[name] if jitter is None else Link(jitter=jitter)
+    ms = _whole(latency, 100, f'the latency of {text!r}')
+    return Link(DDS.command_period, DDS.state_period, ms * TIMESTEP, jitter)
+
+
+def _whole(text, largest, what):
     try:
-        ms = int(latency)
+        value = int(text)
     except ValueError:
-        ms = -1
-    if not 0 <= ms <= 100:
-        raise ConfigError(f'the latency of {text!r} must be a whole number of ms in [0, 100]')
-    return Link(DDS.command_period, DDS.state_period, ms * TIMESTEP)
+        value = -1
+    if not 0 <= value <= largest:
+        raise ConfigError(f'{what} must be a whole number in [0, {largest}]')
+    return value
 
 
 class CommandHold:
@@ -755,6 +778,9 @@ class _Loop:
         self._tick = link.steps(link.command_period)
         self._state = link.steps(link.state_period)
         self._interval = self._tick * TIMESTEP
+        self._jitter = None if link.jitter is None else random.Random(link.jitter)
+        self._due = self._next_tick = self._tick   # the next tick's due and actual step
+        self._last_sent = None                     # the step of the last command received
         delay = link.steps(link.latency)
         self._up, self._down = _Wire(delay), _Wire(delay)
         self.references = _references(skill, robot)
@@ -766,7 +792,10 @@ class _Loop:
     def step(self, k, t, stand_first):
         """Run step ``k`` (time ``t`` [s] at its end); walk from standing at ``stand_first``."""
         skill, sim, hold = self.skill, self.sim, self.hold
-        tick = k % self._tick == 0
+        tick = k == self._next_tick
+        if tick:
+            self._due += self._tick
+            self._next_tick = self._due + self._lateness()
         if tick and stand_first is not None and t >= stand_first and not skill.requested:
             skill.walk(True)
         sim.step(hold.q, hold.dq, hold.acceleration(t - TIMESTEP))
@@ -782,9 +811,19 @@ class _Loop:
                 self._contact(tick, t, *message[1:])
         if tick:
             self.references = _references(skill, self.robot)
-            self._down.send(k, self.references)
-        for q_ref, dq_ref in self._down.receive(k):
-            hold.receive(sim.command_for(q_ref), dq_ref, self._interval, t)
+            self._down.send(k, (k, self.references))
+        for sent, (q_ref, dq_ref) in self._down.receive(k):
+            interval = self._interval if self._last_sent is None \
+                else (sent - self._last_sent) * TIMESTEP   # the stamps' (walker_sim's)
+            self._last_sent = sent
+            hold.receive(sim.command_for(q_ref), dq_ref, interval, t)
+
+    def _lateness(self):
+        """Return how many steps late the next tick comes (0 without jitter)."""
+        if self._jitter is None:
+            return 0
+        late, = self._jitter.choices(range(len(DDS_TICK_LATENESS)), DDS_TICK_LATENESS)
+        return min(late, self._tick - 1)   # never at or beyond the tick after it
 
     def _send_body(self, k, t):
         sim = self.sim
