@@ -75,6 +75,40 @@ class _Odometry:
         self.samples.append((t, msg.pose.pose.position.x, msg.pose.pose.position.z, pitch))
 
 
+class _Ticks:
+    """The stamps of ``joint_commands`` [ns of simulated time]: when cpg_node's ticks came."""
+
+    def __init__(self, node):
+        from sensor_msgs.msg import JointState
+        self.stamps = []
+        node.create_subscription(JointState, 'joint_commands', self._take, 50)
+
+    def _take(self, msg):
+        self.stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+    def figures(self, period_ms=10):
+        """
+        Return how late the ticks came and how far apart, from the second second on.
+
+        How late: the counts of ticks 0, 1, … 9 ms after their due time; how far apart: the
+        smallest, median and largest interval [ms]. A tick is due every ``period_ms`` of
+        simulated time (cpg_node's timer on /clock), at the residue most ticks have (on
+        time); walker_sim's clock moves in whole ms.
+        """
+        ms = sorted({round(s / 1e6) for s in self.stamps})
+        ms = [m for m in ms if m - ms[0] >= 1000] if ms else []
+        if len(ms) < 2:
+            return None
+        residues = [0] * period_ms
+        for m in ms:
+            residues[m % period_ms] += 1
+        due = residues.index(max(residues))
+        late = residues[due:] + residues[:due]
+        gaps = sorted(b - a for a, b in zip(ms, ms[1:]))
+        return {'ticks': len(ms), 'lateness_ms_counts': late,
+                'interval_ms_min_median_max': [gaps[0], gaps[len(gaps) // 2], gaps[-1]]}
+
+
 def run(duration, order, rtf, domain, wall_limit):
     """Run the loop once; return its figures."""
     import rclpy
@@ -83,6 +117,7 @@ def run(duration, order, rtf, domain, wall_limit):
     rclpy.init()
     node = rclpy.create_node('bench_free_dds')
     odom = _Odometry(node)
+    ticks = _Ticks(node)
     procs = _start(env, order, rtf)
     fell_at, start = None, time.monotonic()
     try:
@@ -112,7 +147,7 @@ def run(duration, order, rtf, domain, wall_limit):
             'distance_m': round(s[-1][1] - x0, 2), 'fell': fell_at is not None,
             'fall_time_s': None if fell_at is None else round(fell_at - t0, 2),
             'speed_mps': round((s[-1][1] - s[half][1]) / span, 3) if span > 0 else None,
-            'exit_codes': codes}
+            'exit_codes': codes, 'ticks': ticks.figures()}
 
 
 def main(argv=None):
