@@ -6,6 +6,7 @@ sensors (or its topics) give: joint angles, the torso's pitch and rate, the forw
 """
 
 import math
+import random
 
 from cpg_gait.core.network import load_network
 from cpg_gait.core.pattern_generator import PatternGenerator
@@ -88,6 +89,43 @@ def test_a_held_swing_waits_for_its_touchdown_then_walks_on():
         skill.advance_to(t)
     assert fb.swing == 'leg_b' and fb.gate == 1.0
     assert gen.phase - held > 0.3
+
+
+def test_the_rate_laws_do_not_depend_on_how_the_ticks_cut_the_time():
+    # A simulated clock over DDS ticks the node every 2 to 28 ms (10 ms on average). Taken
+    # once per tick, the gate closed up to a tick late in the swing's phase, and the walk
+    # depended on the ticks' lengths.
+    rng = random.Random(3)
+    ticks = {'even': [1e-3] * 1500,
+             'irregular': [rng.choice((2, 5, 9, 10, 10, 11, 14, 28)) * 1e-3
+                           for _ in range(150)]}
+    runs = {}
+    for name, lengths in ticks.items():
+        gen = generator(omega=4.0, phase=1.0)
+        fb = SensoryFeedback(ROBOT, FeedbackGains(hold=0.3, entrainment=1.0))
+        skill = GaitSkill(gen, feedback=fb)
+        fb.start(gen.phase)
+        positions, velocities = [0.0] * len(NAMES), [0.0] * len(NAMES)
+        (jb, cb), (ja, ca) = fb._hips['leg_b'], fb._hips['leg_a']
+        positions[jb], positions[ja] = cb * 0.2, ca * 0.2  # a body ahead of the network
+        joints(fb, 0.0, positions, velocities)
+        t, phases = 0.0, []
+        for length in lengths:
+            t = round(t + length, 6)
+            if t > 1.2:
+                break
+            skill.contact('leg_b', True, t)
+            skill.contact('leg_a', False, t)
+            joints(fb, t, positions, velocities)
+            skill.advance_to(t)
+            phases.append((t, gen.phase, fb.gate))
+        runs[name] = {round(t * 1000): (phase, gate) for t, phase, gate in phases}
+    common = sorted(set(runs['even']) & set(runs['irregular']))
+    assert len(common) > 100
+    assert runs['irregular'][common[-1]][1] < 1e-3   # held at the end of the swing
+    assert any(0.0 < runs['irregular'][ms][1] < 1.0 for ms in common)   # while it closed
+    for ms in common:
+        assert runs['irregular'][ms][0] == pytest.approx(runs['even'][ms][0], abs=1e-9), ms
 
 
 def test_without_fresh_contacts_the_gate_stays_open():

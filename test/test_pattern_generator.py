@@ -124,6 +124,25 @@ def test_advance_to_lands_exactly_with_bounded_substeps():
     assert np.abs(gen.positions - positions).max() < 10.0   # resumed where it was (0.1 s on)
 
 
+def test_a_rate_law_is_taken_before_every_substep_at_its_state():
+    def law(t, h):
+        seen.append((round(t, 9), round(h, 9), gen.phase))
+        gen.warp.gate = 0.0 if gen.phase > 1.0 else 1.0   # hold the network beyond 1 rad
+
+    gen = PatternGenerator(NET, omega=4.0, dt=1e-3)
+    gen.reset('limit-cycle', phase=0.98)
+    seen = []
+    assert gen.advance_to(0.0105, law) == 11
+    assert [t for t, _, _ in seen] == [round(k * 0.0105 / 11, 9) for k in range(11)]
+    assert {h for _, h, _ in seen} == {round(0.0105 / 11, 9)}
+    assert seen[0][2] == pytest.approx(0.98, abs=1e-6)
+    assert [p for _, _, p in seen] == sorted(p for _, _, p in seen)
+    held = gen.phase
+    assert 1.0 < held < 1.0 + 4.0 * 1e-3   # one sub-step past 1 rad, not the call's end
+    gen.advance_to(0.05, law)
+    assert gen.phase == held and gen.t == 0.05
+
+
 def test_a_large_ring_runs_on_its_limit_cycle():
     net = ring_network(300)
     gen = PatternGenerator(net, omega=2.0)

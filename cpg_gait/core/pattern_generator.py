@@ -560,7 +560,7 @@ class PatternGenerator:
 
     # -- integration -----------------------------------------------------------------------
 
-    def advance_to(self, t_target):
+    def advance_to(self, t_target, law=None):
         """
         Integrate to time ``t_target`` [s] in equal sub-steps of at most ``dt``.
 
@@ -569,6 +569,12 @@ class PatternGenerator:
         ``skipped_time``). Every state it leaves, after a zero-length advance too, has passed
         the guard: a non-finite or out-of-bounds state is replaced by the limit cycle at the
         last good hip phase (counted in ``recoveries``).
+
+        ``law(t, h)``, if given, is called before each sub-step of ``h`` seconds from ``t``,
+        with :attr:`y` and :attr:`half` at the sub-step's start: a rate law that follows the
+        state (the sensory feedback's gate and entrainment set :attr:`warp`), so that the
+        network's rate never depends on how far one call integrates (a clock's irregular
+        ticks).
         """
         t_target = float(t_target)  # a numpy scalar would make every step numpy arithmetic
         gap = t_target - self.t
@@ -577,21 +583,21 @@ class PatternGenerator:
             if gap > self.max_gap:
                 self.skipped_time += gap - self.max_gap
                 self.t = t_target - self.max_gap
-            steps = self._integrate(t_target)
+            steps = self._integrate(t_target, law)
         if self._state_ok():
             self._good = (self.y, self.half)
         else:
             self._recover()
         return steps
 
-    def _integrate(self, t_target):
+    def _integrate(self, t_target, law=None):
         steps = max(1, math.ceil((t_target - self.t) / self.dt - 1e-9))
         h = (t_target - self.t) / steps
         step = self.dynamics.step
         t0 = self.t
         y = self.y
         iv = self._n + self._hip if self.switching else None
-        warp = self.warp if self.warp else None
+        warp = self.warp if self.warp or law is not None else None
         hk = h
         for k in range(steps):
             if self._ramp is not None:
@@ -600,6 +606,9 @@ class PatternGenerator:
                     self.y = y
                     self._follow_ramp(t_now)
                     y = self.y
+            if law is not None:
+                self.y = y
+                law(t0 + k * h, h)
             if warp is not None:  # the network's own time runs at the warp's rate
                 hk = h * warp.rate(t0 + (k + 0.5) * h)
             y_new = step(y, hk, self.gait.coefficients[self.half])

@@ -202,8 +202,10 @@ class SensoryFeedback:
     gains: a :class:`FeedbackGains`.
 
     Feed samples with :meth:`joints`, :meth:`imu`, :meth:`odom` and :meth:`touchdown`;
-    :meth:`update` once per tick sets the generator's rate; :meth:`shifts` returns the joint
-    reference corrections for :meth:`~cpg_gait.robot.robot_map.RobotMap.map_lists`.
+    :meth:`update` sets the generator's rate, at each of its steps (the skill passes it to
+    :meth:`~cpg_gait.core.pattern_generator.PatternGenerator.advance_to` as its rate law);
+    :meth:`shifts`, once per tick, returns the joint reference corrections for
+    :meth:`~cpg_gait.robot.robot_map.RobotMap.map_lists`.
 
     """
 
@@ -345,7 +347,7 @@ class SensoryFeedback:
     def _swing_of(self, phase):
         return 'leg_a' if swing_progress(phase, 'leg_a', self.lag) < math.pi else 'leg_b'
 
-    # -- per tick ------------------------------------------------------------------------------
+    # -- the rate, at each step of the generator ---------------------------------------------
 
     def idle(self, generator):
         """Leave the generator's rate alone (standing, blending): the swing follows the phase."""

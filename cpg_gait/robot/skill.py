@@ -87,14 +87,23 @@ class GaitSkill:
         return self.gen.t
 
     def advance_to(self, t):
-        """Integrate the generator to ``t`` [s] (its rate set by the feedback); return steps."""
+        """
+        Integrate the generator to ``t`` [s] (its rate set by the feedback); return steps.
+
+        Walking, the feedback's rate laws (gate, entrainment) are taken at every step of the
+        generator, not once for the whole advance, so that how the ticks cut the time changes
+        nothing: on a simulated clock over DDS they come 2-28 ms apart, and a gate held over a
+        tick closed late in the swing's phase (docs/feedback.md, when the laws are taken).
+        """
         gen = self.gen
         if self.feedback is not None and t > gen.t:
             if self.walking and not self.in_transition:
-                self.feedback.update(gen.t, gen, t - gen.t)
-            else:   # standing or blending: no gate (its touchdowns are not taken), no pull
-                self.feedback.idle(gen)
+                return gen.advance_to(t, self._rate_law)
+            self.feedback.idle(gen)   # standing or blending: no gate (no touchdowns), no pull
         return gen.advance_to(t)
+
+    def _rate_law(self, t, h):
+        self.feedback.update(t, self.gen, h)
 
     @property
     def y(self):
