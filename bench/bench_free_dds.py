@@ -6,8 +6,10 @@ both nodes start (in either order, ``--order``), the bench listens to ``odom`` a
 with SIGINT after ``--duration`` seconds of simulated time or at a fall (the torso below half
 its standing height or pitched beyond 60°, as ``cpg_sim walk`` counts one). It prints and
 writes (``bench/free_dds_results.json``, ``--output``) the distance, the fall, the speed over
-the second half and both exit codes; the in-process figures of the same settings come from
-``cpg_sim walk --mode free --link dds`` (``bench_free.py``).
+the second half, both exit codes and when the node's ticks came (``joint_commands``' stamps).
+The in-process figures of the same settings come from ``cpg_sim walk --mode free --link dds``
+(``bench_free.py``), and with the ticks late as here from ``--link dds~S``
+(``bench_tick_jitter.py``).
 
 Run from the repository root with the venv: ``.venv/bin/python bench/bench_free_dds.py``.
 """
@@ -93,7 +95,8 @@ class _Ticks:
         How late: the counts of ticks 0, 1, … 9 ms after their due time; how far apart: the
         smallest, median and largest interval [ms]. A tick is due every ``period_ms`` of
         simulated time (cpg_node's timer on /clock), at the residue most ticks have (on
-        time); walker_sim's clock moves in whole ms.
+        time); walker_sim's clock moves in whole ms. A timer whose phase slips by a ms within
+        the run shows its later ticks as 9 ms late.
         """
         ms = sorted({round(s / 1e6) for s in self.stamps})
         ms = [m for m in ms if m - ms[0] >= 1000] if ms else []

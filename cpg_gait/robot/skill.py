@@ -92,7 +92,7 @@ class GaitSkill:
 
         Walking, the feedback's rate laws (gate, entrainment) are taken at every step of the
         generator, not once for the whole advance, so that how the ticks cut the time changes
-        nothing: on a simulated clock over DDS they come 2-28 ms apart, and a gate held over a
+        nothing: on a simulated clock over DDS they come 1-31 ms apart, and a gate held over a
         tick closed late in the swing's phase (docs/feedback.md, when the laws are taken).
         """
         gen = self.gen
