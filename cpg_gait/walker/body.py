@@ -670,10 +670,10 @@ IDEAL = Link(TIMESTEP, TIMESTEP, 0.0)
 DDS = Link()
 LINKS = {'ideal': IDEAL, 'dds': DDS}
 #: How late cpg_node's ticks came over real DDS, on walker_sim's simulated clock at real time:
-#: how many ticks came 0, 1, ... 9 ms after their due time, in a free walk of 67 s (6685 ticks,
-#: 2 to 28 ms apart) with the node timing its own ticks. 48 % were late; bench_free_dds.py,
-#: which records the commands' stamps from outside, found 7-26 % in each of six runs: this is
-#: the link of a busier machine.
+#: how many ticks came 0, 1, ... 9 ms after their due time, in a free walk of 67 s (the 6584
+#: ticks after its first second, 2 to 28 ms apart) with the node timing its own ticks. 47 %
+#: were late; bench_free_dds.py, which records the commands' stamps from outside, found 7-26 %
+#: in each of six runs: this is the link of a busier machine.
 DDS_TICK_LATENESS = (3460, 1203, 1670, 118, 54, 13, 15, 23, 21, 7)
 
 
