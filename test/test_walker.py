@@ -315,7 +315,8 @@ def test_command_hold_gives_the_acceleration_between_commands_until_they_stop():
 
 
 @pytest.mark.parametrize('text', ['udp', 'ideal:1', 'dds:x', 'dds:-1', 'dds:101', 'dds:1.5',
-                                  'ideal~1', 'dds~', 'dds~x', 'dds:2~-1'])
+                                  'ideal~1', 'dds~', 'dds~x', 'dds:2~-1', 'dds:', 'ideal:',
+                                  'dds:~3', 'dds: 3', 'dds~1_000', 'dds~+2'])
 def test_bad_links_are_refused(text):
     from cpg_gait.walker.body import parse_link
     with pytest.raises(ConfigError, match='link|latency|seed'):

@@ -29,7 +29,7 @@ OMEGA, AMPLITUDE_DEG = 3.0, 40.0
 def add_parsers(sub):
     """Add ``walk`` and ``walk-preset`` to the ``cpg_sim`` sub-parsers ``sub``."""
     walk = sub.add_parser('walk', help='drive the MuJoCo walker with the references')
-    walk.add_argument('--mode', default='boom', help='hung|boom|free')
+    walk.add_argument('--mode', default='boom', help='hung|boom|free (default boom)')
     walk.add_argument('--robot', default=None,
                       help=f'robot map (default: {ROBOTS["free"]} free, {ROBOTS["boom"]} on the '
                            'boom or hung); its parameters give the gait, network and feedback')
@@ -59,8 +59,8 @@ def add_parsers(sub):
                       help='how the generator and the body talk: ideal (one process, 1 kHz '
                            'lockstep), dds (as cpg_node and walker_sim over DDS: references '
                            'at 100 Hz, states at 200 Hz, 1 ms latency), dds:MS (MS ms of '
-                           'latency), dds~S (the ticks late as over real DDS, seed S) or '
-                           'dds:MS~S')
+                           'latency, 0-100), dds~S (the ticks late as over real DDS, seed S, '
+                           '0-1000000) or dds:MS~S (default ideal)')
     walk.add_argument('--json', default=None, help='write the figures to this JSON file')
     walk.add_argument('--plot', default=None, help='write a PNG: poses and joint tracking')
     walk.add_argument('--plot-window', default=None, metavar='A:B',

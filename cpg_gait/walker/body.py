@@ -679,31 +679,30 @@ DDS_TICK_LATENESS = (3460, 1203, 1670, 118, 54, 13, 15, 23, 21, 7)
 
 def parse_link(text):
     """
-    Return the Link a text names: ``ideal``, ``dds``, ``dds:L``, ``dds~S`` or ``dds:L~S``.
+    Return the Link a text names: ``ideal``, ``dds``, ``dds:MS``, ``dds~S`` or ``dds:MS~S``.
 
-    ``dds:L`` is the DDS link with L ms of latency, a whole number from 0 to 100; ``~S``
-    jitters its ticks as over real DDS (:data:`DDS_TICK_LATENESS`), S the seed (a whole
-    number from 0 to 10⁶).
+    ``dds:MS`` is the DDS link with MS ms of latency, a whole number from 0 to 100; ``~S``
+    makes each of its ticks late by a whole number of ms drawn (independently, seed S, a
+    whole number from 0 to 10⁶) from :data:`DDS_TICK_LATENESS`, as a node's ticks on a
+    simulated clock over DDS come late.
     """
     spec, tilde, seed = str(text).partition('~')
-    name, _, latency = spec.partition(':')
-    if name not in LINKS or ((latency or tilde) and name != 'dds'):
-        raise ConfigError('a link is ideal, dds, dds:L, dds~S or dds:L~S (L: latency [ms], '
-                          f'S: a seed of tick jitter), got {text!r}')
+    name, colon, latency = spec.partition(':')
+    if name not in LINKS or ((colon or tilde) and name != 'dds'):
+        raise ConfigError('a link is ideal, dds, dds:MS, dds~S or dds:MS~S (MS: latency '
+                          f'[ms], S: a seed of tick jitter), got {text!r}')
     jitter = None
     if tilde:
         jitter = _whole(seed, 10**6, f'the jitter seed of {text!r}')
-    if not latency:
+    if not colon:
         return LINKS[name] if jitter is None else Link(jitter=jitter)
     ms = _whole(latency, 100, f'the latency of {text!r}')
     return Link(DDS.command_period, DDS.state_period, ms * TIMESTEP, jitter)
 
 
 def _whole(text, largest, what):
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
+    """Return the whole number ``text`` spells in ASCII digits, at most ``largest``."""
+    value = int(text) if text.isascii() and text.isdigit() else -1
     if not 0 <= value <= largest:
         raise ConfigError(f'{what} must be a whole number in [0, {largest}]')
     return value
