@@ -6,7 +6,8 @@ both nodes start (in either order, ``--order``), the bench listens to ``odom`` a
 with SIGINT after ``--duration`` seconds of simulated time or at a fall (the torso below half
 its standing height or pitched beyond 60°, as ``cpg_sim walk`` counts one). It prints and
 writes (``bench/free_dds_results.json``, ``--output``) the distance, the fall, the speed over
-the second half, both exit codes and when the node's ticks came (``joint_commands``' stamps).
+the second half, both exit codes, when the node's ticks came (``joint_commands``' stamps)
+and the CPU time each process used, beside the wall time from the first start to the stop.
 The in-process figures of the same settings come from ``cpg_sim walk --mode free --link dds``
 (``bench_free.py``), and with the ticks late as here from ``--link dds~S``
 (``bench_tick_jitter.py``).
@@ -112,6 +113,15 @@ class _Ticks:
                 'interval_ms_min_median_max': [gaps[0], gaps[len(gaps) // 2], gaps[-1]]}
 
 
+def _cpu_seconds(proc):
+    """Return the CPU time [s] a running process has used (user + system), or None."""
+    try:
+        fields = Path(f'/proc/{proc.pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def run(duration, order, rtf, domain, wall_limit):
     """Run the loop once; return its figures."""
     import rclpy
@@ -136,6 +146,8 @@ def run(duration, order, rtf, domain, wall_limit):
             if fell_at is not None or t - s[0][0] >= duration:
                 break
     finally:
+        wall = time.monotonic() - start
+        cpu = {Path(p.args[0]).name: _cpu_seconds(p) for p in procs}
         codes = _stop(procs)
         errors = [p.stderr.read()[-2000:] for p in procs]
         node.destroy_node()
@@ -150,7 +162,9 @@ def run(duration, order, rtf, domain, wall_limit):
             'distance_m': round(s[-1][1] - x0, 2), 'fell': fell_at is not None,
             'fall_time_s': None if fell_at is None else round(fell_at - t0, 2),
             'speed_mps': round((s[-1][1] - s[half][1]) / span, 3) if span > 0 else None,
-            'exit_codes': codes, 'ticks': ticks.figures()}
+            'exit_codes': codes, 'ticks': ticks.figures(),
+            'cpu_s': {name: None if c is None else round(c, 2) for name, c in cpu.items()},
+            'wall_s': round(wall, 2)}
 
 
 def main(argv=None):
